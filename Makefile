@@ -1,0 +1,33 @@
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+# numba does not invalidate a cached kernel when a function it calls changes: key the
+# cache folder by the physics sources.
+export NUMBA_CACHE_DIR := $(CURDIR)/.cache/numba/$(shell cat physics/*.py | sha1sum | cut -c1-12)
+
+.PHONY: demo test bench fuzz lint clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/robopool demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python bench/physics.py
+
+fuzz: $(STAMP)
+	$(BIN)/python bench/fuzz_physics.py --shots 100000
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+clean:
+	rm -rf $(VENV) .cache

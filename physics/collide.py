@@ -1,0 +1,144 @@
+"""Impulse models for ball–ball and ball–cushion contacts (SPEC §2.4), compiled.
+
+Both models apply a normal impulse with restitution, then a friction impulse in the
+tangent plane of the contact.  Friction is the impulse that would stop the contact slip
+(F* = −K⁻¹ s, K the contact's 2×2 inverse effective mass), scaled down to the Coulomb
+limit μ·Jn when it exceeds it.  Scaling the sticking impulse (rather than pushing along
+−ŝ) makes the energy change −λ(1 − λ/2)·sᵀK⁻¹s ≤ 0: no contact can add energy.
+
+The table is a rigid support: vertical components of linear impulses are absorbed by it
+(balls never leave the cloth), only their moments act on the spin.  With I = 2/5 m R²:
+- ball–ball at the equator: K = diag(7, 5)/m in the (horizontal tangent, vertical) basis,
+  so the horizontal sticking impulse is m·|slip|/7 (SPEC §2.4), which yields throw.
+- cushion nose at height h, contact angle θ with sin θ = (h − R)/R: the normal impulse
+  P = (1 + e_c) m v_n / cos θ reverses the horizontal normal speed times e_c exactly;
+  K = diag(7/2, 5/2 + sin²θ)/m in the (along-cushion, up-the-nose) basis.
+All functions mutate rows of ``vel`` and ``spin`` in place.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .params import (
+    P_BB_MODEL,
+    P_CUSH_MODEL,
+    P_E_B,
+    P_E_C,
+    P_F_C,
+    P_H,
+    P_MASS,
+    P_MU_B0,
+    P_MU_B1,
+    P_MU_B2,
+    P_RADIUS,
+)
+
+
+@njit(cache=True)
+def ball_ball(pos, vel, spin, i, j, prm) -> None:
+    """Resolve the contact of touching balls i and j (i hits j along their line of centres)."""
+    R = prm[P_RADIUS]
+    m = prm[P_MASS]
+    nx = pos[j, 0] - pos[i, 0]
+    ny = pos[j, 1] - pos[i, 1]
+    d = math.sqrt(nx * nx + ny * ny)
+    nx /= d
+    ny /= d
+    vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
+    if vn <= 0.0:
+        return
+    jn = 0.5 * m * (1.0 + prm[P_E_B]) * vn  # normal impulse on j (−jn on i)
+    vel[i, 0] -= jn / m * nx
+    vel[i, 1] -= jn / m * ny
+    vel[j, 0] += jn / m * nx
+    vel[j, 1] += jn / m * ny
+    if prm[P_BB_MODEL] != 0:
+        return
+    # Contact slip of i relative to j; contact at +R n on i, −R n on j.
+    # v + ω × r for r = ±R n (n horizontal): (ω × n) = (−ωz ny, ωz nx, ωx ny − ωy nx).
+    tx = -ny  # horizontal tangent e1 = ẑ × n
+    ty = nx
+    wz = spin[i, 2] + spin[j, 2]
+    wh = (spin[i, 0] + spin[j, 0]) * ny - (spin[i, 1] + spin[j, 1]) * nx
+    sx = vel[i, 0] - vel[j, 0] - R * wz * ny
+    sy = vel[i, 1] - vel[j, 1] + R * wz * nx
+    s1 = sx * tx + sy * ty  # along e1
+    s2 = R * wh  # along ẑ
+    smag = math.sqrt(s1 * s1 + s2 * s2)
+    if smag == 0.0:
+        return
+    mu = prm[P_MU_B0] + prm[P_MU_B1] * math.exp(-prm[P_MU_B2] * smag)
+    f1 = -m * s1 / 7.0
+    f2 = -m * s2 / 5.0
+    fmag = math.sqrt(f1 * f1 + f2 * f2)
+    lam = min(1.0, mu * jn / fmag)
+    f1 *= lam
+    f2 *= lam
+    # Force F = f1 e1 + f2 ẑ on i at +R n, −F on j at −R n.
+    vel[i, 0] += f1 * tx / m
+    vel[i, 1] += f1 * ty / m
+    vel[j, 0] -= f1 * tx / m
+    vel[j, 1] -= f1 * ty / m
+    # Δω = r × F / I with I = 0.4 m R²; r × e1 = R n × (ẑ × n) = R ẑ; r × ẑ = R (n × ẑ) = R (ny, −nx).
+    k = R / (0.4 * m * R * R)
+    for b, sgn in ((i, 1.0), (j, 1.0)):
+        # for j both r and F flip sign, so r × F is the same as for i
+        spin[b, 2] += sgn * k * f1
+        spin[b, 0] += sgn * k * f2 * ny
+        spin[b, 1] -= sgn * k * f2 * nx
+
+
+@njit(cache=True)
+def cushion(vel, spin, i, nx, ny, prm) -> None:
+    """Rebound of ball i from a cushion (or jaw) lying in the horizontal direction (nx, ny).
+
+    (nx, ny) is the unit vector from the ball centre towards the cushion contact.
+    """
+    R = prm[P_RADIUS]
+    m = prm[P_MASS]
+    e = prm[P_E_C]
+    vn = vel[i, 0] * nx + vel[i, 1] * ny
+    if vn <= 0.0:
+        return
+    if prm[P_CUSH_MODEL] != 0:
+        vel[i, 0] -= (1.0 + e) * vn * nx
+        vel[i, 1] -= (1.0 + e) * vn * ny
+        return
+    sn = (prm[P_H] - R) / R
+    cs = math.sqrt(1.0 - sn * sn)
+    p = (1.0 + e) * m * vn / cs  # along −n_c; horizontal part p·cosθ
+    vel[i, 0] -= p * cs / m * nx
+    vel[i, 1] -= p * cs / m * ny
+    # Contact point r_c = R (cs n + sn ẑ); slip s = v + ω × r_c, in basis
+    # e1 = ẑ × n = (−ny, nx, 0), e2 = −sn n + cs ẑ.
+    wx = spin[i, 0]
+    wy = spin[i, 1]
+    wz = spin[i, 2]
+    rx = R * cs * nx
+    ry = R * cs * ny
+    rz = R * sn
+    sx = vel[i, 0] + wy * rz - wz * ry
+    sy = vel[i, 1] + wz * rx - wx * rz
+    sz = wx * ry - wy * rx
+    s1 = -sx * ny + sy * nx
+    s2 = -sn * (sx * nx + sy * ny) + cs * sz
+    if s1 == 0.0 and s2 == 0.0:
+        return
+    f1 = -m * s1 / 3.5
+    f2 = -m * s2 / (2.5 + sn * sn)
+    fmag = math.sqrt(f1 * f1 + f2 * f2)
+    lam = min(1.0, prm[P_F_C] * p / fmag)
+    f1 *= lam
+    f2 *= lam
+    fx = -f1 * ny - f2 * sn * nx
+    fy = f1 * nx - f2 * sn * ny
+    fz = f2 * cs
+    vel[i, 0] += fx / m
+    vel[i, 1] += fy / m
+    inv_i = 1.0 / (0.4 * m * R * R)
+    spin[i, 0] += inv_i * (ry * fz - rz * fy)
+    spin[i, 1] += inv_i * (rz * fx - rx * fz)
+    spin[i, 2] += inv_i * (rx * fy - ry * fx)
