@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -88,6 +89,18 @@ class BatchResult:
 
     def __len__(self) -> int:
         return self.first_contact.shape[0]
+
+    @classmethod
+    def concat(cls, parts: list[BatchResult]) -> BatchResult:
+        """Join batches in order (for backends that split a batch into chunks)."""
+        if not parts:
+            raise ValueError("concat needs at least one batch")
+        names = [f.name for f in dataclasses.fields(cls)]
+        return cls(**{n: np.concatenate([getattr(p, n) for p in parts]) for n in names})
+
+    def take(self, rows: np.ndarray | slice) -> BatchResult:
+        """The sub-batch of the given rows."""
+        return BatchResult(**{f.name: getattr(self, f.name)[rows] for f in dataclasses.fields(self)})
 
     @property
     def pocketed(self) -> np.ndarray:

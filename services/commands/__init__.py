@@ -1,0 +1,1 @@
+"""One module per ``robopool`` subcommand (see services/cli.py)."""

@@ -1,0 +1,64 @@
+"""Reading table states and strokes from JSON files (the CLI's and tests' format).
+
+A state file is ``{"table": "8ft", "balls": {"0": [x, y], "8": [x, y], ...}}`` with
+positions in metres; optional keys are read by the modules that need them.  A stroke is
+``{"angle_deg": 12.5, "impulse": 0.17, "side": 0.0, "top": 0.0}`` (degrees at the edge)
+or ``{"angle": 0.218, ...}`` in radians.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from physics import Stroke, Table, TableState
+
+
+def load_json(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{p}: no such file") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{p}: not valid JSON ({err})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{p}: expected a JSON object at the top level")
+    return data
+
+
+def table_from(data: dict[str, Any], source: str = "state") -> Table:
+    name = data.get("table", "8ft")
+    if not isinstance(name, str):
+        raise ValueError(f"{source}.table must be a preset name such as '8ft'")
+    return Table.preset(name)
+
+
+def state_from(data: dict[str, Any], source: str = "state") -> TableState:
+    balls = data.get("balls")
+    if not isinstance(balls, dict) or not balls:
+        raise ValueError(f"{source}.balls must be an object mapping ball id to [x, y]")
+    positions = {}
+    for key, xy in balls.items():
+        try:
+            ball = int(key)
+        except ValueError:
+            raise ValueError(f"{source}.balls: unknown ball id {key!r}") from None
+        if not (isinstance(xy, list | tuple) and len(xy) == 2 and all(isinstance(v, int | float) for v in xy)):
+            raise ValueError(f"{source}.balls.{key} must be [x, y] in metres")
+        positions[ball] = (float(xy[0]), float(xy[1]))
+    return TableState.from_positions(positions)
+
+
+def stroke_from(data: dict[str, Any], source: str = "stroke") -> Stroke:
+    if "angle_deg" in data:
+        angle = math.radians(float(data["angle_deg"]))
+    elif "angle" in data:
+        angle = float(data["angle"])
+    else:
+        raise ValueError(f"{source} needs 'angle_deg' (degrees) or 'angle' (radians)")
+    if "impulse" not in data:
+        raise ValueError(f"{source}.impulse (N·s) is required")
+    return Stroke(angle, float(data["impulse"]), float(data.get("side", 0.0)), float(data.get("top", 0.0)))

@@ -1,0 +1,22 @@
+"""The public surface of physics/ works as the README shows."""
+
+import numpy as np
+
+from physics import Stroke, Table, TableState, rack, simulate, simulate_batch
+
+
+def test_readme_example_runs_and_pots_nothing_on_a_straight_push():
+    table = Table.preset("8ft")
+    state = TableState.from_positions({0: (0.5, 0.56), 1: (1.5, 0.56)})
+    res = simulate(table, state, Stroke(angle=0.0, impulse=0.17))
+    assert res.first_contact == 1
+    assert res.pocketed == []
+    assert res.final.positions.shape == (16, 2)
+    assert np.isnan(res.final.positions[2:]).all()
+
+
+def test_batch_of_one_rack():
+    table = Table.preset("8ft")
+    state = rack(table, seed=1)
+    batch = simulate_batch(table, state, np.array([[0.0, 0.5, 0.0, 0.0]]))
+    assert batch.final_positions.shape == (1, 16, 2)
