@@ -35,7 +35,7 @@ from .motion import (
 )
 from .params import P_MASS, P_RADIUS
 from .roots import INF
-from .table import SEG_AXIS, SEG_SIGN
+from .table import SEG_AXIS, SEG_LO, SEG_HI, SEG_NOSE, SEG_SIGN
 
 N_BALLS = 16
 EV_SEGMENT = -1  # internal: a motion transition (recorded as its own kind)
@@ -45,18 +45,30 @@ V_OVERLAP, V_OUTSIDE, V_ENERGY, V_NONFINITE = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def outside_depth(x, y, R, length, width, jaws, mouths) -> float:
+def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
     """How far (m) a ball centre at (x, y) lies outside the region a ball may occupy.
 
-    The region: the rectangle R ≤ x ≤ L − R, R ≤ y ≤ W − R, widened at each pocket by the
-    disc of its jaw gap, minus the jaw arcs.  0 means the position is legal.
+    The region is what the simulator enforces: within each cushion segment's extent the
+    centre stays R inside the nose line; it keeps R + ρ from every jaw centre; and a centre
+    beyond a nose line must be inside the disc spanning that pocket's jaw gap.
+    0 means the position is legal.
     """
-    d = max(R - x, x - (length - R), R - y, y - (width - R), 0.0)
-    if d > 0.0:
+    d = 0.0
+    for s in range(cushions.shape[0]):
+        sign = cushions[s, SEG_SIGN]
+        along = y if cushions[s, SEG_AXIS] == 0.0 else x
+        across = x if cushions[s, SEG_AXIS] == 0.0 else y
+        if cushions[s, SEG_LO] <= along <= cushions[s, SEG_HI]:
+            pen = R - sign * (across - cushions[s, SEG_NOSE])
+            if pen > d:
+                d = pen
+    beyond = max(-x, x - length, -y, y - width, 0.0)
+    if beyond > 0.0:
         for p in range(mouths.shape[0]):
             if math.hypot(x - mouths[p, 0], y - mouths[p, 1]) <= mouths[p, 2]:
-                d = 0.0
+                beyond = 0.0
                 break
+        d = max(d, beyond)
     for k in range(jaws.shape[0]):
         pen = R + jaws[k, 2] - math.hypot(x - jaws[k, 0], y - jaws[k, 1])
         if pen > d:
@@ -110,7 +122,7 @@ def _record(n, t, kind, a, b, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, r
 
 
 @njit(cache=True)
-def _check(pos, vel, spin, motion, prm, length, width, jaws, mouths, viol):
+def _check(pos, vel, spin, motion, prm, length, width, cushions, jaws, mouths, viol):
     R = prm[P_RADIUS]
     for i in range(N_BALLS):
         if motion[i] == POCKETED:
@@ -121,7 +133,7 @@ def _check(pos, vel, spin, motion, prm, length, width, jaws, mouths, viol):
         for c in range(3):
             if not math.isfinite(spin[i, c]):
                 viol[V_NONFINITE] = 1.0
-        d = outside_depth(pos[i, 0], pos[i, 1], R, length, width, jaws, mouths)
+        d = outside_depth(pos[i, 0], pos[i, 1], R, length, width, cushions, jaws, mouths)
         viol[V_OUTSIDE] = max(viol[V_OUTSIDE], d)
         for j in range(i + 1, N_BALLS):
             if motion[j] != POCKETED:
@@ -275,7 +287,7 @@ def run_shot(
             e_after = kinetic_energy(vel, spin, motion, prm)
             viol[V_ENERGY] = max(viol[V_ENERGY], (e_after - energy) / (energy + 1e-300))
             energy = e_after
-            _check(pos, vel, spin, motion, prm, length, width, jaws, mouths, viol)
+            _check(pos, vel, spin, motion, prm, length, width, cushions, jaws, mouths, viol)
     return n_events, first, before, after, capped
 
 

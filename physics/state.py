@@ -127,7 +127,7 @@ def validate_state(table: Table, state: TableState, params: Params = DEFAULT_PAR
     ids = state.on_table
     for b in ids:
         x, y = pos[b]
-        depth = outside_depth(x, y, R, geo.length, geo.width, geo.jaws, geo.mouths)
+        depth = outside_depth(x, y, R, geo.length, geo.width, geo.cushions, geo.jaws, geo.mouths)
         if depth > OVERLAP_TOL:
             raise ValueError(f"ball {b}: position ({x:.4f}, {y:.4f}) is outside the cushions by {depth:.4g} m")
         d = np.hypot(geo.pockets[:, 0] - x, geo.pockets[:, 1] - y)
