@@ -291,6 +291,10 @@ class GameState:
             raise ValueError(f"game state.groups: unknown group in {groups!r} (open, solids, stripes)") from None
         rules = data.get("rules", {})
         _expect(rules, dict, "game state.rules", "an object")
+        try:
+            config = RulesConfig(**rules)
+        except TypeError as err:
+            raise ValueError(f"game state.rules: {err}") from None
         return cls(
             table=TableState.from_positions(positions),
             groups=parsed,
@@ -301,7 +305,7 @@ class GameState:
             winner=data["winner"],
             draw=data["draw"],
             board=board,
-            config=RulesConfig(**rules),
+            config=config,
         )
 
 
@@ -498,8 +502,9 @@ def judge_batch(game: GameState, batch: BatchResult) -> BatchJudgement:
         bad_contact = np.zeros(K, bool)
         no_rail = ((pmask & _OBJECT_OR_EIGHT_MASK) == 0) & (rails < game.config.break_rail_balls)
     else:
+        targets = game.targets()
         legal_first = np.zeros(N_BALLS + 1, bool)  # index −1 (no contact) hits the False at the end
-        legal_first[list(game.targets())] = True
+        legal_first[list(targets)] = True
         bad_contact = ~legal_first[fc]
         no_rail = (after == 0) & (pmask == 0)
     foul = np.where(
@@ -531,8 +536,7 @@ def judge_batch(game: GameState, batch: BatchResult) -> BatchJudgement:
         win = lose = np.zeros(K, bool)
         legal_pot = clean & ((pmask & _OBJECT_OR_EIGHT_MASK) != 0)
     else:
-        eight_target = EIGHT in game.targets()
-        win = eight_pocketed & clean & eight_target
+        win = eight_pocketed & clean & (EIGHT in targets)
         lose = eight_pocketed & ~win
         legal_pot = clean & ~lose & ((own > 0) | win)
     winner = np.where(win, np.int8(me), np.where(lose, np.int8(1 - me), np.int8(_NO_PLAYER))).astype(np.int8)
