@@ -1,0 +1,339 @@
+// robopool operator dashboard: draws the table (SVG, table frame in metres, y up),
+// loads racks, simulates strokes and shows plans.  No build step, no dependencies.
+// Public entry points (window): showPlan(planResponse), and robopool.{loadRack,
+// simulateStroke, renderState, state} for operators' consoles and the browser test.
+"use strict";
+
+(() => {
+  const SVG_NS = "http://www.w3.org/2000/svg";
+  const RAIL = 0.12; // m of wooden rail drawn around the cushion noses
+  const CUSHION_DEPTH = 0.045; // m from the nose line back to the rail
+  const COLOURS = {
+    0: "#f8f6ef", 1: "#f5c400", 2: "#1f4fbf", 3: "#d62a2a", 4: "#5b2a86", 5: "#f07b14",
+    6: "#138a43", 7: "#7a1f1f", 8: "#111111",
+  };
+  const colourOf = (id) => COLOURS[id <= 8 ? id : id - 8];
+
+  const $ = (id) => document.getElementById(id);
+  const svg = $("table");
+  const layers = {
+    table: $("layer-table"), paths: $("layer-paths"), plan: $("layer-plan"), balls: $("layer-balls"),
+  };
+
+  const app = {
+    geometry: null, // GeometryResponse of the current preset
+    state: null, // GameStateIn-shaped object currently drawn
+    lastSimulation: null,
+    lastPlan: null,
+    animating: false,
+  };
+
+  // ---------------------------------------------------------------- HTTP
+
+  async function api(method, path, body) {
+    const headers = { Accept: "application/json" };
+    const token = $("api-token").value.trim();
+    if (token) headers.Authorization = `Bearer ${token}`;
+    if (body !== undefined) headers["Content-Type"] = "application/json";
+    const resp = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+    const data = await resp.json().catch(() => null);
+    if (!resp.ok) throw new Error(describeError(resp.status, data));
+    return data;
+  }
+
+  function describeError(code, data) {
+    if (data && Array.isArray(data.detail)) {
+      return `${code}: ` + data.detail.map((d) => `${d.loc.join(".")}: ${d.msg}`).join("; ");
+    }
+    return `${code}: ${data && data.detail ? data.detail : "request failed"}`;
+  }
+
+  function setStatus(text, isError = false) {
+    const el = $("status");
+    el.textContent = text;
+    el.classList.toggle("error", isError);
+  }
+
+  // ---------------------------------------------------------------- SVG helpers
+
+  const sy = (y) => app.geometry.width - y; // table y (up) -> SVG y (down)
+
+  function el(name, attrs = {}, parent = null) {
+    const node = document.createElementNS(SVG_NS, name);
+    for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
+    if (parent) parent.appendChild(node);
+    return node;
+  }
+
+  const clear = (layer) => { while (layer.firstChild) layer.removeChild(layer.firstChild); };
+  const fmt = (v, d = 2) => Number(v).toFixed(d);
+
+  // ---------------------------------------------------------------- the table
+
+  function drawTable(geo) {
+    const { length: L, width: W } = geo;
+    svg.setAttribute("viewBox", `${-RAIL} ${-RAIL} ${L + 2 * RAIL} ${W + 2 * RAIL}`);
+    const g = layers.table;
+    clear(g);
+    const defs = el("defs", {}, g);
+    const clip = el("clipPath", { id: "ball-clip" }, defs);
+    el("circle", { cx: 0, cy: 0, r: geo.ball_radius }, clip);
+
+    el("rect", { class: "rail", x: -RAIL, y: -RAIL, width: L + 2 * RAIL, height: W + 2 * RAIL, rx: 0.03 }, g);
+    el("rect", { class: "cloth", x: -CUSHION_DEPTH, y: -CUSHION_DEPTH, width: L + 2 * CUSHION_DEPTH, height: W + 2 * CUSHION_DEPTH }, g);
+    for (const p of geo.pockets) el("circle", { class: "pocket", cx: p.x, cy: sy(p.y), r: p.r }, g);
+    for (const c of geo.cushions) el("polygon", { class: "cushion", points: cushionPolygon(c, geo) }, g);
+    for (const j of geo.jaws) el("circle", { class: "jaw", cx: j.x, cy: sy(j.y), r: j.r }, g);
+    // sights on the rails, head string and foot spot
+    for (let k = 1; k < 8; k++) {
+      if (k === 4) continue;
+      for (const y of [-RAIL / 2, W + RAIL / 2]) el("circle", { class: "diamond", cx: (k * L) / 8, cy: sy(y), r: 0.006 }, g);
+    }
+    for (let k = 1; k < 4; k++) {
+      for (const x of [-RAIL / 2, L + RAIL / 2]) el("circle", { class: "diamond", cx: x, cy: sy((k * W) / 4), r: 0.006 }, g);
+    }
+    el("line", { class: "head-string", x1: geo.head_string_x, y1: sy(0), x2: geo.head_string_x, y2: sy(W) }, g);
+    el("circle", { class: "spot", cx: geo.foot_spot[0], cy: sy(geo.foot_spot[1]), r: 0.006 }, g);
+  }
+
+  // A cushion: the nose segment and its back edge CUSHION_DEPTH behind, the back ends drawn
+  // a little towards the pockets (the jaws' facings).
+  function cushionPolygon(c, geo) {
+    const horizontal = Math.abs(c.y1 - c.y2) < 1e-9;
+    const out = horizontal ? (c.y1 < geo.width / 2 ? -1 : 1) : (c.x1 < geo.length / 2 ? -1 : 1);
+    const d = CUSHION_DEPTH;
+    const flare = 0.35 * d;
+    let pts;
+    if (horizontal) {
+      const y = c.y1, yb = c.y1 + out * d;
+      pts = [[c.x1, y], [c.x2, y], [c.x2 + flare, yb], [c.x1 - flare, yb]];
+    } else {
+      const x = c.x1, xb = c.x1 + out * d;
+      pts = [[x, c.y1], [x, c.y2], [xb, c.y2 + flare], [xb, c.y1 - flare]];
+    }
+    return pts.map(([x, y]) => `${x},${sy(y)}`).join(" ");
+  }
+
+  // ---------------------------------------------------------------- balls
+
+  function drawBall(id, x, y) {
+    const R = app.geometry.ball_radius;
+    const g = el("g", { class: "ball", "data-ball": id, transform: `translate(${x} ${sy(y)})` }, layers.balls);
+    const stripe = id >= 9;
+    el("circle", { r: R, fill: stripe ? COLOURS[0] : colourOf(id) }, g);
+    if (stripe) el("rect", { x: -R, y: -0.55 * R, width: 2 * R, height: 1.1 * R, fill: colourOf(id), "clip-path": "url(#ball-clip)" }, g);
+    if (id !== 0) {
+      el("circle", { r: 0.5 * R, fill: COLOURS[0] }, g);
+      const t = el("text", { class: "ball-number", "font-size": 0.6 * R, y: 0.02 * R }, g);
+      t.textContent = String(id);
+    }
+    el("circle", { class: "ball-shade", r: R }, g);
+    return g;
+  }
+
+  function drawBalls(balls) {
+    clear(layers.balls);
+    for (const b of balls) drawBall(b.id, b.x, b.y);
+  }
+
+  function renderState(state) {
+    app.state = JSON.parse(JSON.stringify(state));
+    drawBalls(app.state.balls);
+    $("state-json").value = JSON.stringify(app.state, null, 1);
+  }
+
+  // Draw the table of a preset (null: the service's default preset).
+  async function setPreset(name) {
+    if (app.geometry && app.geometry.table === name) return;
+    app.geometry = await api("GET", name ? `/v1/geometry?table=${encodeURIComponent(name)}` : "/v1/geometry");
+    $("table-preset").value = app.geometry.table;
+    drawTable(app.geometry);
+  }
+
+  // ---------------------------------------------------------------- actions
+
+  async function loadRack() {
+    const seed = Math.max(0, Math.floor(Number($("rack-seed").value) || 0));
+    const preset = $("table-preset").value;
+    await setPreset(preset);
+    const state = await api("GET", `/v1/rack?seed=${seed}&table=${encodeURIComponent(preset)}`);
+    clear(layers.paths);
+    clear(layers.plan);
+    renderState(state);
+    setStatus(`rack ${seed} on the ${preset} table`);
+    return state;
+  }
+
+  async function loadStateFromText() {
+    const state = JSON.parse($("state-json").value);
+    await setPreset(state.table || $("table-preset").value);
+    clear(layers.paths);
+    clear(layers.plan);
+    renderState(state);
+    setStatus("state loaded");
+  }
+
+  async function simulateStroke() {
+    const geo = app.geometry;
+    const deg = Number($("stroke-angle").value);
+    const speed = Number($("stroke-speed").value);
+    const body = {
+      state: { table: app.state.table, balls: app.state.balls },
+      stroke: {
+        angle: (deg * Math.PI) / 180,
+        impulse: speed * geo.ball_mass,
+        side: Number($("stroke-side").value),
+        top: Number($("stroke-top").value),
+      },
+    };
+    const result = await api("POST", "/v1/simulate", body);
+    app.lastSimulation = result;
+    clear(layers.plan);
+    drawTrajectory(result.trajectory);
+    const pocketed = result.pocketed.map((p) => `${p.ball}→${p.pocket}`).join(", ") || "nothing";
+    $("sim-result").textContent =
+      `pocketed: ${pocketed}\nfirst contact: ${result.first_contact ?? "none"}` +
+      `\n${result.n_events} events, ${fmt(result.duration_s)} s${result.capped ? " (event cap)" : ""}`;
+    await animate(result.trajectory);
+    renderState({ ...app.state, balls: result.final, is_break: false });
+    setStatus("stroke simulated");
+    return result;
+  }
+
+  function drawTrajectory(traj) {
+    clear(layers.paths);
+    for (const path of traj.balls) {
+      const pts = path.points;
+      const moved = pts.some((p) => Math.hypot(p[0] - pts[0][0], p[1] - pts[0][1]) > 1e-4);
+      if (!moved) continue;
+      const d = pts.map((p, k) => `${k ? "L" : "M"}${p[0]} ${sy(p[1])}`).join(" ");
+      el("path", { class: "trajectory", "data-ball": path.id, d, stroke: path.id === 0 ? "#ffffff" : colourOf(path.id) }, layers.paths);
+    }
+  }
+
+  // Move the balls along their sampled paths in real time (at most 4 s of wall clock).
+  function animate(traj) {
+    const nodes = new Map();
+    for (const g of layers.balls.querySelectorAll("g.ball")) nodes.set(Number(g.dataset.ball), g);
+    const total = traj.times.length ? traj.times[traj.times.length - 1] : 0;
+    const speedUp = Math.max(1, total / 4);
+    app.animating = true;
+    return new Promise((resolve) => {
+      const start = performance.now();
+      function frame(now) {
+        const t = ((now - start) / 1000) * speedUp;
+        const k = Math.min(traj.times.length - 1, Math.floor(t / traj.dt));
+        for (const path of traj.balls) {
+          const g = nodes.get(path.id);
+          if (!g) continue;
+          if (k >= path.points.length) { g.style.display = "none"; continue; }
+          const [x, y] = path.points[k];
+          g.setAttribute("transform", `translate(${x} ${sy(y)})`);
+        }
+        if (t < total) requestAnimationFrame(frame);
+        else { app.animating = false; resolve(); }
+      }
+      requestAnimationFrame(frame);
+    });
+  }
+
+  // ---------------------------------------------------------------- plans
+
+  // Draw a PlanResponse: the state it planned (if given), the chosen stroke's cue line,
+  // ghost ball and target pocket, and the ranked suggestions with Q and Ps.
+  async function showPlan(plan) {
+    if (plan.state) {
+      await setPreset(plan.state.table || $("table-preset").value);
+      renderState(plan.state);
+    }
+    app.lastPlan = plan;
+    clear(layers.paths);
+    drawSuggestion(plan);
+    const list = $("suggestions");
+    list.replaceChildren();
+    const suggestions = plan.suggestions && plan.suggestions.length ? plan.suggestions : [plan];
+    suggestions.forEach((sg, i) => {
+      const li = document.createElement("li");
+      li.dataset.rank = String(i);
+      if (sameStroke(sg, plan)) li.classList.add("chosen");
+      const target = sg.target_ball == null ? "safety" : `ball ${sg.target_ball} → pocket ${sg.pocket}`;
+      li.innerHTML =
+        `<span>${target}</span> <span class="num">${fmt((sg.stroke.angle * 180) / Math.PI, 1)}°, ` +
+        `${fmt(sg.stroke.impulse / app.geometry.ball_mass, 2)} m/s · Q ${fmt(sg.q, 3)} · Ps ${fmt(sg.ps, 2)}</span>`;
+      li.addEventListener("click", () => drawSuggestion(sg));
+      list.appendChild(li);
+    });
+    const st = plan.stats || {};
+    const target = plan.target_ball == null ? "a safety" : `ball ${plan.target_ball} in pocket ${plan.pocket}`;
+    $("plan-summary").textContent =
+      `chosen: ${target}, Q ${fmt(plan.q, 3)}, Ps ${fmt(plan.ps, 2)}` +
+      (plan.options ? `\ndepth ${plan.options.depth}, ${plan.options.opponent_mode} opponent` : "") +
+      (st.nodes != null ? `\n${st.nodes} nodes, ${st.simulations} simulations, ${fmt(st.seconds, 2)} s` : "");
+    setStatus(plan.plan_id ? `plan ${plan.plan_id}` : "plan shown");
+  }
+
+  const sameStroke = (a, b) => ["angle", "impulse", "side", "top"].every((k) => a.stroke[k] === b.stroke[k]);
+
+  function drawSuggestion(sg) {
+    const g = layers.plan;
+    clear(g);
+    const R = app.geometry.ball_radius;
+    const ball = (id) => app.state && app.state.balls.find((b) => b.id === id);
+    const cue = sg.cue_ball ? { x: sg.cue_ball[0], y: sg.cue_ball[1] } : ball(0);
+    if (!cue) return;
+    if (sg.cue_ball) el("circle", { class: "cue-placement", cx: cue.x, cy: sy(cue.y), r: 1.6 * R }, g);
+    const dx = Math.cos(sg.stroke.angle), dy = Math.sin(sg.stroke.angle);
+    el("line", { class: "cue-stick", x1: cue.x - dx * 1.5 * R, y1: sy(cue.y - dy * 1.5 * R), x2: cue.x - dx * 0.8, y2: sy(cue.y - dy * 0.8) }, g);
+    const target = sg.target_ball == null ? null : ball(sg.target_ball);
+    const pocket = sg.pocket == null ? null : app.geometry.pockets[sg.pocket];
+    let end = { x: cue.x + dx * 0.6, y: cue.y + dy * 0.6 };
+    if (target) {
+      const ghost = ghostBall(cue, dx, dy, target, pocket, R);
+      end = ghost;
+      el("circle", { class: "ghost-ball", cx: ghost.x, cy: sy(ghost.y), r: R }, g);
+      if (pocket) el("line", { class: "aim-line", x1: target.x, y1: sy(target.y), x2: pocket.x, y2: sy(pocket.y) }, g);
+    }
+    el("line", { class: "cue-line", x1: cue.x, y1: sy(cue.y), x2: end.x, y2: sy(end.y) }, g);
+    if (pocket) el("circle", { class: "target-pocket", cx: pocket.x, cy: sy(pocket.y), r: pocket.r + 0.01 }, g);
+  }
+
+  // Where the cue ball touches the target on the stroke line (|c + s·d − t| = 2R, first s);
+  // if the line misses the ball, the geometric ghost ball behind it on the pocket line.
+  function ghostBall(cue, dx, dy, t, pocket, R) {
+    const wx = t.x - cue.x, wy = t.y - cue.y;
+    const along = wx * dx + wy * dy;
+    const disc = along * along - (wx * wx + wy * wy) + 4 * R * R;
+    if (disc >= 0 && along > 0) {
+      const s = along - Math.sqrt(disc);
+      return { x: cue.x + s * dx, y: cue.y + s * dy };
+    }
+    if (!pocket) return { x: t.x - 2 * R * dx, y: t.y - 2 * R * dy };
+    const px = pocket.x - t.x, py = pocket.y - t.y, n = Math.hypot(px, py);
+    return { x: t.x - (2 * R * px) / n, y: t.y - (2 * R * py) / n };
+  }
+
+  // ---------------------------------------------------------------- wiring
+
+  function guarded(fn) {
+    return async () => {
+      if (app.animating) return;
+      try { await fn(); } catch (err) { setStatus(String(err.message || err), true); }
+    };
+  }
+
+  const TOKEN_KEY = "robopool.apiToken";
+  $("api-token").value = sessionStorage.getItem(TOKEN_KEY) || "";
+  $("api-token").addEventListener("change", () => sessionStorage.setItem(TOKEN_KEY, $("api-token").value.trim()));
+  $("btn-rack").addEventListener("click", guarded(loadRack));
+  $("btn-simulate").addEventListener("click", guarded(simulateStroke));
+  $("btn-load-state").addEventListener("click", guarded(loadStateFromText));
+  $("table-preset").addEventListener("change", guarded(loadRack));
+
+  Object.assign(app, { loadRack, simulateStroke, renderState, showPlan });
+  window.robopool = app;
+  window.showPlan = showPlan;
+  app.ready = guarded(async () => {
+    await setPreset(null);
+    await loadRack();
+  })();
+})();
