@@ -37,19 +37,54 @@ from .params import (
 )
 
 
+@njit(cache=True, inline="always")
+def pair_approach(pos, vel, i, j) -> float:
+    """(v_i − v_j)·(r_j − r_i): positive while balls i and j close in (unnormalised).
+
+    Detection and resolution both decide "approaching" with this one expression, so a
+    contact the detector reports is always one the resolver acts on (no zero-time loops).
+    """
+    return (vel[i, 0] - vel[j, 0]) * (pos[j, 0] - pos[i, 0]) + (vel[i, 1] - vel[j, 1]) * (pos[j, 1] - pos[i, 1])
+
+
+@njit(cache=True, inline="always")
+def normal_speed(vel, i, nx, ny) -> float:
+    """Speed of ball i towards a cushion or jaw lying in direction (nx, ny)."""
+    return vel[i, 0] * nx + vel[i, 1] * ny
+
+
+@njit(cache=True, inline="always")
+def jaw_normal(pos, i, ox, oy):
+    """Unit vector from ball i's centre towards a jaw centre (ox, oy)."""
+    nx = ox - pos[i, 0]
+    ny = oy - pos[i, 1]
+    d = math.sqrt(nx * nx + ny * ny)
+    return nx / d, ny / d
+
+
+@njit(cache=True, inline="always")
+def cushion_normal(cushions, s):
+    """Unit vector from a ball towards cushion segment s (against its inward sign)."""
+    sgn = cushions[s, 4]
+    if cushions[s, 0] == 0.0:
+        return -sgn, 0.0
+    return 0.0, -sgn
+
+
 @njit(cache=True)
 def ball_ball(pos, vel, spin, i, j, prm) -> None:
     """Resolve the contact of touching balls i and j (i hits j along their line of centres)."""
     R = prm[P_RADIUS]
     m = prm[P_MASS]
+    approach = pair_approach(pos, vel, i, j)
+    if approach <= 0.0:
+        return
     nx = pos[j, 0] - pos[i, 0]
     ny = pos[j, 1] - pos[i, 1]
     d = math.sqrt(nx * nx + ny * ny)
     nx /= d
     ny /= d
-    vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
-    if vn <= 0.0:
-        return
+    vn = approach / d
     jn = 0.5 * m * (1.0 + prm[P_E_B]) * vn  # normal impulse on j (−jn on i)
     vel[i, 0] -= jn / m * nx
     vel[i, 1] -= jn / m * ny
@@ -100,7 +135,7 @@ def cushion(vel, spin, i, nx, ny, prm) -> None:
     R = prm[P_RADIUS]
     m = prm[P_MASS]
     e = prm[P_E_C]
-    vn = vel[i, 0] * nx + vel[i, 1] * ny
+    vn = normal_speed(vel, i, nx, ny)
     if vn <= 0.0:
         return
     if prm[P_CUSH_MODEL] != 0:

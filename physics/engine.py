@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .collide import ball_ball, cushion
+from .collide import ball_ball, cushion, cushion_normal, jaw_normal, pair_approach
 from .events import (
     EV_BALL,
     EV_CUSHION,
@@ -38,6 +38,8 @@ from .roots import INF
 from .table import SEG_AXIS, SEG_LO, SEG_HI, SEG_NOSE, SEG_SIGN
 
 N_BALLS = 16
+RESTING_APPROACH = 1e-9  # m/s: a ball-ball contact closing slower than this is resting
+SETTLE_SPEED = 0.01  # m/s: below this the slower ball of a resting contact stops
 EV_SEGMENT = -1  # internal: a motion transition (recorded as its own kind)
 REC_COLS = 8  # x, y, vx, vy, wx, wy, wz, motion
 # Invariant-violation columns filled when check=True.
@@ -74,6 +76,20 @@ def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
         if pen > d:
             d = pen
     return d
+
+
+@njit(cache=True)
+def _settle(vel, spin, i, j) -> None:
+    """End a resting contact (two balls touching without approaching, pressed together by
+    their decelerations or spin): each ball of the pair slower than SETTLE_SPEED is brought
+    to rest, dropping its remaining travel (≤ v²/2μr g ≈ 0.5 mm rolling) instead of an
+    endless train of zero-time contacts.  Removes energy, never adds it."""
+    for b in (i, j):
+        if vel[b, 0] ** 2 + vel[b, 1] ** 2 < SETTLE_SPEED * SETTLE_SPEED:
+            vel[b, 0] = 0.0
+            vel[b, 1] = 0.0
+            spin[b, 0] = 0.0
+            spin[b, 1] = 0.0
 
 
 @njit(cache=True)
@@ -233,7 +249,10 @@ def run_shot(
         changed2 = -1
         kind = ek
         if ek == EV_BALL:
+            resting = pair_approach(pos, vel, ea, eb) < RESTING_APPROACH * 2.0 * R
             ball_ball(pos, vel, spin, ea, eb, prm)
+            if resting:
+                _settle(vel, spin, ea, eb)
             classify(vel, spin, motion, ea, R)
             classify(vel, spin, motion, eb, R)
             changed2 = eb
@@ -241,15 +260,9 @@ def run_shot(
                 first = eb
         elif ek == EV_CUSHION or ek == EV_JAW:
             if ek == EV_CUSHION:
-                sgn = cushions[eb, SEG_SIGN]
-                nx = -sgn if cushions[eb, SEG_AXIS] == 0.0 else 0.0
-                ny = -sgn if cushions[eb, SEG_AXIS] == 1.0 else 0.0
+                nx, ny = cushion_normal(cushions, eb)
             else:
-                nx = jaws[eb, 0] - pos[ea, 0]
-                ny = jaws[eb, 1] - pos[ea, 1]
-                nn = math.hypot(nx, ny)
-                nx /= nn
-                ny /= nn
+                nx, ny = jaw_normal(pos, ea, jaws[eb, 0], jaws[eb, 1])
             cushion(vel, spin, ea, nx, ny, prm)
             classify(vel, spin, motion, ea, R)
             if first < 0:

@@ -12,11 +12,15 @@ import math
 
 from numba import njit
 
+from .collide import cushion_normal, jaw_normal, normal_speed, pair_approach
 from .motion import POCKETED, ROLLING, SLIDING, trajectory
 from .params import P_RADIUS
 from .roots import INF, first_entry
 from .table import SEG_AXIS, SEG_HI, SEG_LO, SEG_NOSE, SEG_SIGN
 
+# Within TOUCH of contact and not approaching, a pair or rail contact is only detected
+# once it deepens by TOUCH (m): resting contacts never fire zero-time events.
+TOUCH = 1e-10
 EV_NONE, EV_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_ROLL, EV_STOP, EV_SPIN_STOP, EV_STROKE = range(9)
 EVENT_NAMES = (
     "none",
@@ -105,7 +109,12 @@ def ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm) -> float:
     u0, u1, v0, v1 = path_box(ax2, ay2, bx2, by2, cx2, cy2, horizon)
     if _box_gap(x0, x1, y0, y1, u0, u1, v0, v1) > 2.0 * R:
         return INF
-    t = _circle_time(ax - ax2, ay - ay2, bx - bx2, by - by2, cx - cx2, cy - cy2, 0.0, 0.0, 2.0 * R, horizon)
+    cx -= cx2
+    cy -= cy2
+    rad = 2.0 * R
+    if cx * cx + cy * cy <= (rad + TOUCH) ** 2 and pair_approach(pos, vel, i, j) <= 0.0:
+        rad -= TOUCH
+    t = _circle_time(ax - ax2, ay - ay2, bx - bx2, by - by2, cx, cy, 0.0, 0.0, rad, horizon)
     return now + t
 
 
@@ -135,6 +144,10 @@ def rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pock
         reach_hi = x1 if axis == 0.0 else y1
         if (sign > 0.0 and reach_lo > line) or (sign < 0.0 and reach_hi < line):
             continue
+        if h0 <= TOUCH:
+            nx, ny = cushion_normal(cushions, s)
+            if normal_speed(vel, i, nx, ny) <= 0.0:
+                h0 += TOUCH
         t = first_entry(0.0, 0.0, sign * a, sign * b, h0, horizon)
         if t < best:
             along = oc + ob * t + oa * t * t
@@ -145,7 +158,12 @@ def rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pock
     for k in range(jaws.shape[0]):
         if _box_gap(x0, x1, y0, y1, jaws[k, 0], jaws[k, 0], jaws[k, 1], jaws[k, 1]) > R + jaws[k, 2]:
             continue
-        t = _circle_time(ax, ay, bx, by, cx, cy, jaws[k, 0], jaws[k, 1], R + jaws[k, 2], horizon)
+        rad = R + jaws[k, 2]
+        if (cx - jaws[k, 0]) ** 2 + (cy - jaws[k, 1]) ** 2 <= (rad + TOUCH) ** 2:
+            nx, ny = jaw_normal(pos, i, jaws[k, 0], jaws[k, 1])
+            if normal_speed(vel, i, nx, ny) <= 0.0:
+                rad -= TOUCH
+        t = _circle_time(ax, ay, bx, by, cx, cy, jaws[k, 0], jaws[k, 1], rad, horizon)
         if t < best:
             best = t
             kind = EV_JAW
