@@ -165,12 +165,14 @@ def table_state_from(
 
 
 def _ball_loc(state: TableIn, where: tuple[str | int, ...], msg: str) -> tuple[str | int, ...]:
-    """Point the error at the ball entry physics named ("ball 3: ..."), else at the list."""
-    m = re.match(r"ball (\d+):", msg)
+    """Point the error at the ball entry physics named ("ball 3: ...", or the later entry
+    of an overlapping pair "balls 3 and 5 overlap ..."), else at the list."""
+    m = re.match(r"ball (\d+):|balls (\d+) and (\d+) overlap", msg)
     if m:
-        index = {b.id: i for i, b in enumerate(state.balls)}.get(int(m.group(1)))
-        if index is not None:
-            return (*where, "balls", index)
+        index = {b.id: i for i, b in enumerate(state.balls)}
+        named = [index[int(g)] for g in m.groups() if g is not None and int(g) in index]
+        if named:
+            return (*where, "balls", max(named))
     return (*where, "balls")
 
 

@@ -1,0 +1,114 @@
+"""The SQLite repository: WAL durability settings, idempotent observations, plans by table,
+opponent models, concurrent use, and what a reopened file holds."""
+
+from __future__ import annotations
+
+import sqlite3
+import threading
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import pytest
+
+from services.storage import ObservationConflict, Storage
+
+
+@pytest.fixture
+def db(tmp_path: Path) -> Path:
+    return tmp_path / "robopool.sqlite3"
+
+
+def test_wal_and_full_sync(db: Path) -> None:
+    store = Storage.open(db)
+    try:
+        assert store._conn.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == 2  # FULL
+        store.put_observation("ann", "o", {"a": 1})
+        assert (db.parent / (db.name + "-wal")).exists()
+        assert store.ping()
+    finally:
+        store.close()
+    assert not store.ping()
+
+
+def test_observation_idempotency(db: Path) -> None:
+    store = Storage.open(db)
+    first, created = store.put_observation("ann", "o-1", {"b": [1, 2], "a": 0.5})
+    assert created
+    again, created = store.put_observation("ann", "o-1", {"a": 0.5, "b": [1, 2]})  # key order is not content
+    assert not created and again == first
+    with pytest.raises(ObservationConflict) as err:
+        store.put_observation("ann", "o-1", {"a": 0.6, "b": [1, 2]})
+    assert err.value.existing == first
+    store.put_observation("bob", "o-1", {"a": 1})  # ids are per opponent
+    store.put_observation("ann", "o-0", {"a": 2})
+    assert [o.observation_id for o in store.list_observations("ann")] == ["o-1", "o-0"]  # order received
+    assert store.count_observations("ann") == 2 and store.count_observations("carl") == 0
+    assert store.get_observation("ann", "o-9") is None
+    with pytest.raises(ValueError):
+        store.put_observation("ann", "o-nan", {"a": float("nan")})  # JSON has no NaN
+    store.close()
+
+
+def test_plans_and_latest_by_table(db: Path) -> None:
+    store = Storage.open(db)
+    t0 = datetime(2026, 12, 13, 12, 0, tzinfo=UTC)
+    store.save_plan("p1", "t1", {"r": 1}, {"q": 1.0}, created_at=t0)
+    store.save_plan("p2", "t1", {"r": 2}, {"q": 2.0}, created_at=t0 + timedelta(seconds=1))
+    store.save_plan("p3", "t2", {"r": 3}, {"q": 3.0}, created_at=t0 + timedelta(seconds=2))
+    store.save_plan("p4", "t1", {"r": 4}, {"q": 4.0}, created_at=t0 + timedelta(seconds=1))  # same instant: later row wins
+    assert store.latest_plan("t1").plan_id == "p4"
+    assert store.latest_plan("t2").response == {"q": 3.0}
+    assert store.latest_plan("t3") is None
+    assert store.get_plan("p2").request == {"r": 2} and store.get_plan("p2").created_at == t0 + timedelta(seconds=1)
+    with pytest.raises(sqlite3.IntegrityError):
+        store.save_plan("p1", "t1", {}, {})
+    store.close()
+
+
+def test_opponent_model_replace(db: Path) -> None:
+    store = Storage.open(db)
+    assert store.get_opponent_model("ann") is None
+    store.save_opponent_model("ann", {"gamma": 0.5})
+    store.save_opponent_model("ann", {"gamma": 0.3})
+    assert store.get_opponent_model("ann").model == {"gamma": 0.3}
+    store.close()
+
+
+def test_everything_survives_reopening(db: Path) -> None:
+    store = Storage.open(db)
+    store.put_observation("ann", "o-1", {"a": 1})
+    store.save_plan("p1", "t1", {"r": 1}, {"q": 1.0})
+    store.save_opponent_model("ann", {"gamma": 0.5})
+    # no close: a second connection (another process) sees every committed write at once
+    reader = Storage.open(db)
+    assert reader.get_observation("ann", "o-1").body == {"a": 1}
+    assert reader.get_plan("p1").response == {"q": 1.0}
+    assert reader.get_opponent_model("ann").model == {"gamma": 0.5}
+    reader.close()
+    store.close()
+
+
+def test_concurrent_writers_lose_nothing(db: Path) -> None:
+    store = Storage.open(db)
+    other = Storage.open(db)  # a second connection contends for the write lock
+
+    def write(s: Storage, tag: str) -> None:
+        for k in range(50):
+            s.put_observation("ann", f"{tag}-{k}", {"k": k})
+
+    threads = [threading.Thread(target=write, args=(s, f"{tag}{i}")) for i in range(3) for s, tag in ((store, "a"), (other, "b"))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert store.count_observations("ann") == 300
+    other.close()
+    store.close()
+
+
+def test_refuses_a_database_without_wal(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="WAL"):
+        Storage.open(Path(":memory:"))  # SQLite keeps an in-memory journal: no durability
+    with pytest.raises(sqlite3.OperationalError):
+        Storage.open(tmp_path / "missing-folder" / "db.sqlite3")
