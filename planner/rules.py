@@ -684,3 +684,21 @@ def foul_without_shot(game: GameState, foul: Foul = Foul.UNREACHABLE) -> tuple[G
         to_move=1 - game.to_move, ball_in_hand=not draw, strokes=game.strokes + 1, is_break=False, draw=draw
     )
     return after, verdict
+
+
+def target_masks(positions: np.ndarray, groups: np.ndarray, player: np.ndarray) -> np.ndarray:
+    """``GameState.targets`` as bit masks for K positions at once (the search's leaves).
+
+    positions (K, 16, 2) NaN = off the table; groups (K, 2) Group codes per player;
+    player (K,) whose targets.  Returns (K,) int64: the player's group balls on the table
+    (every solid and stripe while open), or the 8 alone once those are gone.
+    """
+    on = ~np.isnan(positions[:, :, 0])
+    on_mask = on @ _BIT
+    group = groups[np.arange(len(player)), player]
+    own = np.where(
+        group == Group.SOLIDS, _SOLID_MASK, np.where(group == Group.STRIPES, _STRIPE_MASK, _OBJECT_MASK)
+    )
+    balls = on_mask & own
+    eight = on_mask & np.int64(1 << EIGHT)
+    return np.where(balls != 0, balls, eight).astype(np.int64)

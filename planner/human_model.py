@@ -1,0 +1,116 @@
+"""The human as the robot models them (SPEC §7): how well they pot, how they choose.
+
+- Pocket probability Ph = fp(κh) (16)/(17), κh of (15) (fitted coefficients swappable);
+- the choice: the stroke c that maximises the human's own perceived value one stroke
+  ahead, Q̃h(c) = Ph(c) · (1 + γh · max_c' Ph(c' | S'_c)), S'_c the table after c is played
+  as planned (simulated without noise).  γh = 0 picks the stroke the human perceives as
+  easiest.
+
+``choice_terms`` returns Ph(c) and max Ph(c' | S'_c) per candidate from one batch of
+noise-free simulations, so a whole γh grid is evaluated without simulating again (the
+maximum-likelihood fit of γh, eq. (18), uses that).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from physics import DEFAULT_PARAMS, Params
+
+from .difficulty import HUMAN_DIFFICULTY_DEFAULT, HumanDifficultyCoeffs, human_difficulty
+from .players import HUMAN_DEFAULT, PlayerSkill
+from .probability import PLAYER_ONE, PocketProbabilityMap
+from .rules import GameState, judge_batch, target_masks
+from .shot_grid import GridGeometry, ShotGrid, best_shot
+
+
+@dataclass(frozen=True)
+class HumanModel:
+    """gamma: γh of the choice (and the discount of human turns in the search);
+    fp: Ph as a function of κh; coeffs: κh's coefficients; skill: execution noise."""
+
+    gamma: float = HUMAN_DEFAULT.gamma
+    fp: PocketProbabilityMap = PLAYER_ONE
+    coeffs: HumanDifficultyCoeffs = HUMAN_DIFFICULTY_DEFAULT
+    skill: PlayerSkill = field(default=HUMAN_DEFAULT)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.gamma, int | float) and math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0):
+            raise ValueError(f"HumanModel.gamma must lie in [0, 1], got {self.gamma!r}")
+
+    def pocket_probability(self, d1, d2, cut) -> np.ndarray:
+        """Ph = fp(κh(d1, d2, θc)) (16), broadcasting."""
+        return self.fp(human_difficulty(d1, d2, cut, self.coeffs))
+
+    def kernel_code(self) -> np.ndarray:
+        """This Ph for ``shot_grid.best_shot``: [1, c1, c2, c30, c31, slope, intercept]."""
+        c = self.coeffs
+        return np.array([1.0, c.c1, c.c2, c.c30, c.c31, self.fp.slope, self.fp.intercept])
+
+    def grid_probability(self, grid: ShotGrid) -> np.ndarray:
+        """Ph of every shot of a ShotGrid (N, 16, 6); 0 where the shot is not ok."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ph = self.pocket_probability(grid.d1, grid.d2, grid.cut)
+        return np.where(grid.ok, ph, 0.0)
+
+    def to_dict(self) -> dict:
+        c = self.coeffs
+        return {
+            "gamma": self.gamma,
+            "fp": self.fp.to_dict(),
+            "coeffs": {"c1": c.c1, "c2": c.c2, "c30": c.c30, "c31": c.c31},
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ChoiceTerms:
+    """Per candidate (n,): ph_now = Ph(c); ph_next = max Ph(c' | S'_c), 0 unless c, played
+    as planned, pots legally and the human keeps the turn."""
+
+    ph_now: np.ndarray
+    ph_next: np.ndarray
+
+    def values(self, gamma: float) -> np.ndarray:
+        """Q̃h(c) for one γh."""
+        return self.ph_now * (1.0 + gamma * self.ph_next)
+
+    def choose(self, gamma: float) -> int:
+        """The predicted choice: argmax Q̃h (ties: the lowest index)."""
+        return int(np.argmax(self.values(gamma)))
+
+
+def best_next_probability(
+    model: HumanModel, geom: GridGeometry, positions: np.ndarray, masks: np.ndarray
+) -> np.ndarray:
+    """(K,) max Ph over the shots of K positions for the given target masks."""
+    return best_shot(geom, positions, masks, np.zeros(len(positions), bool), model.kernel_code())
+
+
+def choice_terms(
+    game: GameState,
+    planned: np.ndarray,
+    ph_now: np.ndarray,
+    model: HumanModel,
+    backend,
+    geom: GridGeometry,
+    params: Params = DEFAULT_PARAMS,
+) -> ChoiceTerms:
+    """The terms of Q̃h for candidates ``planned`` (n, 4) with Ph ``ph_now`` (n,) at
+    ``game`` (the human to move, cue ball on the table): one noise-free batch."""
+    n = len(planned)
+    if n == 0:
+        return ChoiceTerms(np.zeros(0), np.zeros(0))
+    starts = game.table.positions[None].copy()
+    batch = backend.run(game.board, params, starts, np.zeros(n, np.int64), np.ascontiguousarray(planned))
+    judged = judge_batch(game, batch)
+    keep = judged.keeps_turn
+    ph_next = np.zeros(n)
+    if keep.any():
+        rows = np.flatnonzero(keep)
+        player = np.full(len(rows), game.to_move)
+        masks = target_masks(batch.final_positions[rows], judged.groups[rows], player)
+        ph_next[rows] = best_next_probability(model, geom, batch.final_positions[rows], masks)
+    return ChoiceTerms(np.asarray(ph_now, dtype=np.float64), ph_next)
