@@ -702,3 +702,22 @@ def target_masks(positions: np.ndarray, groups: np.ndarray, player: np.ndarray) 
     balls = on_mask & own
     eight = on_mask & np.int64(1 << EIGHT)
     return np.where(balls != 0, balls, eight).astype(np.int64)
+
+
+def free_spot(
+    board: Table, state: TableState, near: tuple[float, float], params: Params = DEFAULT_PARAMS, step: float = 0.01
+) -> tuple[float, float]:
+    """The legal cue-ball spot nearest ``near`` (m) on rings ``step`` apart (ball in hand
+    when no better spot is known).  Raises ValueError if the table has no room."""
+    cx, cy = near
+    for k in range(int(math.hypot(board.length, board.width) / step) + 2):
+        n = max(1, math.ceil(2 * math.pi * k))
+        for i in range(n):
+            a = 2 * math.pi * i / n
+            xy = (cx + k * step * math.cos(a), cy + k * step * math.sin(a))
+            try:
+                validate_state(board, state.with_ball(CUE, xy), params)
+            except ValueError:
+                continue
+            return xy
+    raise ValueError("free_spot: no legal spot for the cue ball on this table")

@@ -1,0 +1,202 @@
+"""Players with one interface, for games, studies and the simulated robot (SPEC §8, §10).
+
+An agent decides (``act``); the game runner executes the decision with the agent's noise
+(``skill``) and, for a robot, its reach (``reach``: the kinematic mode enforced at
+execution; None for a human).
+
+- ``RobotPlanner``: the search of ``planner.search``.
+- ``ModelHuman``: a simulated human who chooses by the human decision model (SPEC §7) with
+  its γh and pots with the human's noise.
+- ``Greedy``: the stroke with the highest Ps now (no look-ahead).
+- ``RandomLegal``: a random stroke among the pots and safeties on offer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Protocol
+
+import numpy as np
+
+from physics import DEFAULT_PARAMS, Params, Stroke, break_stroke
+
+from .actions import Actions, Judge, best_placements, pot_actions, safety_actions
+from .human_model import HumanModel, choice_terms
+from .kinematics import KinematicMode
+from .players import ROBOT_DEFAULT, PlayerSkill
+from .rules import GameState, free_spot, place_cue_ball
+from .search import PlanConfig, PlanResult, plan
+from .shot_grid import GridGeometry
+
+HUMAN_CANDIDATES = 8  # pots a model human weighs
+HUMAN_PLACEMENTS = 3
+
+
+@dataclass(frozen=True)
+class Action:
+    """A decision: ``stroke`` None = no stroke (the robot cannot reach; the turn is lost);
+    ``placement`` the cue-ball spot with ball in hand; ``ball``/``pocket`` the intent;
+    ``plan`` the planner's result for robot decisions."""
+
+    stroke: Stroke | None
+    placement: tuple[float, float] | None = None
+    ball: int | None = None
+    pocket: int | None = None
+    plan: PlanResult | None = None
+    reposition: tuple[float, float] | None = None
+
+
+class Agent(Protocol):
+    name: str
+    skill: PlayerSkill
+    reach: KinematicMode | None
+
+    def act(self, game: GameState, seed: int) -> Action: ...
+
+
+def _break(game: GameState, params: Params) -> Action:
+    return Action(break_stroke(game.board, game.table, params))
+
+
+def _stroke(row: np.ndarray) -> Stroke:
+    return Stroke(float(row[0]), float(row[1]), float(row[2]), float(row[3]))
+
+
+@dataclass
+class RobotPlanner:
+    """The robot: plans with ``config`` (its seed replaced per decision) on ``backend``."""
+
+    config: PlanConfig
+    backend: object
+    name: str = "robot"
+
+    @property
+    def skill(self) -> PlayerSkill:
+        return self.config.robot
+
+    @property
+    def reach(self) -> KinematicMode:
+        return self.config.kinematic_mode
+
+    def act(self, game: GameState, seed: int) -> Action:
+        result = plan(game, replace(self.config, seed=seed), self.backend)
+        if result.foul:
+            return Action(None, plan=result)
+        best = result.best
+        return Action(best.stroke, best.placement, best.ball, best.pocket, result, result.repositioned)
+
+
+@dataclass
+class ModelHuman:
+    """A simulated human: Q̃h choice (SPEC §7) over its best ``candidates`` pots; a safety
+    when nothing can be potted.  Deterministic given the game state."""
+
+    model: HumanModel
+    backend: object
+    params: Params = DEFAULT_PARAMS
+    candidates: int = HUMAN_CANDIDATES
+    name: str = "model-human"
+    reach: None = None
+    _geom: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def skill(self) -> PlayerSkill:
+        return self.model.skill
+
+    def _geometry(self, game: GameState) -> GridGeometry:
+        key = id(game.board)
+        if key not in self._geom:
+            self._geom[key] = GridGeometry.build(game.board, self.params)
+        return self._geom[key]
+
+    def act(self, game: GameState, seed: int) -> Action:
+        if game.is_break:
+            return _break(game, self.params)
+        judge = Judge("human", self.model.skill, self.model)
+        geom = self._geometry(game)
+        placement = None
+        if game.ball_in_hand:
+            spots = best_placements(game.board, game.table, game.target_mask(), judge, geom, HUMAN_PLACEMENTS,
+                                    self.params)
+            xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, self.params)
+            game = place_cue_ball(game, xy, self.params)
+            placement = xy
+        mask = game.target_mask()
+        pots = pot_actions(game.board, game.table, mask, judge, self.candidates, (1.0,), self.params)
+        if len(pots):
+            terms = choice_terms(game, pots.strokes, pots.prob, self.model, self.backend, geom, self.params)
+            k = terms.choose(self.model.gamma)
+            return Action(_stroke(pots.strokes[k]), placement, int(pots.ball[k]), int(pots.pocket[k]))
+        return _safety(game, judge, placement, self.params)
+
+
+def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:
+    safe = safety_actions(game.board, game.table, game.target_mask(), judge, 1, params)
+    if len(safe) == 0:
+        return Action(None, placement)
+    return Action(_stroke(safe.strokes[0]), placement)
+
+
+def _centre_spot(game: GameState, params: Params) -> tuple[float, float]:
+    """The legal spot nearest the head spot."""
+    table = game.board
+    return free_spot(table, game.table, (table.length / 4.0, table.width / 2.0), params)
+
+
+@dataclass
+class Greedy:
+    """The pot with the highest Ps now (11) at its default impulse; ball in hand on the
+    spot with the best Ps.  Judged and executed with ``skill``."""
+
+    skill: PlayerSkill = ROBOT_DEFAULT
+    params: Params = DEFAULT_PARAMS
+    name: str = "greedy"
+    reach: KinematicMode | None = None
+
+    def act(self, game: GameState, seed: int) -> Action:
+        if game.is_break:
+            return _break(game, self.params)
+        judge = Judge("robot", self.skill)
+        placement = None
+        if game.ball_in_hand:
+            spots = best_placements(game.board, game.table, game.target_mask(), judge,
+                                    GridGeometry.build(game.board, self.params), 1, self.params)
+            xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, self.params)
+            game = place_cue_ball(game, xy, self.params)
+            placement = xy
+        pots = pot_actions(game.board, game.table, game.target_mask(), judge, 1, (1.0,), self.params)
+        if len(pots):
+            return Action(_stroke(pots.strokes[0]), placement, int(pots.ball[0]), int(pots.pocket[0]))
+        return _safety(game, judge, placement, self.params)
+
+
+@dataclass
+class RandomLegal:
+    """A uniformly random stroke among the pots and safeties on offer (seeded)."""
+
+    skill: PlayerSkill = ROBOT_DEFAULT
+    params: Params = DEFAULT_PARAMS
+    name: str = "random"
+    reach: KinematicMode | None = None
+
+    def act(self, game: GameState, seed: int) -> Action:
+        if game.is_break:
+            return _break(game, self.params)
+        rng = np.random.default_rng(seed)
+        judge = Judge("robot", self.skill)
+        placement = None
+        if game.ball_in_hand:
+            xy = _centre_spot(game, self.params)
+            game = place_cue_ball(game, xy, self.params)
+            placement = xy
+        mask = game.target_mask()
+        acts = Actions.concat([
+            pot_actions(game.board, game.table, mask, judge, 15, (1.0,), self.params),
+            safety_actions(game.board, game.table, mask, judge, 15, self.params),
+        ])
+        if len(acts) == 0:
+            return Action(None, placement)
+        k = int(rng.integers(len(acts)))
+        pot = acts.ball[k] >= 0 and acts.pocket[k] >= 0
+        return Action(_stroke(acts.strokes[k]), placement, int(acts.ball[k]) if pot else None,
+                      int(acts.pocket[k]) if pot else None)
