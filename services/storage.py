@@ -10,6 +10,10 @@ and serialises every use of it with a lock: the writes are tiny (one row), so on
 connection is simpler than a pool and never sees ``database is locked`` from itself.
 Other processes (a CLI reading the file) are fine thanks to WAL and the busy timeout.
 
+Plans are recorded when accepted (``running``) and updated once when they finish (``done``
+with the response, or ``failed`` with the error); a plan left running by a killed process is
+marked failed at the next start (``fail_unfinished_plans``), so a poller never waits forever.
+
 Bodies are stored as canonical JSON (sorted keys, no spaces), so two bodies are the same
 observation exactly when their stored texts are equal.
 """
@@ -28,11 +32,14 @@ SCHEMA = """
 CREATE TABLE IF NOT EXISTS plans (
     id          TEXT PRIMARY KEY,
     table_id    TEXT NOT NULL,
+    status      TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed')),
     request     TEXT NOT NULL,
-    response    TEXT NOT NULL,
-    created_at  TEXT NOT NULL
+    response    TEXT,
+    error       TEXT,
+    created_at  TEXT NOT NULL,
+    finished_at TEXT
 );
-CREATE INDEX IF NOT EXISTS plans_by_table ON plans (table_id, created_at);
+CREATE INDEX IF NOT EXISTS plans_by_table ON plans (table_id, status, created_at);
 CREATE TABLE IF NOT EXISTS observations (
     opponent_id     TEXT NOT NULL,
     observation_id  TEXT NOT NULL,
@@ -74,13 +81,22 @@ class StoredObservation:
     received_at: datetime
 
 
+PLAN_RUNNING, PLAN_DONE, PLAN_FAILED = "running", "done", "failed"
+INTERRUPTED = "interrupted: the service stopped before the plan finished"
+
+
 @dataclass(frozen=True)
 class StoredPlan:
+    """A plan request and, once finished, its response (done) or error (failed)."""
+
     plan_id: str
     table_id: str
+    status: str
     request: dict[str, Any]
-    response: dict[str, Any]
+    response: dict[str, Any] | None
+    error: str | None
     created_at: datetime
+    finished_at: datetime | None
 
 
 @dataclass(frozen=True)
@@ -194,37 +210,64 @@ class Storage:
 
     # ------------------------------------------------------------ plans
 
-    def save_plan(
-        self, plan_id: str, table_id: str, request: dict[str, Any], response: dict[str, Any], created_at: datetime | None = None
-    ) -> StoredPlan:
-        """Store a finished plan (ids are unique: a second save of one id is an error)."""
+    def start_plan(self, plan_id: str, table_id: str, request: dict[str, Any], created_at: datetime | None = None) -> StoredPlan:
+        """Record an accepted plan request as running (ids are unique: reuse is an error)."""
         created_at = created_at or utc_now()
-        req, resp = canonical_json(request), canonical_json(response)
+        req = canonical_json(request)
         with self._lock:
             self._conn.execute(
-                "INSERT INTO plans (id, table_id, request, response, created_at) VALUES (?, ?, ?, ?, ?)",
-                (plan_id, table_id, req, resp, created_at.isoformat()),
+                "INSERT INTO plans (id, table_id, status, request, created_at) VALUES (?, ?, ?, ?, ?)",
+                (plan_id, table_id, PLAN_RUNNING, req, created_at.isoformat()),
             )
-        return StoredPlan(plan_id, table_id, json.loads(req), json.loads(resp), created_at)
+        return StoredPlan(plan_id, table_id, PLAN_RUNNING, json.loads(req), None, None, created_at, None)
+
+    def finish_plan(self, plan_id: str, response: dict[str, Any] | None = None, error: str | None = None) -> StoredPlan:
+        """Store a running plan's response (done) or, with ``error``, its failure."""
+        if (response is None) == (error is None):
+            raise ValueError("finish_plan needs exactly one of response and error")
+        status = PLAN_DONE if error is None else PLAN_FAILED
+        text = None if response is None else canonical_json(response)
+        with self._lock:
+            cur = self._conn.execute(
+                "UPDATE plans SET status = ?, response = ?, error = ?, finished_at = ? WHERE id = ? AND status = ?",
+                (status, text, error, utc_now().isoformat(), plan_id, PLAN_RUNNING),
+            )
+        if cur.rowcount != 1:
+            raise KeyError(f"no running plan {plan_id!r}")
+        return self.get_plan(plan_id)
+
+    def fail_unfinished_plans(self) -> int:
+        """Mark plans left running by a stopped process as failed; returns how many.  Call
+        once at start-up, before accepting plans (one service process per database)."""
+        with self._lock:
+            cur = self._conn.execute(
+                "UPDATE plans SET status = ?, error = ?, finished_at = ? WHERE status = ?",
+                (PLAN_FAILED, INTERRUPTED, utc_now().isoformat(), PLAN_RUNNING),
+            )
+        return cur.rowcount
 
     def get_plan(self, plan_id: str) -> StoredPlan | None:
         with self._lock:
-            row = self._conn.execute(
-                "SELECT id, table_id, request, response, created_at FROM plans WHERE id = ?", (plan_id,)
-            ).fetchone()
+            row = self._conn.execute(f"SELECT {_PLAN_COLUMNS} FROM plans WHERE id = ?", (plan_id,)).fetchone()
         return None if row is None else _plan(row)
 
     def latest_plan(self, table_id: str) -> StoredPlan | None:
-        """The most recent plan for a table (operators' suggestions view)."""
+        """The most recent finished (done) plan for a table (operators' suggestions view)."""
         with self._lock:
             row = self._conn.execute(
-                "SELECT id, table_id, request, response, created_at FROM plans WHERE table_id = ? "
+                f"SELECT {_PLAN_COLUMNS} FROM plans WHERE table_id = ? AND status = ? "
                 "ORDER BY created_at DESC, rowid DESC LIMIT 1",
-                (table_id,),
+                (table_id, PLAN_DONE),
             ).fetchone()
         return None if row is None else _plan(row)
 
 
+_PLAN_COLUMNS = "id, table_id, status, request, response, error, created_at, finished_at"
+
+
 def _plan(row: tuple) -> StoredPlan:
-    plan_id, table_id, req, resp, created = row
-    return StoredPlan(plan_id, table_id, json.loads(req), json.loads(resp), datetime.fromisoformat(created))
+    plan_id, table_id, status, req, resp, error, created, finished = row
+    return StoredPlan(
+        plan_id, table_id, status, json.loads(req), None if resp is None else json.loads(resp), error,
+        datetime.fromisoformat(created), None if finished is None else datetime.fromisoformat(finished),
+    )

@@ -50,19 +50,47 @@ def test_observation_idempotency(db: Path) -> None:
     store.close()
 
 
+def save(store: Storage, plan_id: str, table_id: str, response: dict, created_at: datetime | None = None) -> None:
+    store.start_plan(plan_id, table_id, {"plan": plan_id}, created_at=created_at)
+    store.finish_plan(plan_id, response=response)
+
+
 def test_plans_and_latest_by_table(db: Path) -> None:
     store = Storage.open(db)
     t0 = datetime(2026, 12, 13, 12, 0, tzinfo=UTC)
-    store.save_plan("p1", "t1", {"r": 1}, {"q": 1.0}, created_at=t0)
-    store.save_plan("p2", "t1", {"r": 2}, {"q": 2.0}, created_at=t0 + timedelta(seconds=1))
-    store.save_plan("p3", "t2", {"r": 3}, {"q": 3.0}, created_at=t0 + timedelta(seconds=2))
-    store.save_plan("p4", "t1", {"r": 4}, {"q": 4.0}, created_at=t0 + timedelta(seconds=1))  # same instant: later row wins
+    save(store, "p1", "t1", {"q": 1.0}, created_at=t0)
+    save(store, "p2", "t1", {"q": 2.0}, created_at=t0 + timedelta(seconds=1))
+    save(store, "p3", "t2", {"q": 3.0}, created_at=t0 + timedelta(seconds=2))
+    save(store, "p4", "t1", {"q": 4.0}, created_at=t0 + timedelta(seconds=1))  # same instant: later row wins
+    store.start_plan("p5", "t1", {"plan": "p5"}, created_at=t0 + timedelta(seconds=9))  # running: not "latest"
+    store.start_plan("p6", "t1", {"plan": "p6"}, created_at=t0 + timedelta(seconds=9))
+    store.finish_plan("p6", error="planner failed")  # failed: not "latest" either
     assert store.latest_plan("t1").plan_id == "p4"
     assert store.latest_plan("t2").response == {"q": 3.0}
     assert store.latest_plan("t3") is None
-    assert store.get_plan("p2").request == {"r": 2} and store.get_plan("p2").created_at == t0 + timedelta(seconds=1)
+    p2 = store.get_plan("p2")
+    assert p2.request == {"plan": "p2"} and p2.created_at == t0 + timedelta(seconds=1) and p2.status == "done"
+    assert p2.finished_at >= p2.created_at
+    assert store.get_plan("p5").status == "running" and store.get_plan("p5").response is None
+    assert store.get_plan("p6").status == "failed" and store.get_plan("p6").error == "planner failed"
     with pytest.raises(sqlite3.IntegrityError):
-        store.save_plan("p1", "t1", {}, {})
+        store.start_plan("p1", "t1", {})
+    with pytest.raises(KeyError):
+        store.finish_plan("p1", response={"q": 0.0})  # finished once, never again
+    with pytest.raises(ValueError):
+        store.finish_plan("p5")
+    store.close()
+
+
+def test_plans_left_running_fail_at_restart(db: Path) -> None:
+    store = Storage.open(db)
+    store.start_plan("p1", "t1", {})
+    save(store, "p2", "t1", {"q": 1.0})
+    store.close()
+    store = Storage.open(db)
+    assert store.fail_unfinished_plans() == 1
+    assert store.get_plan("p1").status == "failed" and "interrupted" in store.get_plan("p1").error
+    assert store.get_plan("p2").status == "done"
     store.close()
 
 
@@ -78,7 +106,7 @@ def test_opponent_model_replace(db: Path) -> None:
 def test_everything_survives_reopening(db: Path) -> None:
     store = Storage.open(db)
     store.put_observation("ann", "o-1", {"a": 1})
-    store.save_plan("p1", "t1", {"r": 1}, {"q": 1.0})
+    save(store, "p1", "t1", {"q": 1.0})
     store.save_opponent_model("ann", {"gamma": 0.5})
     # no close: a second connection (another process) sees every committed write at once
     reader = Storage.open(db)
