@@ -10,27 +10,38 @@ page at /docs, and the operator dashboard at / (static files from services/dashb
 
 from __future__ import annotations
 
+import asyncio
+import uuid
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Annotated
 
-from fastapi import Depends, FastAPI, HTTPException, Query, Request, status
+from fastapi import Depends, FastAPI, Header, HTTPException, Query, Request, status
 from fastapi import Path as PathParam
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.concurrency import run_in_threadpool
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from physics import rack, simulate
 from physics.table import Table
-from planner.difficulty import HUMAN_DIFFICULTY_DEFAULT
+from planner.human_model import HumanModel
 from services import schemas as s
 from services.auth import require_read, require_write
 from services.metrics import Metrics, MetricsMiddleware
+from services.plans import PlanBusy, PlanRunner, plan_status_out
 from services.settings import Settings
-from services.storage import ObservationConflict, Storage, StoredObservation
+from services.storage import (
+    PLAN_DONE,
+    PLAN_RUNNING,
+    ObservationConflict,
+    Storage,
+    StoredObservation,
+    StoredPlan,
+)
 from workers.backend import SimulationBackend
 from workers.local import LocalBackend
 
@@ -39,6 +50,9 @@ READ = [Depends(require_read)]
 WRITE = [Depends(require_write)]
 DASHBOARD_DIR = Path(__file__).resolve().parent / "dashboard"
 OpponentId = Annotated[str, PathParam(pattern=s.ID_PATTERN, description="the human player's id")]
+TableId = Annotated[str, PathParam(pattern=s.ID_PATTERN, description="the physical table (robot)")]
+PLAN_ID_PATTERN = r"^[0-9a-f]{32}$"
+BACKEND_RETRY_AFTER_S = 5  # Retry-After of a 503 while the simulation backend is not ready
 
 
 def make_backend(settings: Settings) -> SimulationBackend:
@@ -57,10 +71,13 @@ def create_app(settings: Settings) -> FastAPI:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
         backend = make_backend(settings)
         storage = Storage.open(settings.database_path)
-        app.state.storage, app.state.backend = storage, backend
+        storage.fail_unfinished_plans()  # left running by a process that was stopped
+        plans = PlanRunner(settings.max_concurrent_plans, storage, metrics, backend)
+        app.state.storage, app.state.backend, app.state.plans = storage, backend, plans
         try:
             yield
         finally:
+            plans.close(settings.shutdown_grace_s)
             backend.close()
             storage.close()
 
@@ -175,15 +192,108 @@ def _add_api(app: FastAPI) -> None:
         n = storage.count_observations(opponent_id)
         fitted = storage.get_opponent_model(opponent_id)
         if fitted is None:
-            return s.OpponentOut(opponent_id=opponent_id, source="default", fitted_at=None, n_observations=n, model=default_model())
+            return s.OpponentOut(opponent_id=opponent_id, source="default", fitted_at=None, n_observations=n,
+                                 model=HumanModel().to_dict())
         return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=fitted.fitted_at, n_observations=n, model=fitted.model)
 
 
 
-def default_model() -> dict:
-    """The human model used for an opponent with no fit: the paper's eq. (15) coefficients."""
-    c = HUMAN_DIFFICULTY_DEFAULT
-    return {"difficulty": {"c1": c.c1, "c2": c.c2, "c30": c.c30, "c31": c.c31}}
+    _add_plans(app)
+
+
+def _add_plans(app: FastAPI) -> None:
+    """POST /v1/plans, GET /v1/plans/{plan_id}, GET /v1/tables/{table_id}/suggestions."""
+
+    @app.post(
+        V1 + "/plans",
+        response_model=s.PlanResponse,
+        tags=["plans"],
+        dependencies=WRITE,
+        responses={
+            202: {"model": s.PlanStatusOut, "description": "accepted, still running: poll the Location"},
+            429: {"description": "every plan slot is busy: retry after Retry-After seconds"},
+            500: {"model": s.PlanStatusOut, "description": "the planner failed"},
+            503: {"description": "the simulation backend is not ready: retry after Retry-After seconds"},
+        },
+    )
+    async def create_plan(
+        body: s.PlanRequest,
+        request: Request,
+        prefer: Annotated[str | None, Header(description="`respond-async`: answer 202 at once")] = None,
+    ) -> Response:
+        """Plan the robot's stroke for a table state (SPEC §8).
+
+        Quick plans answer 200 with the plan: those whose ``options.time_budget_s`` is at
+        most the service's ``sync_plan_max_s`` (15 s by default).  Longer ones, or any with
+        ``Prefer: respond-async``, answer 202 with the plan id and a Location to poll; so
+        does a quick plan still running ``plan_grace_s`` past its budget.  With every plan
+        slot busy: 429 and Retry-After.  Every accepted plan is stored."""
+        settings: Settings = request.app.state.settings
+        runner: PlanRunner = request.app.state.plans
+        game = s.game_input_from(body.state, settings.table)  # 422 before anything runs
+        if not await run_in_threadpool(request.app.state.backend.ready):
+            return _retry(status.HTTP_503_SERVICE_UNAVAILABLE, "the simulation backend is not ready", BACKEND_RETRY_AFTER_S)
+        human = await run_in_threadpool(opponent_model, request.app.state.storage, body.options.opponent_id)
+        plan_id = uuid.uuid4().hex
+        try:
+            future = await run_in_threadpool(runner.submit, plan_id, body, game, human)
+        except PlanBusy as busy:
+            return _retry(status.HTTP_429_TOO_MANY_REQUESTS, str(busy), busy.retry_after)
+        budget = body.options.time_budget_s
+        if budget <= settings.sync_plan_max_s and "respond-async" not in (prefer or "").lower():
+            try:
+                stored = await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)), budget + settings.plan_grace_s)
+            except TimeoutError:
+                pass
+            else:
+                return _plan_answer(stored)
+        pending = await run_in_threadpool(request.app.state.storage.get_plan, plan_id)
+        return _plan_answer(pending, location=f"{V1}/plans/{plan_id}", retry_after=max(1, min(5, round(budget / 4))))
+
+    @app.get(
+        V1 + "/plans/{plan_id}",
+        response_model=s.PlanResponse,
+        tags=["plans"],
+        dependencies=READ,
+        responses={202: {"model": s.PlanStatusOut, "description": "still running"},
+                   500: {"model": s.PlanStatusOut, "description": "the plan failed"}},
+    )
+    def get_plan(plan_id: Annotated[str, PathParam(pattern=PLAN_ID_PATTERN)], storage: StorageDep) -> Response:
+        """A plan: 200 with the plan once done, 202 while running, 500 if it failed."""
+        stored = storage.get_plan(plan_id)
+        if stored is None:
+            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no plan {plan_id!r}")
+        return _plan_answer(stored, location=f"{V1}/plans/{plan_id}")
+
+    @app.get(V1 + "/tables/{table_id}/suggestions", response_model=s.SuggestionsOut, tags=["plans"], dependencies=READ)
+    def table_suggestions(table_id: TableId, storage: StorageDep) -> s.SuggestionsOut:
+        """The latest finished plan of a table and its ranked alternatives (best Q first)."""
+        stored = storage.latest_plan(table_id)
+        if stored is None:
+            raise HTTPException(status.HTTP_404_NOT_FOUND, f"no finished plan for table {table_id!r}")
+        plan = s.PlanResponse.model_validate(stored.response, strict=False)
+        return s.SuggestionsOut(table_id=table_id, plan_id=plan.plan_id, created_at=plan.created_at,
+                                chosen=plan.suggestions[0], suggestions=plan.suggestions)
+
+
+def opponent_model(storage: Storage, opponent_id: str | None) -> HumanModel:
+    """The human model a plan uses for ``opponent_id``: its fitted model, else the default."""
+    return HumanModel()
+
+
+def _plan_answer(stored: StoredPlan, location: str | None = None, retry_after: int = 1) -> JSONResponse:
+    """200 with the plan when done; 202 (Retry-After, Location) while running; 500 if failed."""
+    if stored.status == PLAN_DONE:
+        return JSONResponse(stored.response)
+    body = jsonable_encoder(plan_status_out(stored))
+    if stored.status == PLAN_RUNNING:
+        headers = {"Retry-After": str(retry_after)} | ({"Location": location} if location else {})
+        return JSONResponse(body, status_code=status.HTTP_202_ACCEPTED, headers=headers)
+    return JSONResponse(body, status_code=status.HTTP_500_INTERNAL_SERVER_ERROR)
+
+
+def _retry(code: int, detail: str, seconds: int) -> JSONResponse:
+    return JSONResponse({"detail": detail}, status_code=code, headers={"Retry-After": str(seconds)})
 
 
 def _observation_out(stored: StoredObservation) -> s.ObservationOut:

@@ -378,13 +378,18 @@ class PlanRequest(Wire):
     options: PlanOptions = Field(default_factory=PlanOptions)
 
 
+SuggestionKind = Literal["pot", "safety", "break", "foul"]
+PlanStatus = Literal["running", "done", "failed"]
+
+
 class Suggestion(Wire):
     """One root action of the plan with its value (SPEC §8)."""
 
     stroke: StrokeIn
     q: float = Field(description="Q of the action, (26)")
     ps: float = Field(ge=0, le=1, description="pocket probability Ps, (10)/(11)")
-    target_ball: int | None = Field(None, ge=1, le=15, description="object ball aimed at; none for a safety")
+    kind: SuggestionKind = Field(description="pot; safety (a legal-contact stroke); break; foul (nothing reachable)")
+    target_ball: int | None = Field(None, ge=1, le=15, description="object ball aimed at; none unless a pot")
     pocket: int | None = Field(None, ge=0, le=N_POCKETS - 1, description="target pocket")
     cue_ball: list[float] | None = Field(
         None, min_length=2, max_length=2, description="[x, y] where to place the cue ball (ball in hand)"
@@ -394,21 +399,50 @@ class Suggestion(Wire):
 class PlanStats(Wire):
     nodes: int = Field(ge=0, description="tree nodes expanded")
     simulations: int = Field(ge=0, description="strokes simulated")
+    batches: int = Field(ge=0, description="backend calls")
     seconds: float = Field(ge=0, description="wall-clock time of the plan")
+    depth: int = Field(ge=0, description="deepest completed search (below options.depth when the time budget ran out)")
+
+
+class PlanStatusOut(BaseModel):
+    """A plan that is not (or not successfully) finished: poll ``GET /v1/plans/{plan_id}``
+    while ``status`` is running."""
+
+    plan_id: str
+    table_id: str
+    status: PlanStatus
+    error: str | None = None
+    created_at: datetime
+    finished_at: datetime | None = None
 
 
 class PlanResponse(Suggestion):
     """The chosen stroke (this object's Suggestion fields), with the ranked suggestions
     (best Q first; ``suggestions[0]`` is the chosen stroke), the planned state and options,
-    and the tree's statistics."""
+    and the tree's statistics.  ``foul``: the robot reaches no stroke (the turn is lost);
+    ``repositioned``: where ``with-repositioning`` moved the cue ball first."""
 
     plan_id: str
     table_id: str
+    status: Literal["done"] = "done"
     created_at: datetime = Field(strict=False)
+    finished_at: datetime = Field(strict=False)
     state: GameStateIn
     options: PlanOptions
+    foul: bool = False
+    repositioned: list[float] | None = Field(None, min_length=2, max_length=2)
     suggestions: list[Suggestion]
     stats: PlanStats
+
+
+class SuggestionsOut(BaseModel):
+    """The latest finished plan of a table, for operators."""
+
+    table_id: str
+    plan_id: str
+    created_at: datetime
+    chosen: Suggestion
+    suggestions: list[Suggestion]
 
 
 # ---------------------------------------------------------------- opponents

@@ -29,7 +29,12 @@ class Settings(BaseSettings):
     api_token: SecretStr | None = None
     allow_unauthenticated_writes: bool = False
     read_auth: bool = Field(False, description="require the token on read-only /v1 endpoints too")
-    max_concurrent_plans: int = Field(2, ge=1, description="plans computed at once; more get 429/503")
+    max_concurrent_plans: int = Field(2, ge=1, description="plans computed at once; more get 429 with Retry-After")
+    sync_plan_max_s: float = Field(
+        15.0, ge=0, le=300, description="plans with a time budget up to this answer 200 at once; longer ones 202 + poll"
+    )
+    plan_grace_s: float = Field(5.0, ge=0, description="how long past its budget a synchronous request waits before 202")
+    shutdown_grace_s: float = Field(10.0, ge=0, description="how long shutdown waits for running plans")
     max_body_bytes: int = Field(262_144, ge=1024, description="request bodies above this get 413")
     backend: Literal["local", "ray", "auto"] = "auto"
     ray_address: str | None = None

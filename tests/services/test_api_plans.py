@@ -1,0 +1,226 @@
+"""Plans over the REST API on the real app and the real planner: the answer is the planner's
+own, deterministic and stored; quick plans answer 200, long ones 202 and a poll; bounded
+concurrency answers 429 with Retry-After; the time budget bounds the depth; a plan left
+running by a stopped process is reported failed."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+from prometheus_client.parser import text_string_to_metric_families
+
+from physics import Table, break_stroke, rack, simulate
+from planner.human_model import HumanModel
+from planner.rules import apply_shot, new_game
+from services import schemas as s
+from services.app import create_app
+from services.plans import PlanRunner, compute_plan
+from services.settings import Settings
+from workers.local import LocalBackend
+
+TOKEN = "plan-test-token"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}
+TABLE = Table.preset("8ft")
+FREE = {"kinematic_mode": "without-constraints"}  # the robot reaches everywhere: pots, not fouls
+
+
+def after_break(seed: int = 4) -> dict:
+    """The wire state after a real break (the next player to move)."""
+    game = new_game(TABLE, seed=seed, breaker=0)
+    game, _ = apply_shot(game, simulate(game.board, game.table, break_stroke(game.board, game.table)))
+    return {
+        "table": "8ft", "balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.table.to_dict().items()],
+        "groups": [g.name.lower() for g in game.groups], "to_move": game.to_move, "ball_in_hand": game.ball_in_hand,
+    }
+
+
+STATE = after_break()
+
+
+def plan_body(table_id: str = "t1", **options) -> dict:
+    return {"table_id": table_id, "state": STATE, "options": FREE | options}
+
+
+def make_client(tmp_path: Path, **overrides) -> TestClient:
+    return TestClient(create_app(Settings(data_dir=tmp_path / "data", api_token=TOKEN, **overrides)))
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
+    with make_client(tmp_path_factory.mktemp("plans")) as c:
+        yield c
+
+
+class Gate:
+    """Holds plans back until opened (the plan itself is the real one)."""
+
+    def __init__(self, fail: bool = False) -> None:
+        self.opened = threading.Event()
+        self.entered = threading.Semaphore(0)
+        self.fail = fail
+
+    def compute(self, game, options, human, backend):
+        self.entered.release()
+        assert self.opened.wait(60), "gate never opened"
+        if self.fail:
+            raise RuntimeError("the planner broke")
+        return compute_plan(game, options, human, backend)
+
+
+def gated(c: TestClient, gate: Gate, limit: int = 1) -> None:
+    app = c.app
+    app.state.plans = PlanRunner(limit, app.state.storage, app.state.metrics, app.state.backend, compute=gate.compute)
+
+
+def test_quick_plan_is_the_planners_own_answer(client: TestClient) -> None:
+    resp = client.post("/v1/plans", json=plan_body(seed=3), headers=AUTH)
+    assert resp.status_code == 200, resp.text
+    body = resp.json()
+    request = s.PlanRequest.model_validate(plan_body(seed=3), strict=False)
+    direct = compute_plan(s.game_input_from(request.state, "8ft"), request.options, HumanModel(), LocalBackend())
+    assert body["status"] == "done" and body["table_id"] == "t1" and len(body["plan_id"]) == 32
+    assert body["stroke"] == {"angle": direct.stroke.angle, "impulse": direct.stroke.impulse,
+                              "side": direct.stroke.side, "top": direct.stroke.top}
+    assert body["q"] == direct.q and body["ps"] == direct.ps
+    assert body["target_ball"] == direct.ball and body["pocket"] == direct.pocket
+    assert [sg["q"] for sg in body["suggestions"]] == [sg.q for sg in direct.suggestions]
+    qs = [sg["q"] for sg in body["suggestions"]]
+    assert qs == sorted(qs, reverse=True)
+    chosen = {k: body[k] for k in ("stroke", "q", "ps", "kind", "target_ball", "pocket", "cue_ball")}
+    assert body["suggestions"][0] == chosen
+    assert body["stats"]["depth"] == 1 and body["stats"]["simulations"] > 0
+    assert body["state"]["table"] == "8ft" and body["options"]["seed"] == 3
+
+
+def test_same_seed_same_plan_and_it_is_stored(client: TestClient) -> None:
+    a = client.post("/v1/plans", json=plan_body("t2", seed=11), headers=AUTH).json()
+    b = client.post("/v1/plans", json=plan_body("t2", seed=11), headers=AUTH).json()
+    assert a["plan_id"] != b["plan_id"]
+    assert (a["stroke"], a["q"], a["suggestions"]) == (b["stroke"], b["q"], b["suggestions"])
+    assert client.get(f"/v1/plans/{a['plan_id']}").json() == a
+    latest = client.get("/v1/tables/t2/suggestions").json()
+    assert latest["plan_id"] == b["plan_id"] and latest["suggestions"] == b["suggestions"]
+    assert latest["chosen"] == b["suggestions"][0]
+    assert client.get("/v1/tables/nobody/suggestions").status_code == 404
+    assert client.get("/v1/plans/" + "0" * 32).status_code == 404
+    assert client.get("/v1/plans/not-an-id").status_code == 422
+
+
+def test_the_break(client: TestClient) -> None:
+    state = {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in rack(TABLE, seed=1).to_dict().items()],
+             "is_break": True}
+    body = client.post("/v1/plans", json={"state": state}, headers=AUTH).json()
+    assert body["kind"] == "break" and body["table_id"] == "default"
+    assert body["stroke"]["impulse"] == pytest.approx(break_stroke(TABLE, rack(TABLE, seed=1)).impulse)
+
+
+def test_time_budget_bounds_the_depth(client: TestClient) -> None:
+    body = client.post("/v1/plans", json=plan_body(depth=3, time_budget_s=0.5), headers=AUTH).json()
+    assert body["status"] == "done" and body["stats"]["depth"] < 3
+
+
+@pytest.mark.parametrize(
+    ("options", "loc"),
+    [({"depth": 9}, ["body", "options", "depth"]), ({"opponent_mode": "psychic"}, ["body", "options", "opponent_mode"]),
+     ({"time_budget_s": 0}, ["body", "options", "time_budget_s"]), ({"seed": -1}, ["body", "options", "seed"]),
+     ({"kinematic_mode": "teleport"}, ["body", "options", "kinematic_mode"])],
+)
+def test_bad_options_are_422(client: TestClient, options: dict, loc: list) -> None:
+    resp = client.post("/v1/plans", json=plan_body(**options), headers=AUTH)
+    assert resp.status_code == 422 and resp.json()["detail"][0]["loc"] == loc
+
+
+def test_bad_states_are_422_and_plans_need_the_token(client: TestClient) -> None:
+    body = plan_body()
+    body["state"] = STATE | {"groups": ["solids", "solids"]}
+    assert client.post("/v1/plans", json=body, headers=AUTH).json()["detail"][0]["loc"] == ["body", "state", "groups"]
+    body["state"] = STATE | {"balls": [*STATE["balls"], dict(STATE["balls"][1], id=STATE["balls"][1]["id"])]}
+    assert client.post("/v1/plans", json=body, headers=AUTH).status_code == 422
+    assert client.post("/v1/plans", json=plan_body()).status_code == 401
+
+
+def test_long_plans_answer_202_and_are_polled(tmp_path: Path) -> None:
+    with make_client(tmp_path, sync_plan_max_s=5) as c:
+        gate = Gate()
+        gated(c, gate, limit=2)
+        resp = c.post("/v1/plans", json=plan_body(time_budget_s=20), headers=AUTH)
+        assert resp.status_code == 202
+        pending = resp.json()
+        assert pending["status"] == "running" and resp.headers["location"] == f"/v1/plans/{pending['plan_id']}"
+        assert int(resp.headers["retry-after"]) >= 1
+        assert c.get(resp.headers["location"]).status_code == 202
+        asked = c.post("/v1/plans", json=plan_body(time_budget_s=2), headers=AUTH | {"Prefer": "respond-async"})
+        assert asked.status_code == 202  # a quick plan, but the client asked not to wait
+        gate.opened.set()
+        for location in (resp.headers["location"], asked.headers["location"]):
+            deadline = time.monotonic() + 60
+            while (poll := c.get(location)).status_code == 202 and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert poll.status_code == 200 and poll.json()["status"] == "done"
+
+
+def test_a_quick_plan_that_overruns_answers_202(tmp_path: Path) -> None:
+    with make_client(tmp_path, plan_grace_s=0.2) as c:
+        gate = Gate()
+        gated(c, gate)
+        resp = c.post("/v1/plans", json=plan_body(time_budget_s=0.3), headers=AUTH)
+        assert resp.status_code == 202 and resp.json()["status"] == "running"
+        gate.opened.set()
+
+
+def test_bounded_concurrency_429_with_retry_after(tmp_path: Path) -> None:
+    with make_client(tmp_path) as c:
+        gate = Gate()
+        gated(c, gate, limit=2)
+        answers: list = []
+        workers = [threading.Thread(target=lambda: answers.append(c.post("/v1/plans", json=plan_body(), headers=AUTH)))
+                   for _ in range(2)]
+        for w in workers:
+            w.start()
+        for _ in workers:
+            assert gate.entered.acquire(timeout=60)  # both slots taken
+        busy = c.post("/v1/plans", json=plan_body(time_budget_s=4), headers=AUTH)
+        assert busy.status_code == 429 and 1 <= int(busy.headers["retry-after"]) <= 10
+        assert "2 plan slots" in busy.json()["detail"]
+        metrics = {f.name: f for f in text_string_to_metric_families(c.get("/metrics").text)}
+        assert metrics["robopool_plans_in_flight"].samples[0].value == 2
+        gate.opened.set()
+        for w in workers:
+            w.join(60)
+        assert [a.status_code for a in answers] == [200, 200]
+        assert c.post("/v1/plans", json=plan_body(), headers=AUTH).status_code == 200  # slots free again
+        metrics = {f.name: f for f in text_string_to_metric_families(c.get("/metrics").text)}
+        count = next(x.value for x in metrics["robopool_plan_duration_seconds"].samples if x.name.endswith("_count"))
+        assert count == 3 and metrics["robopool_plans_in_flight"].samples[0].value == 0
+
+
+def test_a_failed_plan_is_stored_and_reported(tmp_path: Path) -> None:
+    with make_client(tmp_path) as c:
+        gate = Gate(fail=True)
+        gate.opened.set()
+        gated(c, gate)
+        resp = c.post("/v1/plans", json=plan_body(), headers=AUTH)
+        assert resp.status_code == 500 and resp.json()["status"] == "failed"
+        assert "the planner broke" in resp.json()["error"]
+        assert c.get(f"/v1/plans/{resp.json()['plan_id']}").status_code == 500
+
+
+def test_a_plan_left_running_is_failed_at_restart_and_plans_persist(tmp_path: Path) -> None:
+    with make_client(tmp_path, shutdown_grace_s=0) as c:
+        done = c.post("/v1/plans", json=plan_body("t9"), headers=AUTH).json()
+        gate = Gate()
+        gated(c, gate)
+        stuck = c.post("/v1/plans", json=plan_body("t9"), headers=AUTH | {"Prefer": "respond-async"}).json()
+        assert stuck["status"] == "running"
+        c.app.state.plans.close(0)  # the shutdown the lifespan runs, with the plan still held
+    gate.opened.set()
+    with make_client(tmp_path) as c:
+        lost = c.get(f"/v1/plans/{stuck['plan_id']}")
+        assert lost.status_code == 500 and "interrupted" in lost.json()["error"]
+        assert c.get(f"/v1/plans/{done['plan_id']}").json() == done
+        assert c.get("/v1/tables/t9/suggestions").json()["plan_id"] == done["plan_id"]
