@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # cache folder by the physics sources.
 export NUMBA_CACHE_DIR := $(CURDIR)/.cache/numba/$(shell cat physics/*.py | sha1sum | cut -c1-12)
 
-.PHONY: demo test bench fuzz lint clean
+.PHONY: demo serve test bench fuzz lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -16,6 +16,11 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/robopool demo
+
+# The API and dashboard on http://127.0.0.1:8000/ with in-process workers; --dev: writes need
+# no token on this loopback address (set ROBOPOOL_API_TOKEN to require one).
+serve: $(STAMP)
+	$(BIN)/robopool serve --host 127.0.0.1 --dev
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
