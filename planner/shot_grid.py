@@ -307,7 +307,10 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                     continue
                 if judge[0] == 0.0:
                     sig = judge[1] * root2
-                    v = 0.5 * (math.erf((res[2] - res[0]) / sig) - math.erf((res[1] - res[0]) / sig))
+                    if sig > 0.0:
+                        v = 0.5 * (math.erf((res[2] - res[0]) / sig) - math.erf((res[1] - res[0]) / sig))
+                    else:
+                        v = 1.0 if res[1] <= res[0] <= res[2] else 0.0
                 else:
                     c = math.cos(res[3])
                     kappa = c ** (judge[3] + judge[4] * res[3]) / (res[4] ** judge[1] * res[5] ** judge[2])

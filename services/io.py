@@ -62,3 +62,26 @@ def stroke_from(data: dict[str, Any], source: str = "stroke") -> Stroke:
     if "impulse" not in data:
         raise ValueError(f"{source}.impulse (N·s) is required")
     return Stroke(angle, float(data["impulse"]), float(data.get("side", 0.0)), float(data.get("top", 0.0)))
+
+
+GAME_DEFAULTS = {
+    "groups": ["open", "open"],
+    "to_move": 0,
+    "ball_in_hand": False,
+    "strokes": 0,
+    "is_break": False,
+    "winner": None,
+    "draw": False,
+}
+
+
+def game_from(data: dict[str, Any]):
+    """A planner GameState from a state file: ``table`` and ``balls`` as above, and the
+    optional game fields ``groups`` (["open", "open"] or ["solids", "stripes"] per player),
+    ``to_move`` (0/1), ``ball_in_hand``, ``strokes``, ``is_break`` (defaults: open table,
+    player 0 to move, no ball in hand)."""
+    from planner.rules import GameState
+
+    merged = {**GAME_DEFAULTS, "table": data.get("table", "8ft"), **data}
+    merged.pop("stroke", None)
+    return GameState.from_dict(merged)

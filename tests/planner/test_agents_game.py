@@ -1,0 +1,105 @@
+"""Agents and whole games (SPEC §3, §8): games end, replay from a seed, records are
+consistent, the reach is enforced at execution; the plan and play commands."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from physics import Table
+from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.game import play_game
+from planner.human_model import HumanModel
+from planner.rules import Foul, RulesConfig
+from planner.search import PlanConfig
+from workers.local import LocalBackend
+
+TABLE = Table.preset("8ft")
+CHEAP = PlanConfig(depth=1, samples=3, candidates=3, intensities=(1.0,), safeties=1,
+                   kinematic_mode="without-constraints")
+
+
+@pytest.fixture(scope="module")
+def backend():
+    return LocalBackend()
+
+
+def test_a_game_ends_and_replays_bit_for_bit(backend):
+    agents = (RobotPlanner(CHEAP, backend), ModelHuman(HumanModel(), backend))
+    a = play_game(agents, seed=4, table=TABLE, rules=RulesConfig(stroke_cap=60))
+    b = play_game(agents, seed=4, table=TABLE, rules=RulesConfig(stroke_cap=60))
+    assert a.to_dict() == b.to_dict()
+    assert a.draw or a.winner in (0, 1)
+    assert a.final.over and len(a.strokes) <= 60
+    # turns alternate exactly when the rules say so
+    for prev, nxt in zip(a.strokes, a.strokes[1:], strict=False):
+        assert nxt.player == (prev.player if prev.verdict.keeps_turn else 1 - prev.player)
+    assert a.strokes[0].number == 0 and a.strokes[0].player == 0
+
+
+def test_breaker_alternates_and_seeds_differ(backend):
+    agents = (Greedy(), RandomLegal())
+    g1 = play_game(agents, seed=1, table=TABLE, breaker=1, rules=RulesConfig(stroke_cap=80))
+    assert g1.strokes[0].player == 1
+    g2 = play_game(agents, seed=2, table=TABLE, breaker=1, rules=RulesConfig(stroke_cap=80))
+    assert g1.to_dict()["strokes"] != g2.to_dict()["strokes"]
+
+
+def test_greedy_beats_random_more_often_than_not():
+    wins = 0
+    for seed in range(6):
+        rec = play_game((Greedy(), RandomLegal()), seed=seed, table=TABLE, breaker=seed % 2,
+                        rules=RulesConfig(stroke_cap=120))
+        wins += rec.winner == 0
+    assert wins >= 4
+
+
+def test_deceived_robot_fouls_when_it_cannot_reach(backend):
+    """In ``deceived`` mode the planner ignores the reach; execution enforces it, so some
+    strokes become UNREACHABLE fouls; ``without-constraints`` never fouls so."""
+    counts = {}
+    for mode in ("deceived", "without-constraints"):
+        cfg = PlanConfig(depth=0, kinematic_mode=mode)
+        n = 0
+        for seed in range(3):
+            rec = play_game((RobotPlanner(cfg, backend), Greedy()), seed=seed, table=TABLE,
+                            rules=RulesConfig(stroke_cap=40))
+            n += sum(s.verdict.foul == Foul.UNREACHABLE for s in rec.strokes if s.player == 0)
+        counts[mode] = n
+    assert counts["without-constraints"] == 0
+    assert counts["deceived"] > 0
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "services.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_plan_command(tmp_path):
+    state = {"table": "8ft", "balls": {"0": [0.55, 0.55], "1": [0.25, 0.25], "2": [1.3, 0.8], "9": [1.9, 0.3],
+                                        "10": [2.0, 0.9], "8": [1.6, 0.55]}, "groups": ["solids", "stripes"]}
+    path = tmp_path / "state.json"
+    path.write_text(json.dumps(state))
+    out = _cli("plan", str(path), "--depth", "1", "--samples", "3", "--kinematics", "without-constraints", "--json")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert result["best"]["kind"] in ("pot", "safety") and result["stats"]["simulations"] > 0
+    assert len(result["suggestions"]) > 1
+    text = _cli("plan", str(path), "--depth", "0")
+    assert text.returncode == 0 and "Ps" in text.stdout
+    bad = _cli("plan", str(path), "--depth", "-1")
+    assert bad.returncode != 0 and "depth" in bad.stderr
+
+
+def test_play_command():
+    out = _cli("play", "--games", "2", "--depth", "0", "--opponent", "greedy", "--json")
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["games"] == 2
+    assert summary["robot_wins"] + summary["opponent_wins"] + summary["draws"] == 2
+    lo, hi = summary["robot_win_rate_ci95"]
+    assert 0 <= lo <= hi <= 1
+    assert np.isfinite(summary["strokes_per_game"])
