@@ -1,7 +1,8 @@
 // robopool operator dashboard: draws the table (SVG, table frame in metres, y up),
 // loads racks, simulates strokes and shows plans.  No build step, no dependencies.
 // Public entry points (window): showPlan(planResponse), and robopool.{loadRack,
-// simulateStroke, renderState, state} for operators' consoles and the browser test.
+// simulateStroke, requestPlan, playChosen, renderState, state} for operators' consoles and
+// the browser test.
 "use strict";
 
 (() => {
@@ -30,7 +31,8 @@
 
   // ---------------------------------------------------------------- HTTP
 
-  async function api(method, path, body) {
+  // One request; resolves to the JSON body (and, with full = true, {status, headers, data}).
+  async function api(method, path, body, full = false) {
     const headers = { Accept: "application/json" };
     const token = $("api-token").value.trim();
     if (token) headers.Authorization = `Bearer ${token}`;
@@ -38,13 +40,16 @@
     const resp = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
     const data = await resp.json().catch(() => null);
     if (!resp.ok) throw new Error(describeError(resp.status, data));
-    return data;
+    return full ? { status: resp.status, headers: resp.headers, data } : data;
   }
+
+  const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
   function describeError(code, data) {
     if (data && Array.isArray(data.detail)) {
       return `${code}: ` + data.detail.map((d) => `${d.loc.join(".")}: ${d.msg}`).join("; ");
     }
+    if (data && data.status === "failed") return `${code}: plan failed: ${data.error}`;
     return `${code}: ${data && data.detail ? data.detail : "request failed"}`;
   }
 
@@ -173,19 +178,18 @@
     setStatus("state loaded");
   }
 
-  async function simulateStroke() {
-    const geo = app.geometry;
-    const deg = Number($("stroke-angle").value);
-    const speed = Number($("stroke-speed").value);
-    const body = {
-      state: { table: app.state.table, balls: app.state.balls },
-      stroke: {
-        angle: (deg * Math.PI) / 180,
-        impulse: speed * geo.ball_mass,
-        side: Number($("stroke-side").value),
-        top: Number($("stroke-top").value),
-      },
+  function strokeFromInputs() {
+    return {
+      angle: (Number($("stroke-angle").value) * Math.PI) / 180,
+      impulse: Number($("stroke-speed").value) * app.geometry.ball_mass,
+      side: Number($("stroke-side").value),
+      top: Number($("stroke-top").value),
     };
+  }
+
+  // Simulate a stroke (default: the one in the form) from the drawn state and animate it.
+  async function simulateStroke(stroke = strokeFromInputs()) {
+    const body = { state: { table: app.state.table, balls: app.state.balls }, stroke };
     const result = await api("POST", "/v1/simulate", body);
     app.lastSimulation = result;
     clear(layers.plan);
@@ -195,7 +199,8 @@
       `pocketed: ${pocketed}\nfirst contact: ${result.first_contact ?? "none"}` +
       `\n${result.n_events} events, ${fmt(result.duration_s)} s${result.capped ? " (event cap)" : ""}`;
     await animate(result.trajectory);
-    renderState({ ...app.state, balls: result.final, is_break: false });
+    const cueOn = result.final.some((b) => b.id === 0);
+    renderState({ ...app.state, balls: result.final, is_break: false, ball_in_hand: !cueOn });
     setStatus("stroke simulated");
     return result;
   }
@@ -221,7 +226,8 @@
     return new Promise((resolve) => {
       const start = performance.now();
       function frame(now) {
-        const t = ((now - start) / 1000) * speedUp;
+        // a frame's timestamp may precede `start` (it is the frame's start time): clamp at 0
+        const t = Math.max(0, ((now - start) / 1000) * speedUp);
         const k = Math.min(traj.times.length - 1, Math.floor(t / traj.dt));
         for (const path of traj.balls) {
           const g = nodes.get(path.id);
@@ -239,6 +245,44 @@
 
   // ---------------------------------------------------------------- plans
 
+  // Ask the service for a plan of the drawn state; a 202 is polled until the plan is done.
+  async function requestPlan() {
+    const body = {
+      table_id: "dashboard",
+      state: app.state,
+      options: {
+        depth: Number($("plan-depth").value),
+        time_budget_s: Number($("plan-budget").value),
+        seed: Math.max(0, Math.floor(Number($("plan-seed").value) || 0)),
+        opponent_mode: $("plan-opponent-mode").value,
+        kinematic_mode: $("plan-kinematic-mode").value,
+      },
+    };
+    setStatus("planning…");
+    let answer = await api("POST", "/v1/plans", body, true);
+    const location = answer.headers.get("Location");
+    while (answer.status === 202) {
+      await sleep(1000 * Math.min(5, Number(answer.headers.get("Retry-After")) || 1));
+      answer = await api("GET", location, undefined, true);
+    }
+    await showPlan(answer.data);
+    return answer.data;
+  }
+
+  // Simulate the chosen stroke of the last plan from its state (placing the cue ball first).
+  async function playChosen() {
+    const plan = app.lastPlan;
+    if (!plan) throw new Error("no plan to play");
+    const balls = plan.state.balls.filter((b) => !(plan.cue_ball && b.id === 0));
+    if (plan.cue_ball) balls.push({ id: 0, x: plan.cue_ball[0], y: plan.cue_ball[1] });
+    renderState({ ...plan.state, balls, ball_in_hand: false });
+    $("stroke-angle").value = fmt((plan.stroke.angle * 180) / Math.PI, 2);
+    $("stroke-speed").value = fmt(plan.stroke.impulse / app.geometry.ball_mass, 2);
+    $("stroke-side").value = plan.stroke.side;
+    $("stroke-top").value = plan.stroke.top;
+    return simulateStroke(plan.stroke); // the exact stroke, not the rounded form values
+  }
+
   // Draw a PlanResponse: the state it planned (if given), the chosen stroke's cue line,
   // ghost ball and target pocket, and the ranked suggestions with Q and Ps.
   async function showPlan(plan) {
@@ -247,6 +291,7 @@
       renderState(plan.state);
     }
     app.lastPlan = plan;
+    $("btn-play").disabled = !plan.state || plan.kind === "foul";
     clear(layers.paths);
     drawSuggestion(plan);
     const list = $("suggestions");
@@ -256,7 +301,7 @@
       const li = document.createElement("li");
       li.dataset.rank = String(i);
       if (sameStroke(sg, plan)) li.classList.add("chosen");
-      const target = sg.target_ball == null ? "safety" : `ball ${sg.target_ball} → pocket ${sg.pocket}`;
+      const target = sg.target_ball == null ? sg.kind || "safety" : `ball ${sg.target_ball} → pocket ${sg.pocket}`;
       li.innerHTML =
         `<span>${target}</span> <span class="num">${fmt((sg.stroke.angle * 180) / Math.PI, 1)}°, ` +
         `${fmt(sg.stroke.impulse / app.geometry.ball_mass, 2)} m/s · Q ${fmt(sg.q, 3)} · Ps ${fmt(sg.ps, 2)}</span>`;
@@ -264,11 +309,12 @@
       list.appendChild(li);
     });
     const st = plan.stats || {};
-    const target = plan.target_ball == null ? "a safety" : `ball ${plan.target_ball} in pocket ${plan.pocket}`;
+    const target = plan.target_ball == null ? `a ${plan.kind || "safety"}` : `ball ${plan.target_ball} in pocket ${plan.pocket}`;
     $("plan-summary").textContent =
       `chosen: ${target}, Q ${fmt(plan.q, 3)}, Ps ${fmt(plan.ps, 2)}` +
       (plan.options ? `\ndepth ${plan.options.depth}, ${plan.options.opponent_mode} opponent` : "") +
-      (st.nodes != null ? `\n${st.nodes} nodes, ${st.simulations} simulations, ${fmt(st.seconds, 2)} s` : "");
+      (st.nodes != null ? `\n${st.nodes} nodes, ${st.simulations} simulations, ${fmt(st.seconds, 2)} s` : "") +
+      (st.depth != null && plan.options && st.depth < plan.options.depth ? ` (budget: depth ${st.depth} done)` : "");
     setStatus(plan.plan_id ? `plan ${plan.plan_id}` : "plan shown");
   }
 
@@ -277,6 +323,7 @@
   function drawSuggestion(sg) {
     const g = layers.plan;
     clear(g);
+    g.dataset.kind = sg.kind || "";
     const R = app.geometry.ball_radius;
     const ball = (id) => app.state && app.state.balls.find((b) => b.id === id);
     const cue = sg.cue_ball ? { x: sg.cue_ball[0], y: sg.cue_ball[1] } : ball(0);
@@ -327,9 +374,11 @@
   $("btn-rack").addEventListener("click", guarded(loadRack));
   $("btn-simulate").addEventListener("click", guarded(simulateStroke));
   $("btn-load-state").addEventListener("click", guarded(loadStateFromText));
+  $("btn-plan").addEventListener("click", guarded(requestPlan));
+  $("btn-play").addEventListener("click", guarded(playChosen));
   $("table-preset").addEventListener("change", guarded(loadRack));
 
-  Object.assign(app, { loadRack, simulateStroke, renderState, showPlan });
+  Object.assign(app, { loadRack, simulateStroke, requestPlan, playChosen, renderState, showPlan });
   window.robopool = app;
   window.showPlan = showPlan;
   app.ready = guarded(async () => {

@@ -1,0 +1,167 @@
+"""The operator dashboard in a real headless Chromium (Debian's ``chromium`` and
+``chromium-driver``, driven by Selenium; never a downloaded browser) against a real server on
+loopback: the page loads and draws the table, a random rack is loaded, a plan is requested
+(with the bearer token typed in), the stroke is drawn where the plan says, the chosen stroke
+is simulated and its trajectory drawn, and a second plan on the position after the break is
+drawn with its ghost ball and target pocket.  A screenshot goes to artifacts/ (ignored)."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+import uvicorn
+
+from physics import DEFAULT_PARAMS, Table, rack
+from services.app import create_app
+from services.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[2]
+ARTIFACTS = ROOT / "artifacts"
+TOKEN = "dashboard-test-token"
+TABLE = Table.preset("8ft")
+R = DEFAULT_PARAMS.radius
+WAIT_S = 60
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMEDRIVER = shutil.which("chromedriver")
+pytestmark = pytest.mark.skipif(
+    not (CHROMIUM and CHROMEDRIVER),
+    reason="no headless browser here: install Debian's chromium and chromium-driver (.ci/run does when it can)",
+)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """The real app under uvicorn on a free loopback port, in a thread of this process."""
+    settings = Settings(data_dir=tmp_path_factory.mktemp("dashboard"), api_token=TOKEN)
+    config = uvicorn.Config(create_app(settings), host="127.0.0.1", port=0, log_level="warning", lifespan="on")
+    srv = uvicorn.Server(config)
+    thread = threading.Thread(target=srv.run, daemon=True)
+    thread.start()
+    for _ in range(WAIT_S * 20):
+        if srv.started:
+            break
+        thread.join(0.05)
+    assert srv.started, "uvicorn did not start"
+    port = srv.servers[0].sockets[0].getsockname()[1]
+    yield f"http://127.0.0.1:{port}"
+    srv.should_exit = True
+    thread.join(30)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator:
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--window-size=1400,900", "--no-first-run", "--disable-extensions"):
+        options.add_argument(arg)
+    os.environ.setdefault("SE_OFFLINE", "true")  # Selenium Manager must never download a browser
+    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=options)
+    driver.set_script_timeout(WAIT_S)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+def wait_for(driver, script: str):
+    """Wait until the JavaScript expression ``script`` is truthy; return its value."""
+    from selenium.common.exceptions import TimeoutException
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    try:
+        return WebDriverWait(driver, WAIT_S, poll_frequency=0.05).until(lambda d: d.execute_script(f"return {script};"))
+    except TimeoutException:
+        status = driver.execute_script("return document.getElementById('status').textContent;")
+        pytest.fail(f"timed out waiting for {script}; the page says: {status!r}")
+
+
+def attrs(element, *names: str) -> list[float]:
+    return [float(element.get_attribute(n)) for n in names]
+
+
+def check_cue_line(driver, plan: dict) -> None:
+    """The cue line starts at the cue ball (or its placement) and points along the stroke."""
+    from selenium.webdriver.common.by import By
+
+    cue = plan["cue_ball"] or next([b["x"], b["y"]] for b in plan["state"]["balls"] if b["id"] == 0)
+    line = driver.find_element(By.CSS_SELECTOR, "#layer-plan line.cue-line")
+    x1, y1, x2, y2 = attrs(line, "x1", "y1", "x2", "y2")
+    assert (x1, TABLE.width - y1) == pytest.approx(tuple(cue), abs=1e-9)  # SVG y points down
+    drawn = math.atan2(-(y2 - y1), x2 - x1)
+    assert math.remainder(drawn - plan["stroke"]["angle"], math.tau) == pytest.approx(0, abs=1e-6)
+    stick = driver.find_element(By.CSS_SELECTOR, "#layer-plan line.cue-stick")
+    sx, sy = attrs(stick, "x1", "y1")
+    assert math.hypot(sx - x1, sy - y1) == pytest.approx(1.5 * R)  # the tip just behind the ball
+
+
+def test_dashboard_loads_a_rack_plans_and_draws_the_stroke(server: str, browser) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    browser.get(server + "/")
+    wait_for(browser, "window.robopool && window.robopool.state && document.querySelectorAll('#layer-balls g.ball').length")
+    assert browser.title.startswith("robopool")
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#layer-table circle.pocket")) == 6
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#layer-table polygon.cushion")) == len(
+        httpx.get(server + "/v1/geometry").json()["cushions"])
+
+    seed = browser.find_element(By.ID, "rack-seed")
+    seed.clear()
+    seed.send_keys("5")
+    browser.find_element(By.ID, "btn-rack").click()
+    wait_for(browser, "document.getElementById('status').textContent.startsWith('rack 5')")
+    expected = rack(TABLE, seed=5).to_dict()
+    balls = browser.find_elements(By.CSS_SELECTOR, "#layer-balls g.ball")
+    assert sorted(int(b.get_attribute("data-ball")) for b in balls) == sorted(expected)
+    for ball in balls:
+        x, y = (float(v) for v in ball.get_attribute("transform").removeprefix("translate(").rstrip(")").split())
+        assert (x, TABLE.width - y) == pytest.approx(expected[int(ball.get_attribute("data-ball"))], abs=1e-9)
+
+    token = browser.find_element(By.ID, "api-token")
+    token.send_keys(TOKEN)
+    Select(browser.find_element(By.ID, "plan-kinematic-mode")).select_by_value("without-constraints")
+    browser.find_element(By.ID, "btn-plan").click()
+    first = wait_for(browser, "document.getElementById('status').textContent.startsWith('plan ') && window.robopool.lastPlan")
+    assert first["kind"] == "break" and first["state"]["is_break"]
+    check_cue_line(browser, first)
+    assert httpx.get(f"{server}/v1/plans/{first['plan_id']}").json()["stroke"] == first["stroke"]  # stored
+
+    browser.find_element(By.ID, "btn-play").click()  # simulate the chosen stroke: the break
+    wait_for(browser, "document.getElementById('status').textContent === 'stroke simulated'")
+    paths = browser.find_elements(By.CSS_SELECTOR, "#layer-paths path.trajectory")
+    assert "0" in {p.get_attribute("data-ball") for p in paths} and len(paths) > 3  # the break spreads the rack
+    assert not browser.execute_script("return window.robopool.state.is_break")
+
+    browser.find_element(By.ID, "btn-plan").click()
+    second = wait_for(browser, "window.robopool.lastPlan && !window.robopool.lastPlan.state.is_break && "
+                               "document.getElementById('status').textContent.startsWith('plan ') && window.robopool.lastPlan")
+    assert second["plan_id"] != first["plan_id"]
+    check_cue_line(browser, second)
+    items = browser.find_elements(By.CSS_SELECTOR, "#suggestions li")
+    assert len(items) == len(second["suggestions"]) and "chosen" in items[0].get_attribute("class")
+    assert f"Q {second['q']:.3f}" in items[0].text and f"Ps {second['ps']:.2f}" in items[0].text
+    if second["target_ball"] is not None:
+        ghost = browser.find_element(By.CSS_SELECTOR, "#layer-plan circle.ghost-ball")
+        gx, gy, gr = attrs(ghost, "cx", "cy", "r")
+        target = next(b for b in second["state"]["balls"] if b["id"] == second["target_ball"])
+        assert gr == pytest.approx(R) and math.hypot(gx - target["x"], TABLE.width - gy - target["y"]) == pytest.approx(2 * R, abs=1e-3)
+        pocket = browser.find_element(By.CSS_SELECTOR, "#layer-plan circle.target-pocket")
+        px, py = attrs(pocket, "cx", "cy")
+        expected_pocket = TABLE.geometry(R).pockets[second["pocket"]]
+        assert (px, TABLE.width - py) == pytest.approx(tuple(expected_pocket[:2]))
+    assert browser.find_element(By.ID, "status").get_attribute("class") != "error"
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    assert browser.save_screenshot(str(ARTIFACTS / "dashboard.png"))
