@@ -85,6 +85,7 @@ class Actions:
     prob: np.ndarray
     kind: np.ndarray
     stance: np.ndarray
+    simulations: int = 0  # strokes simulated to find them (the simulated AAD)
 
     def __len__(self) -> int:
         return int(self.strokes.shape[0])
@@ -99,11 +100,12 @@ class Actions:
         if not parts:
             return cls.empty()
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in
-                     ("strokes", "ball", "pocket", "prob", "kind", "stance")))
+                     ("strokes", "ball", "pocket", "prob", "kind", "stance")),
+                   simulations=sum(p.simulations for p in parts))
 
     def with_stance(self, stance: int) -> Actions:
         return Actions(self.strokes, self.ball, self.pocket, self.prob, self.kind,
-                       np.full(len(self), stance, np.int64))
+                       np.full(len(self), stance, np.int64), self.simulations)
 
 
 def _targets(mask: int) -> list[int]:
@@ -136,11 +138,13 @@ def pot_actions(
     rows = np.flatnonzero(ok)
     if len(rows) == 0:
         return Actions.empty()
+    simulations = 0
     if simulated:
         res = simulated_aad(table, state, cands, params, impulse=imp, rows=rows, threads=threads)
         found = ~res.empty[rows]
         rows = rows[found]
         lo, hi, aim = res.theta_l, res.theta_u, res.theta_m
+        simulations = res.n_simulations
     prob = _judge_rows(table, state, cands, rows, lo, hi, aim, judge, params)
     keep = prob > 0
     rows, prob = rows[keep], prob[keep]
@@ -157,6 +161,7 @@ def pot_actions(
         prob=np.repeat(prob, m),
         kind=np.full(n * m, KIND_POT, np.int8),
         stance=np.zeros(n * m, np.int64),
+        simulations=simulations,
     )
 
 

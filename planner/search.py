@@ -297,6 +297,7 @@ class _Planner:
                 stances = [game.replace(table=game.table.with_ball(CUE, xy))]
                 actions = self._actions(stances, judge, root)
         node.stances, node.placements, node.actions = stances, placements, actions
+        self.simulations += actions.simulations
         if len(actions) == 0:
             node.forced = self._foul_value(game)
 

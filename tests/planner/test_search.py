@@ -120,7 +120,7 @@ def test_same_plan_whatever_the_batching(backend):
 def test_tree_size_follows_the_branching(backend):
     g = game(POSITION_PLAY)
     cfg = PlanConfig(depth=1, kinematic_mode=FREE, candidates=2, intensities=(0.9, 1.1), samples=5, safeties=1,
-                     suggestions=100)
+                     suggestions=100, root_simulated_aad=False)
     result = plan(g, cfg, backend)
     n_actions = len(result.suggestions)
     pots = sum(s.kind == "pot" for s in result.suggestions)
@@ -130,6 +130,8 @@ def test_tree_size_follows_the_branching(backend):
     assert deeper.stats.simulations % 5 == 0
     assert 1 < deeper.stats.nodes <= 1 + n_actions * 5
     assert deeper.stats.simulations > result.stats.simulations
+    with_aad = plan(g, dataclasses.replace(cfg, root_simulated_aad=True), backend)
+    assert with_aad.stats.simulations > n_actions * 5  # the root's simulated AAD is counted
 
 
 def test_opponent_modes_and_kinematic_modes_all_plan(backend):

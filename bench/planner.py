@@ -1,0 +1,113 @@
+"""Planner speed (issue 4): plan seconds at depth 1 and 2, simulations per second of the
+whole planner against the raw rate of the simulator on the very same batches.
+
+The raw rate is measured by timing the backend's calls inside the plan (the same strokes
+from the same states); the bookkeeping share is 1 − (time in the simulator / plan time).
+Prints JSON.  Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+# this file is named like the package it measures: keep bench/ off the import path
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from physics import Table, break_stroke, simulate  # noqa: E402
+from planner.rules import apply_shot, new_game, place_cue_ball  # noqa: E402
+from planner.search import PlanConfig, plan  # noqa: E402
+from workers.local import LocalBackend  # noqa: E402
+
+
+class TimedBackend:
+    """Wraps a backend and adds up the seconds spent in ``run``."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.seconds = 0.0
+        self.simulations = 0
+
+    def run(self, table, params, starts, start_index, strokes):
+        t0 = time.perf_counter()
+        out = self.inner.run(table, params, starts, start_index, strokes)
+        self.seconds += time.perf_counter() - t0
+        self.simulations += len(strokes)
+        return out
+
+    def ready(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+def states(n: int):
+    table = Table.preset("8ft")
+    out = []
+    seed = 0
+    while len(out) < n:
+        seed += 1
+        game = new_game(table, seed)
+        game, _ = apply_shot(game, simulate(table, game.table, break_stroke(table, game.table)))
+        if game.over:
+            continue
+        if game.ball_in_hand:
+            game = place_cue_ball(game, (table.length / 4, table.width / 2))
+        out.append(game)
+    return out
+
+
+def measure(games, depth: int, threads: int, kinematics: str) -> dict:
+    rows = []
+    for i, game in enumerate(games):
+        backend = TimedBackend(LocalBackend(threads=threads))
+        t0 = time.perf_counter()
+        result = plan(game, PlanConfig(depth=depth, seed=i, kinematic_mode=kinematics), backend)
+        seconds = time.perf_counter() - t0
+        rows.append({
+            "seconds": seconds, "simulations": result.stats.simulations,
+            "sim_seconds": backend.seconds, "nodes": result.stats.nodes,
+        })
+    sims = [r["simulations"] for r in rows]
+    secs = [r["seconds"] for r in rows]
+    rate = [r["simulations"] / r["seconds"] for r in rows]
+    raw = [r["simulations"] / r["sim_seconds"] for r in rows if r["sim_seconds"] > 0]
+    return {
+        "depth": depth, "threads": threads, "kinematics": kinematics, "states": len(rows),
+        "plan_seconds_median": statistics.median(secs), "plan_seconds_max": max(secs),
+        "simulations_median": statistics.median(sims),
+        "planner_sims_per_s_median": statistics.median(rate),
+        "raw_sims_per_s_median": statistics.median(raw) if raw else None,
+        "raw_over_planner_ratio_median": statistics.median(
+            [r["seconds"] / r["sim_seconds"] for r in rows if r["sim_seconds"] > 0]) if raw else None,
+        "us_per_sim_raw_median": 1e6 / statistics.median(raw) if raw else None,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--states", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--depth2", action="store_true", help="also time depth-2 plans (slow)")
+    ap.add_argument("--kinematics", default="without-constraints")
+    args = ap.parse_args()
+    games = states(args.states)
+    plan(games[0], PlanConfig(depth=1), LocalBackend(threads=args.threads))  # compile
+    out = {"machine": f"{platform.machine()} {platform.python_version()}, 2 shared cores",
+           "date": time.strftime("%Y-%m-%d"), "results": []}
+    for threads in sorted({1, args.threads}):
+        out["results"].append(measure(games, 1, threads, args.kinematics))
+    if args.depth2:
+        out["results"].append(measure(games[: max(1, args.states // 2)], 2, args.threads, args.kinematics))
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
