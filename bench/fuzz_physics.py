@@ -3,7 +3,12 @@ breaks, every invariant checked after every event inside the compiled loop.
 
     python bench/fuzz_physics.py --shots 1000000 --breaks 10000
 
-Prints one JSON object with the count of each kind of failure (all must be 0).
+Prints one JSON object with the count of each kind of failure (all must be 0):
+overlap / outside (> 1e-9 m after some event), energy_rise (> 1e-12 relative between
+events), nonfinite, event_cap (the shot reached Params.event_cap events) and stall (the
+zero-time backstop ended it: STALL_EVENTS events within STALL_TIME).  ``--dump FILE``
+writes every failing shot (start positions and stroke) as JSON, to replay with
+``physics.simulate(..., record=True)``.
 """
 
 from __future__ import annotations
@@ -21,11 +26,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from physics import Params, Table, TableState, break_stroke, rack, simulate_batch, validate_state  # noqa: E402
-from physics.engine import V_ENERGY, V_NONFINITE, V_OUTSIDE, V_OVERLAP  # noqa: E402
+from physics import (
+    DEFAULT_PARAMS,
+    Table,
+    TableState,
+    break_stroke,
+    rack,
+    simulate_batch,
+    validate_state,
+)
+from physics.engine import V_ENERGY, V_NONFINITE, V_OUTSIDE, V_OVERLAP
 
 TABLE = Table.preset("8ft")
-R = Params().radius
+R = DEFAULT_PARAMS.radius
+KINDS = ("overlap", "outside", "energy_rise", "nonfinite", "event_cap", "stall")
 
 
 def random_starts(rng: np.random.Generator, n_states: int) -> np.ndarray:
@@ -55,16 +69,39 @@ def random_strokes(rng: np.random.Generator, k: int) -> np.ndarray:
     )
 
 
-def tally(batch, counts: dict) -> None:
+def failures(batch) -> dict[str, np.ndarray]:
+    """Per failure kind, a (K,) bool array of the strokes that show it."""
     v = batch.violations
-    counts["overlap"] += int((v[:, V_OVERLAP] > 1e-9).sum())
-    counts["outside"] += int((v[:, V_OUTSIDE] > 1e-9).sum())
-    counts["energy_rise"] += int((v[:, V_ENERGY] > 1e-12).sum())
-    counts["nonfinite"] += int((v[:, V_NONFINITE] > 0).sum())
-    counts["event_cap"] += int(batch.capped.sum())
+    capped_at_cap = batch.capped & (batch.n_events >= DEFAULT_PARAMS.event_cap)
+    return {
+        "overlap": v[:, V_OVERLAP] > 1e-9,
+        "outside": v[:, V_OUTSIDE] > 1e-9,
+        "energy_rise": v[:, V_ENERGY] > 1e-12,
+        "nonfinite": v[:, V_NONFINITE] > 0,
+        "event_cap": capped_at_cap,
+        "stall": batch.capped & ~capped_at_cap,
+    }
+
+
+def tally(batch, counts: dict, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray, dump: list) -> None:
+    fails = failures(batch)
+    for kind, rows in fails.items():
+        counts[kind] += int(rows.sum())
+    v = batch.violations
     counts["max_overlap_m"] = max(counts["max_overlap_m"], float(v[:, V_OVERLAP].max(initial=0)))
     counts["max_outside_m"] = max(counts["max_outside_m"], float(v[:, V_OUTSIDE].max(initial=0)))
     counts["max_events"] = max(counts["max_events"], int(batch.n_events.max(initial=0)))
+    counts["events"] += int(batch.n_events.sum())
+    bad = np.flatnonzero(np.any(np.stack(list(fails.values())), axis=0))
+    for k in bad:
+        pos = starts[start_index[k]]
+        dump.append(
+            {
+                "kinds": [kind for kind, rows in fails.items() if rows[k]],
+                "balls": {int(b): [float(pos[b, 0]), float(pos[b, 1])] for b in range(16) if not np.isnan(pos[b, 0])},
+                "stroke": [float(x) for x in strokes[k]],
+            }
+        )
 
 
 def main() -> None:
@@ -73,9 +110,11 @@ def main() -> None:
     ap.add_argument("--breaks", type=int, default=1_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--dump", type=Path, help="write the failing shots to this JSON file")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    counts = dict(overlap=0, outside=0, energy_rise=0, nonfinite=0, event_cap=0, max_overlap_m=0.0, max_outside_m=0.0, max_events=0)
+    counts = dict.fromkeys(KINDS, 0) | {"max_overlap_m": 0.0, "max_outside_m": 0.0, "max_events": 0, "events": 0}
+    dump: list = []
     t0 = time.perf_counter()
     chunk, per_state = 50_000, 50
     done = 0
@@ -83,27 +122,34 @@ def main() -> None:
         k = min(chunk, args.shots - done)
         starts = random_starts(rng, math.ceil(k / per_state))
         idx = rng.integers(0, starts.shape[0], k)
-        tally(simulate_batch(TABLE, starts, random_strokes(rng, k), start_index=idx, check=True, threads=args.threads, validate=False), counts)
+        strokes = random_strokes(rng, k)
+        batch = simulate_batch(TABLE, starts, strokes, start_index=idx, check=True, threads=args.threads, validate=False)
+        tally(batch, counts, starts, idx, strokes, dump)
         done += k
     for b in range(args.breaks):
         state = rack(TABLE, seed=args.seed * 1_000_003 + b)
-        base = break_stroke(TABLE, state).as_array()
-        s = np.tile(base, (1, 1))
+        s = break_stroke(TABLE, state).as_array()[None, :].copy()
         s[0, 0] += rng.normal(0, 0.01)
         s[0, 1] *= rng.uniform(0.6, 1.4)
         s[0, 2:] = rng.uniform(-0.3, 0.3, 2)
-        tally(simulate_batch(TABLE, state, s, check=True), counts)
+        tally(simulate_batch(TABLE, state, s, check=True), counts, state.positions[None], np.zeros(1, int), s, dump)
+    total = args.shots + args.breaks
     out = {
         "shots": args.shots,
         "breaks": args.breaks,
         "seed": args.seed,
-        "failures": {k: counts[k] for k in ("overlap", "outside", "energy_rise", "nonfinite", "event_cap")},
+        "failures": {k: counts[k] for k in KINDS},
+        "cap_rate": (counts["event_cap"] + counts["stall"]) / max(total, 1),
         "max_overlap_m": counts["max_overlap_m"],
         "max_outside_m": counts["max_outside_m"],
         "max_events_in_a_shot": counts["max_events"],
+        "mean_events": round(counts["events"] / max(total, 1), 2),
         "seconds": round(time.perf_counter() - t0, 1),
         "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_version()}",
     }
+    if args.dump is not None:
+        args.dump.write_text(json.dumps(dump, indent=1))
+        out["dumped"] = str(args.dump)
     print(json.dumps(out, indent=2))
 
 

@@ -127,6 +127,31 @@ def ball_ball(pos, vel, spin, i, j, prm) -> None:
 
 
 @njit(cache=True)
+def tandem(vel, spin, group, n) -> None:
+    """Resolve a sustained (pressed, resting) contact: the n balls ``group[:n]`` held
+    together continue with their mean velocity and mean horizontal spin, so their cloth
+    slips, accelerations and segment ends coincide and they travel on in contact without
+    further impacts among them.
+
+    The closed-form motions have no term for a lasting contact force; a perfectly plastic,
+    sticking contact is the closest closed-form stand-in.  It conserves linear momentum and
+    the summed horizontal spin and, by convexity, never adds energy.  ωz (the spin about the
+    vertical, which does not move a ball) is kept per ball.
+    """
+    for c in range(2):
+        v = 0.0
+        w = 0.0
+        for k in range(n):
+            v += vel[group[k], c]
+            w += spin[group[k], c]
+        v /= n
+        w /= n
+        for k in range(n):
+            vel[group[k], c] = v
+            spin[group[k], c] = w
+
+
+@njit(cache=True)
 def cushion(vel, spin, i, nx, ny, prm) -> None:
     """Rebound of ball i from a cushion (or jaw) lying in the horizontal direction (nx, ny).
 

@@ -14,8 +14,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .collide import ball_ball, cushion, cushion_normal, jaw_normal, pair_approach
+from .collide import ball_ball, cushion, cushion_normal, jaw_normal, tandem
 from .events import (
+    CONTACT_PRESSED,
     EV_BALL,
     EV_CUSHION,
     EV_JAW,
@@ -23,6 +24,8 @@ from .events import (
     EV_POCKET,
     EV_STROKE,
     ball_pair_time,
+    pair_contact,
+    pressed_group,
     rail_time,
 )
 from .motion import (
@@ -35,11 +38,14 @@ from .motion import (
 )
 from .params import P_MASS, P_RADIUS
 from .roots import INF
-from .table import SEG_AXIS, SEG_LO, SEG_HI, SEG_NOSE, SEG_SIGN
+from .table import SEG_AXIS, SEG_HI, SEG_LO, SEG_NOSE, SEG_SIGN
 
 N_BALLS = 16
-RESTING_APPROACH = 1e-9  # m/s: a ball-ball contact closing slower than this is resting
-SETTLE_SPEED = 0.01  # m/s: below this the slower ball of a resting contact stops
+# A shot whose clock advances less than STALL_TIME (s) over STALL_EVENTS consecutive
+# events is stopped and flagged capped: a backstop that bounds the cost of any zero-time
+# loop the contact rules miss.
+STALL_EVENTS = 64
+STALL_TIME = 1e-9
 EV_SEGMENT = -1  # internal: a motion transition (recorded as its own kind)
 REC_COLS = 8  # x, y, vx, vy, wx, wy, wz, motion
 # Invariant-violation columns filled when check=True.
@@ -62,8 +68,7 @@ def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
         across = x if cushions[s, SEG_AXIS] == 0.0 else y
         if cushions[s, SEG_LO] <= along <= cushions[s, SEG_HI]:
             pen = R - sign * (across - cushions[s, SEG_NOSE])
-            if pen > d:
-                d = pen
+            d = max(d, pen)
     beyond = max(-x, x - length, -y, y - width, 0.0)
     if beyond > 0.0:
         for p in range(mouths.shape[0]):
@@ -73,23 +78,8 @@ def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
         d = max(d, beyond)
     for k in range(jaws.shape[0]):
         pen = R + jaws[k, 2] - math.hypot(x - jaws[k, 0], y - jaws[k, 1])
-        if pen > d:
-            d = pen
+        d = max(d, pen)
     return d
-
-
-@njit(cache=True)
-def _settle(vel, spin, i, j) -> None:
-    """End a resting contact (two balls touching without approaching, pressed together by
-    their decelerations or spin): each ball of the pair slower than SETTLE_SPEED is brought
-    to rest, dropping its remaining travel (≤ v²/2μr g ≈ 0.5 mm rolling) instead of an
-    endless train of zero-time contacts.  Removes energy, never adds it."""
-    for b in (i, j):
-        if vel[b, 0] ** 2 + vel[b, 1] ** 2 < SETTLE_SPEED * SETTLE_SPEED:
-            vel[b, 0] = 0.0
-            vel[b, 1] = 0.0
-            spin[b, 0] = 0.0
-            spin[b, 1] = 0.0
 
 
 @njit(cache=True)
@@ -210,6 +200,9 @@ def run_shot(
     before = 0
     after = 0
     capped = 0
+    still = 0  # consecutive events within STALL_TIME of t_still
+    t_still = 0.0
+    group = np.empty(N_BALLS, np.int64)
     while True:
         tmin = INF
         ek = EV_NONE
@@ -235,9 +228,14 @@ def run_shot(
                     eb = max(i, j)
         if tmin == INF:
             break
-        if n_events >= cap:
+        if n_events >= cap or still >= STALL_EVENTS:
             capped = 1
             break
+        if tmin - t_still > STALL_TIME:
+            t_still = tmin
+            still = 0
+        else:
+            still += 1
         dt = tmin - now
         for n in range(n_active):
             advance(pos, vel, spin, motion, active[n], dt, prm)
@@ -246,16 +244,19 @@ def run_shot(
             e_mid = kinetic_energy(vel, spin, motion, prm)
             viol[V_ENERGY] = max(viol[V_ENERGY], (e_mid - energy) / (energy + 1e-300))
             energy = e_mid
-        changed2 = -1
+        n_changed = 1  # balls whose cached times must be recomputed: group[:n_changed]
+        group[0] = ea
         kind = ek
         if ek == EV_BALL:
-            resting = pair_approach(pos, vel, ea, eb) < RESTING_APPROACH * 2.0 * R
-            ball_ball(pos, vel, spin, ea, eb, prm)
-            if resting:
-                _settle(vel, spin, ea, eb)
-            classify(vel, spin, motion, ea, R)
-            classify(vel, spin, motion, eb, R)
-            changed2 = eb
+            if pair_contact(pos, vel, spin, motion, ea, eb, prm) == CONTACT_PRESSED:
+                n_changed = pressed_group(pos, vel, spin, motion, active, n_active, ea, eb, prm, group)
+                tandem(vel, spin, group, n_changed)
+            else:
+                ball_ball(pos, vel, spin, ea, eb, prm)
+                group[1] = eb
+                n_changed = 2
+            for k in range(n_changed):
+                classify(vel, spin, motion, group[k], R)
             if first < 0 and ea == 0:
                 first = eb
         elif ek == EV_CUSHION or ek == EV_JAW:
@@ -290,9 +291,8 @@ def run_shot(
         else:
             kind = end_segment(vel, spin, motion, ea, R)
         if ek != EV_POCKET:
-            _refresh(ea, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx)
-        if changed2 >= 0:
-            _refresh(changed2, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx)
+            for k in range(n_changed):
+                _refresh(group[k], active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx)
         n_events += 1
         if recording and n_events < rec_t.shape[0]:
             _record(n_events, now, kind, ea, eb, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, rec_state)

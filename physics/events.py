@@ -21,6 +21,16 @@ from .table import SEG_AXIS, SEG_HI, SEG_LO, SEG_NOSE, SEG_SIGN
 # Within TOUCH of contact and not approaching, a pair or rail contact is only detected
 # once it deepens by TOUCH (m): resting contacts never fire zero-time events.
 TOUCH = 1e-10
+# A touching pair closing slower than RESTING_APPROACH (m/s) is not an impact: such speeds
+# are rounding noise, and an impulse built from them vanishes against the balls' speeds.
+RESTING_APPROACH = 1e-9
+# A pair pressed together (its relative acceleration beats the centripetal term of its
+# relative velocity) whose rebound would rise less than RESTING_GAP (m) before the
+# pressing brings it back is in sustained contact: the end of an inelastic bounce train
+# (Zeno), or a sliding or rolling ball leaning on another.
+RESTING_GAP = 1e-6
+# How a touching pair meets (``pair_contact``).
+CONTACT_NONE, CONTACT_CLOSING, CONTACT_PRESSED, CONTACT_RIGID = 0, 1, 2, 3
 EV_NONE, EV_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_ROLL, EV_STOP, EV_SPIN_STOP, EV_STROKE = range(9)
 EVENT_NAMES = (
     "none",
@@ -72,18 +82,96 @@ def _box_gap(x0, x1, y0, y1, u0, u1, v0, v1) -> float:
 
 
 @njit(cache=True)
-def _circle_time(ax, ay, bx, by, cx, cy, ox, oy, rad, horizon) -> float:
-    """First τ at which the centre, coming from outside, enters a circle."""
+def _circle_time(ax, ay, bx, by, cx, cy, ox, oy, rad, horizon, drift=True) -> float:
+    """First τ at which the centre, coming from outside, enters a circle.
+
+    ``drift=False`` drops an inward linear term (a closing speed below resting, noise).
+    """
     cx -= ox
     cy -= oy
+    a1 = 2.0 * (bx * cx + by * cy)
+    if not drift:
+        a1 = max(a1, 0.0)
     return first_entry(
         ax * ax + ay * ay,
         2.0 * (ax * bx + ay * by),
         bx * bx + by * by + 2.0 * (ax * cx + ay * cy),
-        2.0 * (bx * cx + by * cy),
+        a1,
         cx * cx + cy * cy - rad * rad,
         horizon,
     )
+
+
+@njit(cache=True, inline="always")
+def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
+    """Classify the contact of touching balls i and j; detection and resolution share it.
+
+    With f(τ) = |r_i − r_j|² − (2R)² along the current segments:
+    CONTACT_RIGID: both move and their trajectories are identical (a tandem pair).
+    CONTACT_PRESSED: the pair stays in contact to second order (f''(0) < 0) and closes or
+    opens slower than the resting speed max(RESTING_APPROACH, √(2 a_n RESTING_GAP)), a_n
+    the relative acceleration along the line of centres: a sustained contact, resolved by
+    ``collide.tandem`` over the ``pressed_group``.
+    CONTACT_CLOSING: closing faster than RESTING_APPROACH: an impact (``collide.ball_ball``).
+    CONTACT_NONE: none of these (separating, or resting without pressure).
+    """
+    ax, ay, bx, by, cx, cy = trajectory(pos, vel, spin, motion, i, prm)
+    ax2, ay2, bx2, by2, cx2, cy2 = trajectory(pos, vel, spin, motion, j, prm)
+    ax -= ax2
+    ay -= ay2
+    bx -= bx2
+    by -= by2
+    cx -= cx2
+    cy -= cy2
+    if ax == 0.0 and ay == 0.0 and bx == 0.0 and by == 0.0:
+        return CONTACT_RIGID if _moving(motion, i) else CONTACT_NONE
+    d = math.sqrt(cx * cx + cy * cy)
+    closing = pair_approach(pos, vel, i, j) / d
+    ca = ax * cx + ay * cy
+    if bx * bx + by * by + 2.0 * ca < 0.0:
+        press = -2.0 * ca / d
+        if abs(closing) <= max(RESTING_APPROACH, math.sqrt(2.0 * press * RESTING_GAP)):
+            return CONTACT_PRESSED
+    if closing > RESTING_APPROACH:
+        return CONTACT_CLOSING
+    return CONTACT_NONE
+
+
+@njit(cache=True, inline="always")
+def touching(pos, i, j, R) -> bool:
+    """Centres of balls i and j within 2R + TOUCH."""
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    return dx * dx + dy * dy <= (2.0 * R + TOUCH) ** 2
+
+
+@njit(cache=True)
+def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) -> int:
+    """The balls held together with the pressed pair (i, j): every ball reachable from it
+    through touching pairs that are CONTACT_PRESSED or CONTACT_RIGID (a ball pushing a
+    row of balls moves the row).  Writes their ids to ``group`` and returns how many."""
+    R = prm[P_RADIUS]
+    group[0] = i
+    group[1] = j
+    n = 2
+    q = 0
+    while q < n:
+        a = group[q]
+        q += 1
+        for m in range(n_active):
+            b = active[m]
+            known = False
+            for k in range(n):
+                if group[k] == b:
+                    known = True
+                    break
+            if known or not touching(pos, a, b, R):
+                continue
+            contact = pair_contact(pos, vel, spin, motion, min(a, b), max(a, b), prm)
+            if contact == CONTACT_PRESSED or contact == CONTACT_RIGID:
+                group[n] = b
+                n += 1
+    return n
 
 
 @njit(cache=True, inline="always")
@@ -100,8 +188,7 @@ def ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm) -> float:
         horizon = seg_end[i] - now
     if mj:
         horizon = min(horizon, seg_end[j] - now)
-    if horizon <= 0.0:
-        horizon = 0.0
+    horizon = max(0.0, horizon)
     R = prm[P_RADIUS]
     ax, ay, bx, by, cx, cy = trajectory(pos, vel, spin, motion, i, prm)
     ax2, ay2, bx2, by2, cx2, cy2 = trajectory(pos, vel, spin, motion, j, prm)
@@ -112,9 +199,15 @@ def ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm) -> float:
     cx -= cx2
     cy -= cy2
     rad = 2.0 * R
-    if cx * cx + cy * cy <= (rad + TOUCH) ** 2 and pair_approach(pos, vel, i, j) <= 0.0:
-        rad -= TOUCH
-    t = _circle_time(ax - ax2, ay - ay2, bx - bx2, by - by2, cx, cy, 0.0, 0.0, rad, horizon)
+    drift = True
+    if cx * cx + cy * cy <= (rad + TOUCH) ** 2:
+        contact = pair_contact(pos, vel, spin, motion, i, j, prm)
+        if contact == CONTACT_PRESSED:
+            return now
+        if contact != CONTACT_CLOSING:
+            rad -= TOUCH
+            drift = False
+    t = _circle_time(ax - ax2, ay - ay2, bx - bx2, by - by2, cx, cy, 0.0, 0.0, rad, horizon, drift)
     return now + t
 
 

@@ -67,14 +67,15 @@ def trajectory(pos, vel, spin, motion, i, prm):
     if m == SLIDING:
         ux, uy = slip(vel, spin, i, prm[P_RADIUS])
         un = math.sqrt(ux * ux + uy * uy)
-        k = -0.5 * prm[P_MU_S] * prm[P_G] / un
+        # un is 0 only for a ball caught at the very end of its slide (a tie of events).
+        k = -0.5 * prm[P_MU_S] * prm[P_G] / un if un > 0.0 else 0.0
         ax = k * ux
         ay = k * uy
         bx = vel[i, 0]
         by = vel[i, 1]
     elif m == ROLLING:
         sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
-        k = -0.5 * prm[P_MU_R] * prm[P_G] / sp
+        k = -0.5 * prm[P_MU_R] * prm[P_G] / sp if sp > 0.0 else 0.0
         ax = k * vel[i, 0]
         ay = k * vel[i, 1]
         bx = vel[i, 0]

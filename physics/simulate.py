@@ -8,7 +8,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .engine import N_BALLS, V_ENERGY, V_NONFINITE, V_OUTSIDE, V_OVERLAP, batch_parallel, batch_serial, sample_states, shot_recorded
+from .engine import (
+    N_BALLS,
+    V_ENERGY,
+    V_NONFINITE,
+    V_OUTSIDE,
+    V_OVERLAP,
+    batch_parallel,
+    batch_serial,
+    sample_states,
+    shot_recorded,
+)
 from .events import EVENT_NAMES
 from .params import DEFAULT_PARAMS, Params
 from .state import CUE, Stroke, TableState, validate_state, validate_strokes

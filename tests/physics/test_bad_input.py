@@ -45,12 +45,12 @@ def test_non_finite_and_unknown_ids():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(angle=0.0, impulse=-0.1), "impulse"),
-        (dict(angle=0.0, impulse=0.0), "impulse"),
-        (dict(angle=0.0, impulse=50.0), "impulse"),
-        (dict(angle=math.nan, impulse=0.1), "angle"),
-        (dict(angle=0.0, impulse=0.1, side=0.6, top=0.6), "miscue"),
-        (dict(angle=0.0, impulse=math.inf), "impulse"),
+        ({"angle": 0.0, "impulse": -0.1}, "impulse"),
+        ({"angle": 0.0, "impulse": 0.0}, "impulse"),
+        ({"angle": 0.0, "impulse": 50.0}, "impulse"),
+        ({"angle": math.nan, "impulse": 0.1}, "angle"),
+        ({"angle": 0.0, "impulse": 0.1, "side": 0.6, "top": 0.6}, "miscue"),
+        ({"angle": 0.0, "impulse": math.inf}, "impulse"),
     ],
 )
 def test_bad_strokes(kwargs, message):

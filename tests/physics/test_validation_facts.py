@@ -26,7 +26,7 @@ def events_of(res, kind):
 
 def state_at(res, event) -> np.ndarray:
     """Recorded (16, 8) state right after an event: x, y, vx, vy, wx, wy, wz, motion."""
-    rec_t, rec_state, _ = res._rec
+    _rec_t, rec_state, _ = res._rec
     return rec_state[res.events.index(event)]
 
 
@@ -99,7 +99,7 @@ def test_6_rolling_cut_thirty_degree_rule(phi_deg):
     prm = P.replace(ball_ball=BallBallModel.FRICTIONLESS, e_ball=1.0)
     res = simulate(TABLE, TableState.from_positions({0: tuple(cue), 1: tuple(obj)}), Stroke(0.0, 0.17, top=0.4), prm, record=True)
     hit = events_of(res, "ball")[0]
-    after = [e for e in events_of(res, "slide-roll") if e.balls == (0,) and e.time > hit.time][0]
+    after = next(e for e in events_of(res, "slide-roll") if e.balls == (0,) and e.time > hit.time)
     v = state_at(res, after)[0, 2:4]
     theta = math.atan2(abs(v[1]), v[0])
     expected = math.atan(math.sin(phi) * math.cos(phi) / (math.sin(phi) ** 2 + 0.4))
