@@ -44,7 +44,7 @@ def test_depth0_prefers_the_easy_pot(backend):
     assert result.best.kind == "pot" and result.best.ball == 1
     ps = {s.ball: s.ps for s in result.suggestions if s.kind == "pot"}
     assert ps[1] > ps.get(2, 0.0)
-    assert result.stats.simulations == 0
+    assert result.stats.batches == 0  # no tree: only the root's simulated AAD ran
 
 
 def test_depth1_plays_for_position_depth0_does_not(backend):
