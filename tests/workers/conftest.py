@@ -1,0 +1,49 @@
+"""One real private Ray cluster (2 CPUs) shared by the whole session; after the session no
+process of it may be left."""
+
+from __future__ import annotations
+
+import os
+import secrets
+import sys
+
+import pytest
+from ray_helpers import stop_processes, wait_gone
+
+# Ray fixes its auth mode at first import: token auth, with a token for this session only
+# (so nothing is written to ~/.ray), shared by the session cluster, `ray start` nodes and
+# subprocess drivers through the environment.
+if "ray" not in sys.modules:
+    os.environ["RAY_AUTH_MODE"] = "token"
+os.environ.setdefault("RAY_AUTH_TOKEN", secrets.token_hex(32))
+os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+
+SESSION_TEMP = f"/tmp/rp-t{os.getpid()}"
+
+
+# -- the session cluster -----------------------------------------------------------------
+
+@pytest.fixture(scope="session")
+def session_ray():
+    """A ``RayBackend`` owning a private 2-CPU cluster; after the session, no process of it
+    may be left."""
+    from workers.ray_backend import RayBackend
+
+    backend = RayBackend(num_cpus=2, batch_size=1000, temp_dir=SESSION_TEMP, auth_mode="token")
+    try:
+        yield backend
+    finally:
+        backend.close()
+        left = wait_gone(SESSION_TEMP)
+        stop_processes(left)
+        assert not left, f"Ray processes left behind after close(): {sorted(left)}"
+
+
+@pytest.fixture
+def ray_backend(session_ray):
+    """The session backend, its tunable knobs put back after the test."""
+    knobs = ("batch_size", "max_in_flight", "policy", "timeout")
+    saved = {k: getattr(session_ray, k) for k in knobs}
+    yield session_ray
+    for k, v in saved.items():
+        setattr(session_ray, k, v)

@@ -1,0 +1,113 @@
+"""Helpers of the worker tests: Ray processes found and stopped by pid (their command lines
+name the cluster's temp dir; agents and workers are their descendants) — never ``ray stop``,
+which would take down every Ray cluster on the host — and batch inputs from racked and
+broken tables."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+
+from physics import Table, break_stroke, rack, simulate
+
+TABLE = Table.preset("8ft")
+
+
+# -- processes ---------------------------------------------------------------------------
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _parents() -> dict[int, int]:
+    """pid -> parent pid of every live (non-zombie) process."""
+    out = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            fields = stat[stat.rindex(")") + 2:].split()
+            if fields[0] != "Z":
+                out[int(entry.name)] = int(fields[1])
+    return out
+
+
+def processes_of(marker: str) -> set[int]:
+    """Live pids whose command line contains ``marker`` (a cluster's temp dir) and their
+    descendants."""
+    parents = _parents()
+    found = {pid for pid in parents if marker in _cmdline(pid)} - {os.getpid()}
+    while True:
+        kids = {pid for pid, ppid in parents.items() if ppid in found and pid not in found}
+        if not kids:
+            return found
+        found |= kids
+
+
+def stop_processes(pids: set[int], grace: float = 10.0) -> set[int]:
+    """SIGTERM, then SIGKILL what is left after ``grace`` s; the pids still alive after that."""
+    for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 5.0)):
+        for pid in pids & set(_parents()):
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        end = time.monotonic() + wait
+        while pids & set(_parents()) and time.monotonic() < end:
+            time.sleep(0.1)
+    return pids & set(_parents())
+
+
+def wait_gone(marker: str, seconds: float = 30.0) -> set[int]:
+    end = time.monotonic() + seconds
+    while (left := processes_of(marker)) and time.monotonic() < end:
+        time.sleep(0.2)
+    return left
+
+
+# -- inputs ------------------------------------------------------------------------------
+
+def _starts() -> np.ndarray:
+    """Three racked tables and three after the break (cue ball still on the table)."""
+    racked = [rack(TABLE, seed=s).positions for s in (1, 2, 3)]
+    broken = []
+    seed = 10
+    while len(broken) < 3:
+        state = rack(TABLE, seed=seed)
+        final = simulate(TABLE, state, break_stroke(TABLE, state)).final
+        if final.has(0):
+            broken.append(final.positions)
+        seed += 1
+    return np.stack(racked + broken)
+
+
+START_STATES = _starts()
+
+
+def random_batch(K: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(starts (6, 16, 2), start_index (K,), strokes (K, 4)): random angles, impulses from a
+    tap to a hard stroke, and side/top spin."""
+    rng = np.random.default_rng(seed)
+    r = 0.6 * np.sqrt(rng.uniform(0, 1, K))
+    phi = rng.uniform(-np.pi, np.pi, K)
+    strokes = np.column_stack([rng.uniform(-np.pi, np.pi, K), rng.uniform(0.05, 1.2, K),
+                               r * np.cos(phi), r * np.sin(phi)])
+    return START_STATES, rng.integers(0, len(START_STATES), K), strokes
+
+
+def assert_same_batch(a, b) -> None:
+    """Bit for bit: every field, dtype and shape."""
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert x.dtype == y.dtype and x.shape == y.shape, f.name
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{f.name} differs"

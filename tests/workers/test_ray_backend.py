@@ -1,0 +1,208 @@
+"""RayBackend on a real private Ray cluster: batches bit for bit equal to the in-process backend,
+worker death mid-batch, application errors, a dead pool, deadlines, unreachable addresses."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import pytest
+from ray_helpers import TABLE, assert_same_batch, random_batch
+
+from physics import DEFAULT_PARAMS
+from workers import LocalBackend, RayBackend, RayBackendError
+
+LOCAL = LocalBackend()
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def both(backend, K: int, seed: int):
+    starts, idx, strokes = random_batch(K, seed)
+    got = backend.run(TABLE, DEFAULT_PARAMS, starts, idx, strokes)
+    want = LOCAL.run(TABLE, DEFAULT_PARAMS, starts, idx, strokes)
+    return got, want
+
+
+@pytest.mark.parametrize(("K", "batch_size", "max_in_flight", "seed"), [
+    (3000, 1000, None, 1),   # whole chunks
+    (2501, 1000, None, 2),   # a short last chunk
+    (700, 1000, None, 3),    # one chunk
+    (57, 4, 1, 4),           # many tiny chunks, one at a time: order must survive
+])
+def test_batches_are_bit_identical_to_local(ray_backend, K, batch_size, max_in_flight, seed):
+    ray_backend.batch_size, ray_backend.max_in_flight = batch_size, max_in_flight
+    got, want = both(ray_backend, K, seed)
+    assert len(got) == K
+    assert_same_batch(got, want)
+
+
+def test_empty_batch(ray_backend):
+    starts, idx, strokes = random_batch(0, 5)
+    assert len(ray_backend.run(TABLE, DEFAULT_PARAMS, starts, idx, strokes)) == 0
+
+
+def test_workers_are_long_lived_one_per_cpu(ray_backend):
+    before = ray_backend.workers()
+    both(ray_backend, 2000, 6)
+    after = ray_backend.workers()
+    assert len(after) == 2
+    assert {w["pid"] for w in after} == {w["pid"] for w in before}
+    assert ray_backend.ready()
+
+
+def test_sigkill_of_a_worker_mid_batch_changes_nothing(ray_backend):
+    ray_backend.batch_size = 500
+    K = 12000  # 24 chunks
+    victim = ray_backend.workers()[0]["pid"]
+    start = ray_backend.stats["chunks"]
+    seen = {}
+
+    def kill_after_two_chunks():
+        end = time.monotonic() + 120
+        while ray_backend.stats["chunks"] < start + 2 and time.monotonic() < end:
+            time.sleep(0.005)
+        seen["done_at_kill"] = ray_backend.stats["chunks"] - start
+        os.kill(victim, signal.SIGKILL)
+
+    killer = threading.Thread(target=kill_after_two_chunks)
+    killer.start()
+    got, want = both(ray_backend, K, 7)
+    killer.join()
+    assert seen["done_at_kill"] < 24, "the kill came after the batch was done"
+    assert_same_batch(got, want)
+    pids = {w["pid"] for w in ray_backend.workers()}
+    assert victim not in pids and len(pids) == 2  # Ray restarted the actor in a new process
+
+
+def test_application_errors_are_raised_not_retried(ray_backend):
+    starts, idx, strokes = random_batch(10, 8)
+    before = ray_backend.workers()
+    with pytest.raises(AttributeError, match="to_array"):
+        ray_backend.run(TABLE, None, starts, idx, strokes)  # params None: fails inside the worker
+    after = ray_backend.workers()
+    assert sum(w["chunks"] for w in after) == sum(w["chunks"] for w in before) + 1  # tried once
+    assert [w["pid"] for w in after] == [w["pid"] for w in before]  # no worker died or restarted
+
+
+def test_dead_pool_fails_or_falls_back_and_heals(ray_backend):
+    import ray
+    for actor in ray_backend.actors:
+        ray.kill(actor, no_restart=True)
+    with pytest.raises(RayBackendError, match="no live Ray worker"):
+        both(ray_backend, 1500, 9)
+    got, want = both(ray_backend, 1500, 9)  # the next call replaces the workers
+    assert_same_batch(got, want)
+    assert len(ray_backend.workers()) == 2
+
+    ray_backend.policy = "fallback-local"
+    for actor in ray_backend.actors:
+        ray.kill(actor, no_restart=True)
+    local_before = ray_backend.stats["chunks_local"]
+    got, want = both(ray_backend, 2500, 10)
+    assert_same_batch(got, want)
+    assert ray_backend.stats["chunks_local"] == local_before + 3
+
+
+def test_deadline_raises_or_falls_back(ray_backend):
+    ray_backend.timeout = 1e-3  # no chunk of 1000 strokes comes back within a millisecond
+    with pytest.raises(RayBackendError, match="deadline"):
+        both(ray_backend, 3000, 11)
+    ray_backend.policy = "fallback-local"
+    got, want = both(ray_backend, 3000, 11)
+    assert_same_batch(got, want)
+
+
+def test_an_address_other_than_the_connected_cluster_is_refused(ray_backend):
+    with pytest.raises(RayBackendError, match="already connected"):
+        RayBackend("10.1.2.3:6379", auth_mode="token")
+
+
+@pytest.mark.parametrize("bad", [
+    {"batch_size": 0}, {"num_cpus": 0}, {"max_in_flight": 0}, {"policy": "retry"}, {"timeout": 0},
+    {"auth_mode": "tls"}, {"temp_dir": "/tmp/" + "x" * 80}, {"temp_dir": "relative"}, {"max_restarts": -1},
+])
+def test_bad_settings_name_the_field(bad):
+    field = next(iter(bad))
+    with pytest.raises(ValueError, match=field):
+        RayBackend(**bad)
+
+
+def test_bad_address_is_named():
+    with pytest.raises(ValueError, match="host:port"):
+        RayBackend("no-port-here")
+
+
+DRIVER = textwrap.dedent("""
+    import json, sys, time
+    import numpy as np
+    from physics import DEFAULT_PARAMS, Table, rack
+    from workers import LocalBackend, RayBackend, RayBackendError
+    address, policy = sys.argv[1], sys.argv[2]
+    out = {}
+    t0 = time.monotonic()
+    try:
+        backend = RayBackend(address, policy=policy, connect_timeout=3.0, auth_mode="token")
+    except RayBackendError as err:
+        out["error"] = str(err)
+    else:
+        table = Table.preset("8ft")
+        starts = rack(table, seed=1).positions[None]
+        strokes = np.array([[0.1 * k, 0.3, 0.0, 0.0] for k in range(20)])
+        idx = np.zeros(20, np.int64)
+        got = backend.run(table, DEFAULT_PARAMS, starts, idx, strokes)
+        want = LocalBackend().run(table, DEFAULT_PARAMS, starts, idx, strokes)
+        out["connected"] = backend.connected
+        out["ready"] = backend.ready()
+        out["same"] = bool(np.array_equal(got.final_positions, want.final_positions, equal_nan=True))
+        backend.close()
+    out["import_ray"] = "ray" in sys.modules
+    out["seconds"] = time.monotonic() - t0
+    print(json.dumps(out))
+""")
+
+
+def drive(address: str, policy: str) -> dict:
+    """Run the driver in a fresh process (this one is attached to the session cluster); a
+    hang fails the test at the subprocess timeout."""
+    done = subprocess.run([sys.executable, "-c", DRIVER, address, policy], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_unreachable_address_is_a_clear_error():
+    out = drive(f"127.0.0.1:{free_port()}", "fail")
+    assert "unreachable" in out["error"] and "127.0.0.1" in out["error"]
+
+
+def test_silent_listener_is_not_taken_for_a_cluster():
+    with socket.socket() as server:  # accepts connections (backlog), never answers
+        server.bind(("127.0.0.1", 0))
+        server.listen(8)
+        out = drive(f"127.0.0.1:{server.getsockname()[1]}", "fail")
+    assert "did not answer as a Ray cluster" in out["error"] or "health check" in out["error"]
+
+
+def test_unreachable_address_with_fallback_runs_locally():
+    out = drive(f"127.0.0.1:{free_port()}", "fallback-local")
+    assert out == {**out, "connected": False, "ready": True, "same": True}
+
+
+def test_importing_workers_does_not_import_ray():
+    code = "import sys, workers, workers.select, workers.ray_backend; print('ray' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                          timeout=60, check=True)
+    assert done.stdout.strip() == "False"

@@ -1,0 +1,477 @@
+"""The Ray backend (SPEC §11): the same batches as ``LocalBackend``, spread over a Ray cluster.
+
+A batch of K strokes is cut into chunks of ``batch_size`` consecutive rows.  Each chunk runs
+on one of a pool of long-lived worker actors (one per CPU, so numba compiles or loads its
+kernels once per worker process, not once per task).  The table and the physics parameters
+go into the object store once per ``(table, params)``, the start positions once per
+``run`` call; a chunk task carries only its own rows of ``start_index`` and ``strokes``.
+At most ``max_in_flight`` chunks are submitted at a time and ``ray.wait`` feeds the next one
+as a result comes back, so memory stays bounded however large the tree level.  The chunks
+are joined in row order (``BatchResult.concat``); every stroke is simulated by the same
+serial kernel as in-process, so the result is bit for bit what ``LocalBackend`` returns.
+
+Faults:
+
+- a worker process that dies (OOM, SIGKILL, lost node) is restarted by Ray (``max_restarts``)
+  and its queued and running chunks are resubmitted (``max_task_retries``); an actor that is
+  gone for good is dropped from the pool, its chunk goes to another actor, and the next
+  ``run`` call replaces it;
+- an exception raised by the simulation itself (bad input) is an application error: it is
+  raised to the caller at once, never retried;
+- an unreachable cluster, a pool with no live worker left, or no result before the deadline
+  (``timeout`` seconds per ``run`` call) raise ``RayBackendError``, or, with
+  ``policy="fallback-local"``, the missing chunks are simulated in this process instead
+  (same results).
+
+Current Ray's traps, handled here (docs/ray.md has the operator's side):
+
+- token authentication: Ray reads ``RAY_AUTH_MODE`` once per process, when it is first
+  imported, and every node and driver of a cluster must agree.  ``auth_mode`` sets it
+  explicitly before Ray is imported (``None`` leaves the environment alone); the token comes
+  from ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or ``~/.ray/auth_token``, as Ray defines;
+- ``ray.init()`` without an address attaches to any cluster on the host: a private cluster
+  is always started with ``address="local"``;
+- ``local_mode`` no longer exists: tests use a real private cluster;
+- ``ray.init`` replaces the SIGTERM handler: the previous one is put back at once, so a
+  service still shuts down gracefully;
+- unix socket paths are limited to ~107 bytes: the private cluster's temp dir is short
+  (``temp_dir``, default ``/tmp/rp-ray``);
+- ``ray.init`` to a dead address retries for minutes: the address is probed first (TCP
+  connect, then Ray's own health check in a subprocess) within ``connect_timeout``.
+
+Ray is imported only inside this module's functions: importing ``workers`` never imports
+Ray, and nothing here runs at import time.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from typing import Self
+
+import numpy as np
+
+from physics import BatchResult, Params, Table, break_stroke, rack, simulate_batch
+
+from .local import LocalBackend
+
+log = logging.getLogger(__name__)
+
+POLICIES = ("fail", "fallback-local")
+AUTH_MODES = ("token", "disabled")
+DEFAULT_BATCH_SIZE = 2000
+DEFAULT_TEMP_DIR = "/tmp/rp-ray"
+_MAX_SOCKET_DIR = 60  # leaves room for Ray's session_<date>_<pid>/sockets/<name> under 107 bytes
+
+
+class RayBackendError(RuntimeError):
+    """The Ray cluster cannot run a batch: unreachable, no live worker, or past the deadline."""
+
+
+class SimulationWorker:
+    """A Ray actor's body: simulates chunks of a batch in its own process.
+
+    Its constructor runs one stroke so the compiled kernels are loaded (from numba's disk
+    cache, ``NUMBA_CACHE_DIR``, or compiled) before the first chunk arrives.
+    """
+
+    def __init__(self) -> None:
+        table = Table.preset("8ft")
+        state = rack(table, seed=0)
+        stroke = break_stroke(table, state)
+        simulate_batch(table, state, stroke.as_array()[None, :], validate=False)
+        self._chunks = 0
+
+    def info(self) -> dict:
+        """This worker's process id, node IP address, and the chunks this process started."""
+        import ray
+
+        return {"pid": os.getpid(), "node_ip": ray.util.get_node_ip_address(), "chunks": self._chunks}
+
+    def run(self, shared: tuple[Table, Params], starts: np.ndarray, start_index: np.ndarray,
+            strokes: np.ndarray) -> BatchResult:
+        """Simulate one chunk: ``strokes`` (k, 4) from ``starts[start_index]``."""
+        self._chunks += 1
+        table, params = shared
+        # Arrays from the object store are read-only views; numba would compile a second
+        # specialisation for read-only arrays, so hand it writable copies (tiny).
+        starts = np.require(starts, np.float64, ["C", "W"])
+        return simulate_batch(table, starts, strokes, params, start_index=start_index, validate=False)
+
+
+def _import_ray(auth_mode: str | None):
+    """Import Ray with the requested token-auth mode (Ray fixes it at first import)."""
+    if auth_mode is not None and "ray" not in sys.modules:
+        os.environ["RAY_AUTH_MODE"] = auth_mode
+    import ray
+    from ray._private.authentication import authentication_utils
+
+    if auth_mode is not None:
+        active = "token" if authentication_utils.is_token_auth_enabled() else "disabled"
+        if active != auth_mode:
+            raise RayBackendError(
+                f"auth_mode {auth_mode!r} was asked for, but Ray in this process already runs with "
+                f"RAY_AUTH_MODE={active!r} (Ray reads it once, at its first import); set "
+                "RAY_AUTH_MODE before anything imports ray"
+            )
+    return ray
+
+
+def _host_port(address: str) -> tuple[str, int]:
+    """The (host, port) of a Ray GCS address ``host:port`` or ``ray://host:port``."""
+    bare = address.removeprefix("ray://")
+    host, sep, port = bare.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ValueError(f"ray address must look like host:port or ray://host:port, got {address!r}")
+    return host.strip("[]"), int(port)
+
+
+def _same_address(a: str, b: str) -> bool:
+    """Whether two GCS addresses name the same cluster (Ray rewrites loopback to the node IP)."""
+    (ha, pa), (hb, pb) = _host_port(a), _host_port(b)
+    local = {"localhost", "::1"}
+    return pa == pb and (ha == hb or ha.startswith("127.") or hb.startswith("127.") or bool({ha, hb} & local))
+
+
+def probe_address(address: str, timeout: float) -> None:
+    """Raise ``RayBackendError`` unless a Ray cluster answers at ``address`` within ``timeout`` s.
+
+    First a plain TCP connect (fails fast on a refused port or a silent host), then Ray's own
+    health check (``ray health-check``: a GCS connection with this process's auth settings)
+    in a subprocess that is killed at the deadline, because ``ray.init`` itself would retry
+    for minutes.  Client addresses (``ray://``) get the TCP check only.
+    """
+    host, port = _host_port(address)
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as err:
+        raise RayBackendError(f"Ray cluster at {address} is unreachable: {err}") from None
+    if address.startswith("ray://"):
+        return
+    cmd = [sys.executable, "-m", "ray.scripts.scripts", "health-check", "--address", address,
+           "--skip-version-check"]
+    try:
+        done = subprocess.run(cmd, check=False, capture_output=True, text=True,
+                              timeout=max(0.5, deadline - time.monotonic()))
+    except subprocess.TimeoutExpired:
+        raise RayBackendError(
+            f"Ray cluster at {address} did not answer as a Ray cluster within {timeout:g} s"
+        ) from None
+    if done.returncode != 0:
+        raise RayBackendError(f"Ray cluster at {address} failed its health check: {_reason(done.stderr)}")
+
+
+def _reason(stderr: str) -> str:
+    """The telling line of a failed Ray command's stderr, without log prefix or stack trace."""
+    lines = [ln.strip() for ln in stderr.splitlines()]
+    telling = [ln for ln in lines if re.search(r"error|failed|refused|timed out", ln, re.IGNORECASE)
+               and not ln.startswith(("File ", "*** ", "/"))]
+    reason = telling[-1] if telling else next((ln for ln in reversed(lines) if ln), "no output")
+    reason = re.sub(r"^\[[^]]*\] \S+:\d+: *", "", reason)  # "[date C pid tid] file.cc:203: "
+    return reason[:600]
+
+
+class RayBackend:
+    """Runs batches on a Ray cluster; results identical to ``LocalBackend``.
+
+    Parameters
+    ----------
+    address:
+        ``None``: start a private local cluster (``address="local"``) with ``num_cpus`` CPUs,
+        shut down by ``close``.  ``"host:port"`` (or ``ray://host:port``): connect to that
+        existing cluster; ``close`` only disconnects.  If this process is already connected
+        to Ray, that connection is used and left open.
+    num_cpus:
+        CPUs for a private cluster (default: all of this machine's), and the number of worker
+        actors (one CPU each; default: every CPU of the cluster).
+    batch_size:
+        strokes per task (≥ 1; below ~1000 the per-task overhead costs efficiency, see
+        docs/scaling.md).
+    max_in_flight:
+        chunks submitted and not yet collected (default: 2 per worker, so no worker waits for
+        the driver between chunks).
+    policy:
+        ``"fail"``: raise ``RayBackendError`` when the cluster cannot run the batch;
+        ``"fallback-local"``: simulate the missing chunks in this process instead.
+    timeout:
+        seconds a ``run`` call may take on the cluster (and the worker pool to start) before
+        the policy applies.
+    connect_timeout:
+        seconds to find a Ray cluster answering at ``address``.
+    auth_mode:
+        ``"token"`` or ``"disabled"``, applied as ``RAY_AUTH_MODE`` before Ray is imported;
+        ``None`` keeps whatever the environment says (Ray's default: token).
+    temp_dir:
+        the private cluster's temp dir (short: unix socket paths are limited).
+    object_store_mb:
+        the private cluster's object store (the batches need little).
+    max_restarts:
+        restarts of a worker actor after its process dies (and retries of its chunks).
+    local_threads:
+        numba threads of the in-process fallback.
+    """
+
+    name = "ray"
+
+    def __init__(
+        self,
+        address: str | None = None,
+        *,
+        num_cpus: int | None = None,
+        batch_size: int = DEFAULT_BATCH_SIZE,
+        max_in_flight: int | None = None,
+        policy: str = "fail",
+        timeout: float = 600.0,
+        connect_timeout: float = 15.0,
+        auth_mode: str | None = "token",
+        temp_dir: str = DEFAULT_TEMP_DIR,
+        object_store_mb: int = 256,
+        max_restarts: int = 4,
+        local_threads: int = 1,
+    ) -> None:
+        if num_cpus is not None and num_cpus < 1:
+            raise ValueError(f"num_cpus must be at least 1, got {num_cpus}")
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+        if max_in_flight is not None and max_in_flight < 1:
+            raise ValueError(f"max_in_flight must be at least 1, got {max_in_flight}")
+        if policy not in POLICIES:
+            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
+        if not timeout > 0:
+            raise ValueError(f"timeout must be positive seconds, got {timeout}")
+        if not connect_timeout > 0:
+            raise ValueError(f"connect_timeout must be positive seconds, got {connect_timeout}")
+        if auth_mode is not None and auth_mode not in AUTH_MODES:
+            raise ValueError(f"auth_mode must be one of {AUTH_MODES} or None, got {auth_mode!r}")
+        if len(temp_dir) > _MAX_SOCKET_DIR or not os.path.isabs(temp_dir):
+            raise ValueError(
+                f"temp_dir must be an absolute path of at most {_MAX_SOCKET_DIR} characters "
+                f"(Ray's unix sockets live below it), got {temp_dir!r}"
+            )
+        if max_restarts < 0:
+            raise ValueError(f"max_restarts must be at least 0, got {max_restarts}")
+        if address is not None:
+            _host_port(address)
+        self.address = address
+        self.num_cpus = num_cpus
+        self.batch_size = batch_size
+        self.max_in_flight = max_in_flight
+        self.policy = policy
+        self.timeout = timeout
+        self.connect_timeout = connect_timeout
+        self.auth_mode = auth_mode
+        self.temp_dir = temp_dir
+        self.object_store_mb = object_store_mb
+        self.max_restarts = max_restarts
+        self.local = LocalBackend(threads=local_threads)
+        self.stats = collections.Counter()  # simulations, chunks, chunks_local, resubmitted, calls
+        self._ray = None
+        self._owns_connection = False
+        self._actor_class = None
+        self._actors: list = []
+        self._n_workers = 0
+        self._shared: tuple | None = None  # ((table, params), object ref)
+        self._connect()
+
+    # -- connection and worker pool -------------------------------------------------------
+
+    def _connect(self) -> None:
+        try:
+            ray = _import_ray(self.auth_mode)
+            if ray.is_initialized() and self.address is not None:
+                current = ray.get_runtime_context().gcs_address
+                if not _same_address(current, self.address):
+                    raise RayBackendError(
+                        f"this process is already connected to the Ray cluster at {current}, "
+                        f"not {self.address} (one process drives one cluster)"
+                    )
+            if not ray.is_initialized():
+                if self.address is not None:
+                    probe_address(self.address, self.connect_timeout)
+                previous = signal.getsignal(signal.SIGTERM)
+                try:
+                    if self.address is None:
+                        ray.init(address="local", num_cpus=self.num_cpus, include_dashboard=False,
+                                 _temp_dir=self.temp_dir, object_store_memory=self.object_store_mb * 2**20,
+                                 log_to_driver=False, logging_level=logging.WARNING)
+                    else:
+                        ray.init(address=self.address, log_to_driver=False, logging_level=logging.WARNING)
+                finally:
+                    if previous is not None:
+                        signal.signal(signal.SIGTERM, previous)
+                self._owns_connection = True
+            self._ray = ray
+            cpus = int(ray.cluster_resources().get("CPU", 0))
+            if cpus < 1:
+                raise RayBackendError("the Ray cluster has no CPU to run workers on")
+            self._n_workers = min(self.num_cpus or cpus, cpus)
+            self._actor_class = ray.remote(SimulationWorker).options(
+                num_cpus=1, max_restarts=self.max_restarts, max_task_retries=self.max_restarts,
+                scheduling_strategy="SPREAD",
+            )
+            self._ensure_pool(time.monotonic() + self.timeout)
+        except RayBackendError as err:
+            if self.policy != "fallback-local":
+                self.close()
+                raise
+            log.warning("Ray backend unavailable (%s); simulating in this process", err)
+            self.close()
+
+    def _ensure_pool(self, deadline: float) -> None:
+        """Top the pool up to ``_n_workers`` live actors and wait until they are warm."""
+        missing = self._n_workers - len(self._actors)
+        if missing <= 0:
+            return
+        fresh = [self._actor_class.remote() for _ in range(missing)]
+        try:
+            self._ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
+        except self._ray.exceptions.GetTimeoutError:
+            for a in fresh:
+                self._ray.kill(a, no_restart=True)
+            raise RayBackendError(
+                f"{missing} Ray worker(s) did not start within the deadline (cluster CPUs busy or lost?)"
+            ) from None
+        self._actors.extend(fresh)
+
+    @property
+    def connected(self) -> bool:
+        """True while batches go to Ray (False after a fallback at connect time or ``close``)."""
+        return self._ray is not None
+
+    @property
+    def actors(self) -> list:
+        """The worker actors' handles (for fault drills)."""
+        return list(self._actors)
+
+    def workers(self) -> list[dict]:
+        """``[{"pid", "node_ip", "chunks"}]`` of the worker actors (for operators and drills)."""
+        if not self.connected:
+            return []
+        return self._ray.get([a.info.remote() for a in self._actors], timeout=self.timeout)
+
+    def ready(self) -> bool:
+        if not self.connected:
+            return self.policy == "fallback-local"
+        try:
+            self._ray.get([a.info.remote() for a in self._actors], timeout=10.0)
+        except self._ray.exceptions.RayError:
+            return self.policy == "fallback-local"
+        return bool(self._actors) or self.policy == "fallback-local"
+
+    def close(self) -> None:
+        """Kill this backend's workers; shut Ray down only if this backend started it."""
+        ray, self._ray = self._ray, None
+        actors, self._actors = self._actors, []
+        self._shared = None
+        if ray is None or not ray.is_initialized():
+            return
+        for a in actors:
+            ray.kill(a, no_restart=True)
+        if self._owns_connection:
+            ray.shutdown(wait_for_processes=True)
+            self._owns_connection = False
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- running a batch -----------------------------------------------------------------
+
+    def _shared_ref(self, table: Table, params: Params):
+        key = (table, params)
+        if self._shared is None or self._shared[0] != key:
+            self._shared = (key, self._ray.put(key))
+        return self._shared[1]
+
+    def run(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray,
+            strokes: np.ndarray) -> BatchResult:
+        K = len(strokes)
+        self.stats["calls"] += 1
+        self.stats["simulations"] += K
+        if K == 0 or not self.connected:
+            return self.local.run(table, params, starts, start_index, strokes)
+        starts = np.ascontiguousarray(starts, dtype=np.float64)
+        start_index = np.ascontiguousarray(start_index, dtype=np.int64)
+        strokes = np.ascontiguousarray(strokes, dtype=np.float64)
+        bounds = [(s, min(s + self.batch_size, K)) for s in range(0, K, self.batch_size)]
+        parts: list[BatchResult | None] = [None] * len(bounds)
+        try:
+            self._run_on_ray(table, params, starts, start_index, strokes, bounds, parts)
+        except RayBackendError as err:
+            if self.policy != "fallback-local":
+                raise
+            missing = [i for i, p in enumerate(parts) if p is None]
+            log.warning("Ray backend failed (%s); simulating %d chunk(s) in this process", err, len(missing))
+            for i in missing:
+                s, e = bounds[i]
+                parts[i] = self.local.run(table, params, starts, start_index[s:e], strokes[s:e])
+                self.stats["chunks_local"] += 1
+        return parts[0] if len(parts) == 1 else BatchResult.concat(parts)
+
+    def _run_on_ray(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray,
+                    strokes: np.ndarray, bounds: Sequence[tuple[int, int]], parts: list) -> None:
+        """Fill ``parts`` with the chunks' results; raise ``RayBackendError`` on cluster failure."""
+        ray = self._ray
+        exc = ray.exceptions
+        deadline = time.monotonic() + self.timeout
+        try:
+            self._ensure_pool(deadline)
+            shared = self._shared_ref(table, params)
+            starts_ref = ray.put(starts)
+        except exc.RayError as err:
+            raise RayBackendError(f"the Ray cluster failed: {err}") from err
+        limit = self.max_in_flight or 2 * max(1, len(self._actors))
+        todo = collections.deque(range(len(bounds)))
+        load = {id(a): 0 for a in self._actors}
+        pending: dict = {}  # object ref -> (chunk, actor)
+        try:
+            while todo or pending:
+                while todo and self._actors and len(pending) < limit:
+                    actor = min(self._actors, key=lambda a: load[id(a)])
+                    i = todo.popleft()
+                    s, e = bounds[i]
+                    ref = actor.run.remote(shared, starts_ref, start_index[s:e], strokes[s:e])
+                    pending[ref] = (i, actor)
+                    load[id(actor)] += 1
+                if not pending:
+                    raise RayBackendError("no live Ray worker is left")
+                remaining = deadline - time.monotonic()
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=max(0.0, remaining))
+                if not done:
+                    raise RayBackendError(f"the Ray cluster returned no result within the {self.timeout:g} s deadline")
+                ref = done[0]
+                i, actor = pending.pop(ref)
+                load[id(actor)] -= 1
+                try:
+                    parts[i] = ray.get(ref)
+                    self.stats["chunks"] += 1
+                except exc.ActorDiedError:
+                    # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
+                    if actor in self._actors:
+                        self._actors.remove(actor)
+                    todo.appendleft(i)
+                    self.stats["resubmitted"] += 1
+                except (exc.ActorUnavailableError, exc.WorkerCrashedError, exc.ObjectLostError):
+                    todo.appendleft(i)
+                    self.stats["resubmitted"] += 1
+        finally:
+            for ref in pending:
+                try:
+                    ray.cancel(ref)
+                except (exc.RayError, TypeError, ValueError):
+                    pass  # best effort: an uncancellable chunk just finishes and is dropped
+
+
+__all__ = ["RayBackend", "RayBackendError", "SimulationWorker", "probe_address"]
