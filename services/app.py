@@ -193,8 +193,9 @@ def _add_api(app: FastAPI) -> None:
         fitted = storage.get_opponent_model(opponent_id)
         if fitted is None:
             return s.OpponentOut(opponent_id=opponent_id, source="default", fitted_at=None, n_observations=n,
-                                 model=HumanModel().to_dict())
-        return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=fitted.fitted_at, n_observations=n, model=fitted.model)
+                                 model=s.human_model_out(HumanModel()))
+        return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=fitted.fitted_at, n_observations=n,
+                             model=fitted.model["model"], fit=fitted.model.get("fit"))
 
 
 
@@ -278,7 +279,10 @@ def _add_plans(app: FastAPI) -> None:
 
 def opponent_model(storage: Storage, opponent_id: str | None) -> HumanModel:
     """The human model a plan uses for ``opponent_id``: its fitted model, else the default."""
-    return HumanModel()
+    fitted = None if opponent_id is None else storage.get_opponent_model(opponent_id)
+    if fitted is None:
+        return HumanModel()
+    return s.human_model_from(s.HumanModelWire.model_validate(fitted.model["model"]))
 
 
 def _plan_answer(stored: StoredPlan, location: str | None = None, retry_after: int = 1) -> JSONResponse:

@@ -33,6 +33,9 @@ from physics import (
 )
 from physics.state import MAX_IMPULSE, validate_stroke_values
 from physics.table import PRESETS
+from planner.difficulty import HumanDifficultyCoeffs
+from planner.human_model import HumanModel
+from planner.probability import PocketProbabilityMap
 
 N_BALLS = 16
 N_POCKETS = 6
@@ -503,6 +506,45 @@ class ObservationOut(BaseModel):
     observation: ObservationIn
 
 
+class PocketMapWire(Wire):
+    """fp of (16)/(17): Ph = clip(slope · difficulty + intercept, 0, 1)."""
+
+    slope: float
+    intercept: float
+    difficulty: Literal["kappa_h", "kappa", "aad"] = "kappa_h"
+
+
+class DifficultyCoeffsWire(Wire):
+    """κh of (15): cos(θc)^(c30 + c31 θc) / (d1^c1 · d2^c2)."""
+
+    c1: float
+    c2: float
+    c30: float
+    c31: float
+
+
+class HumanModelWire(Wire):
+    """The human model a plan uses for an opponent (SPEC §7): γh, fp and κh's coefficients
+    (the execution noise stays the shipped default)."""
+
+    gamma: float = Field(ge=0, le=1, description="γh (18): the human's discount, how far ahead they look")
+    fp: PocketMapWire
+    coeffs: DifficultyCoeffsWire
+
+
+def human_model_out(model: HumanModel) -> HumanModelWire:
+    return HumanModelWire.model_validate(model.to_dict())
+
+
+def human_model_from(wire: HumanModelWire) -> HumanModel:
+    """The domain model of a wire (or stored) model; the skill is the default human's."""
+    return HumanModel(
+        gamma=wire.gamma,
+        fp=PocketProbabilityMap(wire.fp.slope, wire.fp.intercept, wire.fp.difficulty),
+        coeffs=HumanDifficultyCoeffs(wire.coeffs.c1, wire.coeffs.c2, wire.coeffs.c30, wire.coeffs.c31),
+    )
+
+
 class OpponentOut(BaseModel):
     """An opponent's human model (SPEC §7): fitted, or the shipped defaults."""
 
@@ -510,7 +552,8 @@ class OpponentOut(BaseModel):
     source: Literal["default", "fitted"]
     fitted_at: datetime | None
     n_observations: int
-    model: dict[str, Any]
+    model: HumanModelWire
+    fit: dict[str, Any] | None = Field(None, description="what the fit reported (data used, likelihoods, ...)")
 
 
 # ---------------------------------------------------------------- health
