@@ -21,7 +21,7 @@ import numpy as np
 from physics import DEFAULT_PARAMS, Params, Stroke, break_stroke
 
 from .actions import Actions, Judge, best_placements, pot_actions, safety_actions
-from .human_model import HumanModel, choice_terms
+from .human_model import ChoiceTerms, HumanModel, choice_terms
 from .kinematics import KinematicMode
 from .players import ROBOT_DEFAULT, PlayerSkill
 from .rules import GameState, free_spot, place_cue_ball
@@ -121,13 +121,19 @@ class ModelHuman:
             xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, self.params)
             game = place_cue_ball(game, xy, self.params)
             placement = xy
-        mask = game.target_mask()
-        pots = pot_actions(game.board, game.table, mask, judge, self.candidates, (1.0,), self.params)
+        pots, terms = self.options(game)
         if len(pots):
-            terms = choice_terms(game, pots.strokes, pots.prob, self.model, self.backend, geom, self.params)
             k = terms.choose(self.model.gamma)
             return Action(_stroke(pots.strokes[k]), placement, int(pots.ball[k]), int(pots.pocket[k]))
         return _safety(game, judge, placement, self.params)
+
+    def options(self, game: GameState) -> tuple[Actions, ChoiceTerms]:
+        """The pots this human weighs at ``game`` (cue ball on the table) and their Q̃h
+        terms; the γh fit (``planner.human_fit``) predicts recorded choices with it."""
+        judge = Judge("human", self.model.skill, self.model)
+        pots = pot_actions(game.board, game.table, game.target_mask(), judge, self.candidates, (1.0,), self.params)
+        terms = choice_terms(game, pots.strokes, pots.prob, self.model, self.backend, self._geometry(game), self.params)
+        return pots, terms
 
 
 def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:
