@@ -1,0 +1,211 @@
+"""What travels over Zenoh between the robot's processes and the planner (GitHub issue 6):
+the key expressions, the JSON messages, and the session configuration.
+
+Keys, one set per physical table (``table_id`` follows ``services.schemas.ID_PATTERN``, so it
+never holds ``/``, ``*`` or ``$``):
+
+- ``robopool/{table}/perception/state`` — the camera publishes ``PerceptionState``: the
+  game state it sees (``services.schemas.GameStateIn``, the REST API's schema), or the end
+  of the game (``GameOver``), numbered by ``seq`` and stamped with ``stamp``.
+- ``robopool/{table}/actuation/stroke`` — the bridge publishes ``StrokeCommand`` when the
+  robot is to move: the plan (``services.schemas.PlanResponse``) for the state ``state_seq``.
+- ``robopool/{table}/planner/plan`` — the bridge's queryable: a ``services.schemas.PlanRequest``
+  in the query payload, a ``PlanResponse`` in the reply, or an ``ErrorOut`` as the error reply.
+- ``robopool/{table}/events`` — the bridge publishes ``BridgeEvent``: what it did, errors
+  included.
+
+Freshness: a state message is stale unless its ``seq`` is above the last accepted one and
+its ``stamp`` is not older; ``seq`` 0 starts a new stream (a restarted camera), accepted
+when its stamp is not older than the last accepted.
+
+Payloads are UTF-8 JSON; the message models are strict (``services.schemas.Wire``): unknown
+fields, wrong types, NaN and infinities are refused with errors naming the field.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from typing import Literal, TypeVar
+
+from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic_core import PydanticCustomError
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from services.schemas import ID_PATTERN, GameStateIn, ObjectId, PlanResponse, Wire
+
+STATE_KEY = "robopool/{table}/perception/state"
+STROKE_KEY = "robopool/{table}/actuation/stroke"
+PLAN_KEY = "robopool/{table}/planner/plan"
+EVENTS_KEY = "robopool/{table}/events"
+
+M = TypeVar("M", bound=BaseModel)
+
+
+@dataclass(frozen=True)
+class Keys:
+    """The four key expressions of one table."""
+
+    table_id: str
+    state: str
+    stroke: str
+    plan: str
+    events: str
+
+    @classmethod
+    def of(cls, table_id: str) -> Keys:
+        if not re.fullmatch(ID_PATTERN, table_id):
+            raise ValueError(f"table id {table_id!r}: use letters, digits, '_', '.', '-' (at most 64), no '/'")
+        return cls(table_id, *(k.format(table=table_id) for k in (STATE_KEY, STROKE_KEY, PLAN_KEY, EVENTS_KEY)))
+
+
+# ---------------------------------------------------------------- messages
+
+
+class GameOver(Wire):
+    """The game has ended: ``winner`` (0/1), or ``draw`` at the stroke cap."""
+
+    winner: Literal[0, 1] | None = None
+    draw: bool = False
+    strokes: int = Field(ge=0, description="strokes played in the game")
+
+    @model_validator(mode="after")
+    def _one_result(self) -> GameOver:
+        if (self.winner is None) != self.draw:
+            raise PydanticCustomError("game_result", "give a winner or draw: true, not both or neither", {})
+        return self
+
+
+class PerceptionState(Wire):
+    """What the camera sees: the game in progress (``state``) or its end (``over``)."""
+
+    seq: int = Field(ge=0, description="message number of this publisher, rising; 0 starts a new stream")
+    stamp: float = Field(gt=0, description="s since the Unix epoch at which the table was seen")
+    state: GameStateIn | None = None
+    over: GameOver | None = None
+
+    @model_validator(mode="after")
+    def _state_or_over(self) -> PerceptionState:
+        if (self.state is None) == (self.over is None):
+            raise PydanticCustomError("state_or_over", "give exactly one of state (a game in progress) or over", {})
+        return self
+
+
+class StrokeCommand(Wire):
+    """The stroke the robot must execute now: ``plan.stroke``, from ``plan.cue_ball`` when it
+    has ball in hand, after moving the cue ball to ``plan.repositioned`` if set; nothing when
+    ``plan.foul`` (it reaches no stroke: the turn is lost)."""
+
+    seq: int = Field(ge=0, description="command number of this bridge")
+    stamp: float = Field(gt=0, description="s since the Unix epoch at which the command was sent")
+    table_id: ObjectId
+    state_seq: int = Field(ge=0, description="the perception message this answers")
+    plan: PlanResponse
+
+
+class ErrorItem(BaseModel):
+    """One problem, shaped as the REST API's 422 entries."""
+
+    type: str
+    loc: list[str | int] = Field(default_factory=list)
+    msg: str
+
+
+class ErrorOut(BaseModel):
+    """The error reply of the plan queryable (the REST API's error body)."""
+
+    detail: list[ErrorItem]
+
+
+EventKind = Literal[
+    "started", "stopped",
+    "state_accepted", "state_rejected", "game_over",
+    "stroke_published", "plan_superseded", "plan_failed",
+    "query_answered", "query_rejected", "query_failed",
+]
+
+
+class BridgeEvent(BaseModel):
+    """What the bridge did.  ``state_seq``: the perception message concerned; ``errors``: why
+    a message was rejected or a plan failed."""
+
+    seq: int = Field(ge=0)
+    stamp: float
+    table_id: str
+    kind: EventKind
+    message: str
+    state_seq: int | None = None
+    plan_id: str | None = None
+    seconds: float | None = Field(None, description="planning time of a published stroke or answered query, s")
+    errors: list[ErrorItem] = Field(default_factory=list)
+
+
+class MessageError(ValueError):
+    """A payload that is not a valid message; ``reason`` is ``malformed`` (not JSON) or
+    ``invalid`` (JSON that breaks the schema), ``errors`` names the fields."""
+
+    def __init__(self, reason: str, errors: list[ErrorItem]) -> None:
+        super().__init__("; ".join(f"{'.'.join(map(str, e.loc)) or '(message)'}: {e.msg}" for e in errors))
+        self.reason = reason
+        self.errors = errors
+
+
+def decode(model: type[M], payload: bytes) -> M:
+    """The message ``model`` of a payload; raises MessageError."""
+    try:
+        return model.model_validate_json(payload)
+    except ValidationError as err:
+        items = validation_items(err)
+        malformed = any(e.type == "json_invalid" for e in items)
+        raise MessageError("malformed" if malformed else "invalid", items) from None
+
+
+def validation_items(err: ValidationError) -> list[ErrorItem]:
+    """Pydantic's errors without the offending input (it may be large)."""
+    return [ErrorItem(type=e["type"], loc=list(e["loc"]), msg=e["msg"]) for e in err.errors()]
+
+
+def encode(message: BaseModel) -> bytes:
+    return message.model_dump_json().encode()
+
+
+# ---------------------------------------------------------------- sessions
+
+
+class ZenohSettings(BaseSettings):
+    """How a process joins the Zenoh network: ``ROBOPOOL_ZENOH_MODE``, ``_CONNECT`` and
+    ``_LISTEN`` (comma-separated endpoints such as ``tcp/127.0.0.1:7447``),
+    ``_MULTICAST_SCOUTING``.  In compose and Kubernetes every process connects to the
+    ``eclipse/zenoh`` router; on one machine a peer that listens and peers that connect
+    to it suffice."""
+
+    model_config = SettingsConfigDict(env_prefix="ROBOPOOL_ZENOH_", frozen=True)
+
+    mode: Literal["peer", "client"] = "peer"
+    connect: str = ""
+    listen: str = ""
+    multicast_scouting: bool = True
+
+    def config(self):
+        """The zenoh.Config of these settings."""
+        import zenoh
+
+        cfg = zenoh.Config()
+        cfg.insert_json5("mode", json.dumps(self.mode))
+        cfg.insert_json5("connect/endpoints", json.dumps(_endpoints(self.connect)))
+        if self.mode == "peer":
+            cfg.insert_json5("listen/endpoints", json.dumps(_endpoints(self.listen)))
+        cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
+        return cfg
+
+    def open(self):
+        """A new zenoh.Session; the caller closes it (``close()``) — a process holding a
+        callback subscriber otherwise hangs at exit."""
+        import zenoh
+
+        return zenoh.open(self.config())
+
+
+def _endpoints(text: str) -> list[str]:
+    return [e.strip() for e in text.split(",") if e.strip()]

@@ -1,0 +1,228 @@
+"""A simulated table and robot on Zenoh (``robopool sim-robot``, GitHub issue 6): the whole
+loop — camera, bridge, planner, robot — without hardware.
+
+The game is ``planner.game.play_game`` between two agents that live at the table:
+
+- ``RemoteRobot`` shows the table to the camera and waits for the bridge's StrokeCommand
+  that answers exactly that picture (``state_seq``); the game runner then executes it as the
+  world does (``planner.game.execute``: placement, the robot's reach in its kinematic mode,
+  its execution noise, physics, rules);
+- ``WatchedHuman`` shows the table to the camera and plays the human's turn with the model
+  human (``planner.agents.ModelHuman``, SPEC §7) and the human's noise.
+
+``Camera`` publishes ``PerceptionState`` messages (seq from 0, a new stream per run), and
+``GameOver`` once the game ends.  Same seed, same bridge configuration: the same game.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from physics import Table
+from planner.agents import Action, ModelHuman
+from planner.game import GameRecord, play_game
+from planner.human_model import HumanModel
+from planner.kinematics import KinematicMode
+from planner.players import ROBOT_DEFAULT, PlayerSkill
+from planner.rules import GameState, RulesConfig
+from services import schemas as s
+from services.bridge_wire import (
+    GameOver,
+    Keys,
+    MessageError,
+    PerceptionState,
+    StrokeCommand,
+    decode,
+    encode,
+)
+from workers.backend import SimulationBackend
+
+log = logging.getLogger("robopool.sim_robot")
+
+
+@dataclass(frozen=True)
+class SimRobotConfig:
+    """One simulated game: rack ``seed``, the robot as ``robot_player``, ``breaker`` breaks;
+    a draw once ``stroke_cap`` strokes are played; the robot reaches in ``kinematic_mode``."""
+
+    table_id: str = "default"
+    seed: int = 1
+    robot_player: int = 0
+    breaker: int = 0
+    preset: str = "8ft"
+    stroke_cap: int = RulesConfig.stroke_cap
+    kinematic_mode: KinematicMode = KinematicMode.WITHOUT_REPOSITIONING
+    robot: PlayerSkill = ROBOT_DEFAULT
+    human: HumanModel = field(default_factory=HumanModel)
+    stroke_timeout_s: float = 120.0  # how long the robot waits for the bridge's stroke
+    connect_timeout_s: float = 30.0  # how long the camera waits for the bridge to subscribe
+
+    def __post_init__(self) -> None:
+        if self.robot_player not in (0, 1) or self.breaker not in (0, 1):
+            raise ValueError(f"robot_player and breaker must be 0 or 1, got {self.robot_player!r}, {self.breaker!r}")
+        object.__setattr__(self, "kinematic_mode", KinematicMode(self.kinematic_mode))
+        for name in ("stroke_timeout_s", "connect_timeout_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"SimRobotConfig.{name} must be > 0 s, got {getattr(self, name)!r}")
+
+
+def wire_state(game: GameState) -> s.GameStateIn:
+    """The REST API's form of a game in progress."""
+    return s.game_state_out(
+        game.board, game.table, groups=[g.name.lower() for g in game.groups], to_move=game.to_move,
+        ball_in_hand=game.ball_in_hand, is_break=game.is_break, strokes=game.strokes,
+    )
+
+
+class Camera:
+    """Publishes what the table looks like on the perception key."""
+
+    def __init__(self, session: Any, keys: Keys) -> None:
+        self._pub = session.declare_publisher(keys.state)
+        self._seq = 0
+
+    def wait_for_subscriber(self, timeout_s: float) -> None:
+        """Block until someone (the bridge) subscribes to the perception key."""
+        deadline = time.monotonic() + timeout_s
+        while not self._pub.matching_status.matching:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"no subscriber on the perception key after {timeout_s} s: is the bridge running?")
+            time.sleep(0.02)
+
+    def _publish(self, **content: Any) -> int:
+        seq, self._seq = self._seq, self._seq + 1
+        self._pub.put(encode(PerceptionState(seq=seq, stamp=time.time(), **content)))
+        return seq
+
+    def show(self, game: GameState) -> int:
+        """Publish the game in progress; returns the message's seq."""
+        return self._publish(state=wire_state(game))
+
+    def show_end(self, record: GameRecord) -> int:
+        return self._publish(over=GameOver(winner=record.winner, draw=record.draw, strokes=len(record.strokes)))
+
+    def close(self) -> None:
+        self._pub.undeclare()
+
+
+class Actuation:
+    """The robot's controller: receives StrokeCommands, keyed by the state they answer."""
+
+    def __init__(self, session: Any, keys: Keys) -> None:
+        self._cond = threading.Condition()
+        self._commands: dict[int, StrokeCommand] = {}
+        self.rejected = 0
+        self._sub = session.declare_subscriber(keys.stroke, self.on_command)
+
+    def on_command(self, sample: Any) -> None:
+        try:
+            command = decode(StrokeCommand, sample.payload.to_bytes())
+        except MessageError as err:
+            self.rejected += 1
+            log.warning("stroke command rejected: %s", err)
+            return
+        with self._cond:
+            self._commands[command.state_seq] = command
+            self._cond.notify_all()
+
+    def wait(self, state_seq: int, timeout_s: float) -> StrokeCommand:
+        """The command answering perception message ``state_seq``; TimeoutError if none comes."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while state_seq not in self._commands:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"no stroke command for state {state_seq} after {timeout_s} s")
+                self._cond.wait(left)
+            return self._commands.pop(state_seq)
+
+    def close(self) -> None:
+        self._sub.undeclare()
+
+
+def action_from(command: StrokeCommand) -> Action:
+    """The robot's decision in a command: nothing on a foul; else the stroke, from the
+    ball-in-hand spot or after the repositioning the plan asks for."""
+    p = command.plan
+    if p.foul:
+        return Action(None)
+    return Action(
+        s.stroke_from(p.stroke, ("plan", "stroke")),
+        placement=None if p.cue_ball is None else (p.cue_ball[0], p.cue_ball[1]),
+        ball=p.target_ball, pocket=p.pocket,
+        reposition=None if p.repositioned is None else (p.repositioned[0], p.repositioned[1]),
+    )
+
+
+@dataclass
+class RemoteRobot:
+    """The robot as a game agent: its decisions come from the bridge over Zenoh."""
+
+    camera: Camera
+    actuation: Actuation
+    skill: PlayerSkill
+    reach: KinematicMode
+    timeout_s: float
+    name: str = "robot"
+    commands: list[StrokeCommand] = field(default_factory=list)
+
+    def act(self, game: GameState, seed: int) -> Action:
+        command = self.actuation.wait(self.camera.show(game), self.timeout_s)
+        self.commands.append(command)
+        return action_from(command)
+
+
+@dataclass
+class WatchedHuman:
+    """The model human, seen by the camera before each of its strokes."""
+
+    camera: Camera
+    human: ModelHuman
+    reach: None = None
+
+    @property
+    def name(self) -> str:
+        return self.human.name
+
+    @property
+    def skill(self) -> PlayerSkill:
+        return self.human.skill
+
+    def act(self, game: GameState, seed: int) -> Action:
+        self.camera.show(game)
+        return self.human.act(game, seed)
+
+
+def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -> GameRecord:
+    """Play one game against the bridge of ``config.table_id`` on ``session`` (the caller
+    owns the session and the backend, which the model human's choices use)."""
+    keys = Keys.of(config.table_id)
+    actuation = Actuation(session, keys)  # declared first: the bridge knows it before any state
+    camera = Camera(session, keys)
+    try:
+        camera.wait_for_subscriber(config.connect_timeout_s)
+        robot = RemoteRobot(camera, actuation, config.robot, config.kinematic_mode, config.stroke_timeout_s)
+        human = WatchedHuman(camera, ModelHuman(config.human, backend))
+        agents = (robot, human) if config.robot_player == 0 else (human, robot)
+        record = play_game(agents, config.seed, Table.preset(config.preset), breaker=config.breaker,
+                           rules=RulesConfig(stroke_cap=config.stroke_cap))
+        camera.show_end(record)
+        return record
+    finally:
+        camera.close()
+        actuation.close()
+
+
+def summary(record: GameRecord, robot_player: int) -> dict:
+    """The game's result for printing: who won, the strokes, the robot's successful strokes
+    (pots without a foul, the break excluded) and the stroke log."""
+    robot_ok, robot_n = record.successful_share(robot_player)
+    return {
+        "seed": record.seed, "breaker": record.breaker, "winner": record.winner, "draw": record.draw,
+        "robot_player": robot_player, "robot_won": record.winner == robot_player, "strokes": len(record.strokes),
+        "robot_successful": [robot_ok, robot_n], "log": record.to_dict()["strokes"],
+    }
