@@ -43,7 +43,7 @@ from services.storage import (
     StoredPlan,
 )
 from workers.backend import SimulationBackend
-from workers.local import LocalBackend
+from workers.select import make_backend
 
 V1 = "/v1"  # the API version prefix
 READ = [Depends(require_read)]
@@ -55,11 +55,10 @@ PLAN_ID_PATTERN = r"^[0-9a-f]{32}$"
 BACKEND_RETRY_AFTER_S = 5  # Retry-After of a 503 while the simulation backend is not ready
 
 
-def make_backend(settings: Settings) -> SimulationBackend:
-    """The simulation backend the settings ask for (``auto``: local without a Ray address)."""
-    if settings.backend == "local" or (settings.backend == "auto" and not settings.ray_address):
-        return LocalBackend()
-    raise ValueError(f"backend {settings.backend!r} with ray_address {settings.ray_address!r} needs the Ray backend, which is not wired in yet")
+def backend_for(settings: Settings) -> SimulationBackend:
+    """The simulation backend the settings ask for (workers.select: one place decides)."""
+    return make_backend(settings.backend, address=settings.ray_address, num_cpus=settings.ray_num_cpus,
+                        policy=settings.backend_policy)
 
 
 def create_app(settings: Settings) -> FastAPI:
@@ -69,7 +68,7 @@ def create_app(settings: Settings) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-        backend = make_backend(settings)
+        backend = backend_for(settings)
         storage = Storage.open(settings.database_path)
         storage.fail_unfinished_plans()  # left running by a process that was stopped
         plans = PlanRunner(settings.max_concurrent_plans, storage, metrics, backend)

@@ -36,8 +36,14 @@ class Settings(BaseSettings):
     plan_grace_s: float = Field(5.0, ge=0, description="how long past its budget a synchronous request waits before 202")
     shutdown_grace_s: float = Field(10.0, ge=0, description="how long shutdown waits for running plans")
     max_body_bytes: int = Field(262_144, ge=1024, description="request bodies above this get 413")
-    backend: Literal["local", "ray", "auto"] = "auto"
-    ray_address: str | None = None
+    backend: Literal["local", "ray", "auto"] = Field(
+        "auto", description="where simulations run; auto: Ray when an address is configured (or RAY_ADDRESS), else in-process"
+    )
+    ray_address: str | None = Field(None, description="Ray cluster address host:port; none with backend=ray: a private local cluster")
+    ray_num_cpus: int | None = Field(None, ge=1, description="Ray workers to start (default: the cluster's CPUs)")
+    backend_policy: Literal["fail", "fallback-local"] = Field(
+        "fail", description="an unreachable Ray cluster: fail (start-up error, /readyz 503 later) or simulate in-process"
+    )
     table: str = Field(DEFAULT_PRESET, description="table preset used when a request names none")
 
     @field_validator("table")

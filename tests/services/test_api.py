@@ -348,3 +348,31 @@ def test_observations_persist_in_sqlite_wal(tmp_path: Path) -> None:
     with make_client(tmp_path) as c:  # a new app over the same data dir
         assert c.get("/v1/opponents/ann").json()["n_observations"] == 1
         assert c.post("/v1/opponents/ann/observations", json=observation("o-1"), headers=AUTH).status_code == 200
+
+
+# ---------------------------------------------------------------- backend selection
+
+
+def test_an_unreachable_ray_cluster_is_a_clear_start_up_error_or_a_local_fallback(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from workers.local import LocalBackend
+    from workers.ray_backend import RayBackendError
+
+    dead = {"backend": "ray", "ray_address": f"127.0.0.1:{free_port()}"}  # nothing listens there
+    with pytest.raises(RayBackendError, match="unreachable"), make_client(tmp_path / "a", **dead):
+        pass
+    with make_client(tmp_path / "b", **dead, backend_policy="fallback-local") as c:
+        assert c.get("/readyz").json()["checks"]["backend"]
+        assert not c.app.state.backend.connected and isinstance(c.app.state.backend.local, LocalBackend)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    with make_client(tmp_path / "c", backend="auto", ray_address=None) as c:
+        assert isinstance(c.app.state.backend, LocalBackend)  # no address: in-process
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
