@@ -80,7 +80,9 @@ services:
     command: ["bridge"]
     environment:
       ROBOPOOL_API_TOKEN: ${ROBOPOOL_API_TOKEN:?set ROBOPOOL_API_TOKEN}
+      ROBOPOOL_ZENOH_MODE: client
       ROBOPOOL_ZENOH_CONNECT: tcp/zenoh:7447
+      ROBOPOOL_ZENOH_MULTICAST_SCOUTING: "false"
       ROBOPOOL_BRIDGE_PLANNER: http://api:8000
       ROBOPOOL_BRIDGE_TABLE: default
     depends_on:

@@ -76,8 +76,12 @@ spec:
           image: robopool:0.1.0
           args: ["bridge"]
           env:
+            - name: ROBOPOOL_ZENOH_MODE
+              value: client
             - name: ROBOPOOL_ZENOH_CONNECT
               value: tcp/robopool-zenoh:7447
+            - name: ROBOPOOL_ZENOH_MULTICAST_SCOUTING
+              value: "false"
             - name: ROBOPOOL_BRIDGE_PLANNER
               value: http://robopool-api
             - name: ROBOPOOL_BRIDGE_TABLE

@@ -6,6 +6,7 @@ schema cannot see (one image, one Ray token, settings that exist, commands that 
 
 from __future__ import annotations
 
+import os
 import re
 import shlex
 import subprocess
@@ -94,14 +95,41 @@ def test_compose_services_share_the_image_and_the_ray_token() -> None:
     assert services["bridge"]["environment"]["ROBOPOOL_ZENOH_CONNECT"].endswith(":7447")
 
 
-def test_compose_api_settings_exist_and_parse(monkeypatch: pytest.MonkeyPatch) -> None:
-    env = compose()["services"]["api"]["environment"]
-    for key in [k for k in list(env) if k.startswith("ROBOPOOL_")]:
-        field = key.removeprefix("ROBOPOOL_").lower()
-        assert field in Settings.model_fields, f"{key} is not a setting"
-        monkeypatch.setenv(key, INTERPOLATION.sub("interpolated-value", str(env[key])))
-    settings = Settings()
-    assert settings.backend == "ray" and settings.api_token is not None
+def settings_classes() -> dict[str, type]:
+    """Which settings class reads the ROBOPOOL_* variables of each prefix."""
+    from services.bridge import BridgeSettings
+    from services.bridge_wire import ZenohSettings
+
+    return {"ROBOPOOL_BRIDGE_": BridgeSettings, "ROBOPOOL_ZENOH_": ZenohSettings, "ROBOPOOL_": Settings}
+
+
+def check_settings(env: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> dict[type, Any]:
+    """Every ROBOPOOL_* variable names a setting, and the settings parse from them."""
+    classes = settings_classes()
+    used = set()
+    for key, value in env.items():
+        if not key.startswith("ROBOPOOL_"):
+            continue
+        prefix, cls = next((p, c) for p, c in classes.items() if key.startswith(p))
+        field = key.removeprefix(prefix).lower()
+        names = {f.validation_alias.lower() if isinstance(f.validation_alias, str) else name
+                 for name, f in cls.model_fields.items()}
+        assert field in cls.model_fields or key.lower() in names, f"{key} is not a setting of {cls.__name__}"
+        monkeypatch.setenv(key, INTERPOLATION.sub("interpolated-value", str(value)))
+        used.add(cls)
+    return {cls: cls() for cls in used}
+
+
+def test_compose_settings_exist_and_parse(monkeypatch: pytest.MonkeyPatch) -> None:
+    services = compose()["services"]
+    api = check_settings(services["api"]["environment"], monkeypatch)[Settings]
+    assert api.backend == "ray" and api.api_token is not None
+    for key in [k for k in dict(os.environ) if k.startswith("ROBOPOOL_")]:
+        monkeypatch.delenv(key)
+    bridge = check_settings(services["bridge"]["environment"], monkeypatch)
+    (planner,) = [v for c, v in bridge.items() if c.__name__ == "BridgeSettings"]
+    assert planner.planner == "http://api:8000" and planner.api_token is not None
+    assert services["api"]["command"][services["api"]["command"].index("--port") + 1] == "8000"
 
 
 @pytest.mark.parametrize("service", ["api", "bridge"])
@@ -178,7 +206,7 @@ def containers() -> dict[str, dict[str, Any]]:
     return out
 
 
-def test_k8s_cross_references() -> None:
+def test_k8s_cross_references(monkeypatch: pytest.MonkeyPatch) -> None:
     docs = k8s_docs()
     cs = containers()
     api, bridge = cs["api"], cs["bridge"]
@@ -189,8 +217,11 @@ def test_k8s_cross_references() -> None:
         assert c["image"] == IMAGE
         if c["args"][0] in registered_commands():
             command_parses(c["args"])
-    for key in (k for k in env_of(api) if k.startswith("ROBOPOOL_")):
-        assert key.removeprefix("ROBOPOOL_").lower() in Settings.model_fields, key
+    for c in (api, bridge):
+        plain = {k: v for k, v in env_of(c).items() if isinstance(v, str)}
+        check_settings(plain, monkeypatch)
+        for key in [k for k in dict(os.environ) if k.startswith("ROBOPOOL_")]:
+            monkeypatch.delenv(key)
     services = [d for d in docs if d["kind"] == "Service"]
     deployments = [d for d in docs if d["kind"] == "Deployment"]
     for svc in services:  # each Service selects exactly one Deployment's pods, on a named port
