@@ -23,6 +23,9 @@ from services.plans import PlanRunner, compute_plan
 from services.settings import Settings
 from workers.local import LocalBackend
 
+# A synchronous request waits this long past its budget: the first plans of a test run
+# compile the planner's kernels (numba), slowly on a loaded machine.
+COLD_START_S = 120.0
 TOKEN = "plan-test-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 TABLE = Table.preset("8ft")
@@ -47,7 +50,8 @@ def plan_body(table_id: str = "t1", **options) -> dict:
 
 
 def make_client(tmp_path: Path, **overrides) -> TestClient:
-    return TestClient(create_app(Settings(data_dir=tmp_path / "data", api_token=TOKEN, **overrides)))
+    settings = {"data_dir": tmp_path / "data", "api_token": TOKEN, "plan_grace_s": COLD_START_S} | overrides
+    return TestClient(create_app(Settings(**settings)))
 
 
 @pytest.fixture(scope="module")
