@@ -8,12 +8,22 @@ e.g. ``ROBOPOOL_API_TOKEN``, ``ROBOPOOL_DATA_DIR``.  Nothing here is read at imp
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field, SecretStr, field_validator
+from pydantic import AfterValidator, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from physics.table import DEFAULT_PRESET, PRESETS
+
+
+def known_preset(value: str) -> str:
+    """A table preset name, or ValueError naming the choices."""
+    if value not in PRESETS:
+        raise ValueError(f"unknown table preset {value!r}; choose one of {sorted(PRESETS)}")
+    return value
+
+
+PresetName = Annotated[str, AfterValidator(known_preset)]  # a settings field holding a preset name
 
 
 class Settings(BaseSettings):
@@ -44,14 +54,7 @@ class Settings(BaseSettings):
     backend_policy: Literal["fail", "fallback-local"] = Field(
         "fail", description="an unreachable Ray cluster: fail (start-up error, /readyz 503 later) or simulate in-process"
     )
-    table: str = Field(DEFAULT_PRESET, description="table preset used when a request names none")
-
-    @field_validator("table")
-    @classmethod
-    def _known_preset(cls, value: str) -> str:
-        if value not in PRESETS:
-            raise ValueError(f"unknown table preset {value!r}; choose one of {sorted(PRESETS)}")
-        return value
+    table: PresetName = Field(DEFAULT_PRESET, description="table preset used when a request names none")
 
     @field_validator("api_token")
     @classmethod
