@@ -1,0 +1,266 @@
+"""The Zenoh bridge with real peer sessions on loopback (explicit tcp/127.0.0.1 endpoints,
+multicast scouting off): plans over the queryable and strokes on the actuation key equal the
+planner's own; malformed, invalid and stale messages are reported on the events key and the
+bridge keeps working; the REST planner path plans on a real server.  (``robopool bridge`` as a
+real process: test_sim_robot.py.)"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+import uvicorn
+from bridge_peers import (
+    TINY_TUNING,
+    WAIT_S,
+    Collector,
+    endpoint,
+    free_port,
+    loopback,
+    session,
+    wait_matching,
+    warm_kernels,
+)
+
+from planner.search import PlanConfig, PlanResult, plan
+from services import schemas as s
+from services.app import create_app
+from services.bridge import Bridge, BridgeSettings, InProcessPlanner, PlanFailed, RestPlanner
+from services.bridge_wire import BridgeEvent, ErrorOut, Keys, StrokeCommand
+from services.io import game_from
+from services.settings import Settings
+from workers.local import LocalBackend
+
+ROOT = Path(__file__).resolve().parents[2]
+TABLE_ID = "t1"
+BALLS = {0: (0.60, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
+OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=20.0)
+STATE_KINDS = ("state_accepted", "state_rejected", "game_over")
+TOKEN = "bridge-test-token"
+
+
+def state(to_move: int = 0, balls: dict = BALLS, **game: Any) -> dict:
+    """A wire game state (the REST API's schema)."""
+    return {"table": "8ft", "balls": [{"id": b, "x": x, "y": y} for b, (x, y) in balls.items()],
+            "groups": ["open", "open"], "to_move": to_move, **game}
+
+
+def perception(seq: int, stamp: float, **state_args: Any) -> bytes:
+    return json.dumps({"seq": seq, "stamp": stamp, "state": state(**state_args)}).encode()
+
+
+def expected(options: s.PlanOptions, to_move: int = 0, tuning: dict = TINY_TUNING) -> PlanResult:
+    """The planner's own plan for ``state(to_move)``, built without the wire schemas."""
+    game = game_from({"table": "8ft", "balls": {str(b): list(xy) for b, xy in BALLS.items()}, "to_move": to_move})
+    config = PlanConfig(depth=options.depth, opponent_mode=options.opponent_mode, kinematic_mode=options.kinematic_mode,
+                        seed=options.seed, time_budget=options.time_budget_s, **tuning)
+    return plan(game, config, LocalBackend())
+
+
+def assert_same_plan(got: s.PlanResponse, want: PlanResult) -> None:
+    assert got.foul == want.foul
+    assert len(got.suggestions) == len(want.suggestions)
+    for g, w in zip(got.suggestions, want.suggestions, strict=True):
+        assert (g.stroke.angle, g.stroke.impulse, g.stroke.side, g.stroke.top) == tuple(w.stroke.as_array())
+        assert (g.q, g.ps, g.kind, g.target_ball, g.pocket) == (w.q, w.ps, w.kind, w.ball, w.pocket)
+        assert g.cue_ball == (None if w.placement is None else list(w.placement))
+    assert got.stroke == got.suggestions[0].stroke
+    st = want.stats
+    assert (got.stats.depth, got.stats.nodes, got.stats.simulations) == (st.depth, st.nodes, st.simulations)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _warm() -> None:
+    warm_kernels()
+
+
+@dataclass
+class Rig:
+    """A bridge on its own session and a client session connected to it."""
+
+    bridge: Bridge
+    client: Any
+    keys: Keys
+    events: Collector[BridgeEvent]
+    strokes: Collector[StrokeCommand]
+    camera: Any  # publisher on the perception key
+
+    def query(self, payload: bytes) -> tuple[bytes | None, bytes | None]:
+        """One plan query: (ok payload, error payload)."""
+        replies = list(self.client.get(self.keys.plan, payload=payload, timeout=WAIT_S))
+        assert len(replies) == 1, f"expected one reply, got {len(replies)}"
+        r = replies[0]
+        return (r.ok.payload.to_bytes(), None) if r.ok is not None else (None, r.err.payload.to_bytes())
+
+    def send(self, payload: bytes) -> BridgeEvent:
+        """Publish one perception message; its event (every message gets exactly one)."""
+        n = len([e for e in self.events.snapshot() if e.kind in STATE_KINDS])
+        self.camera.put(payload)
+        return self.events.wait_for(lambda e: e.kind in STATE_KINDS, nth=n)
+
+
+@contextmanager
+def rig(planner: Any, options: s.PlanOptions = OPTIONS, **bridge_args: Any) -> Iterator[Rig]:
+    port = free_port()
+    keys = Keys.of(TABLE_ID)
+    with session(loopback(endpoint(port))) as z:
+        bridge = Bridge(z, keys, planner, options, **bridge_args).start()
+        try:
+            with session(loopback(connect=(endpoint(port),))) as client:
+                events = Collector(client, keys.events, BridgeEvent)
+                strokes = Collector(client, keys.stroke, StrokeCommand)
+                camera = client.declare_publisher(keys.state)
+                wait_matching(camera)
+                yield Rig(bridge, client, keys, events, strokes, camera)
+        finally:
+            bridge.close()
+
+
+@pytest.fixture
+def local() -> Iterator[Rig]:
+    with rig(InProcessPlanner(LocalBackend(), tuning=TINY_TUNING)) as r:
+        yield r
+
+
+def test_queryable_plan_equals_the_planners_plan(local: Rig) -> None:
+    request = {"state": state(), "options": OPTIONS.model_dump()}
+    ok, err = local.query(json.dumps(request).encode())
+    assert err is None, err
+    got = s.PlanResponse.model_validate_json(ok)
+    assert got.table_id == TABLE_ID  # the bridge's table when the request names none
+    assert_same_plan(got, expected(OPTIONS))
+    event = local.events.wait_for(lambda e: e.kind == "query_answered")
+    assert event.plan_id == got.plan_id and event.seconds > 0
+
+
+def test_robot_turn_publishes_the_planned_stroke_once_per_state(local: Rig) -> None:
+    now = time.time()
+    assert local.send(perception(0, now)).kind == "state_accepted"
+    first = local.strokes.wait_for(lambda c: c.state_seq == 0)
+    assert first.table_id == TABLE_ID and first.plan.state.to_move == 0
+    assert_same_plan(first.plan, expected(OPTIONS))
+    # the camera sees the same table again: the same plan, answering the new message
+    local.send(perception(1, now + 1))
+    again = local.strokes.wait_for(lambda c: c.state_seq == 1)
+    assert again.plan == first.plan and again.seq == first.seq + 1
+    # the human's turn and the end of the game: nothing to execute
+    assert "nothing to plan" in local.send(perception(2, now + 2, to_move=1)).message
+    over = json.dumps({"seq": 3, "stamp": now + 3, "over": {"winner": 1, "strokes": 9}}).encode()
+    assert local.send(over).kind == "game_over"
+    published = local.events.wait_for(lambda e: e.kind == "stroke_published", nth=1)
+    assert "same state" in published.message
+    assert [c.state_seq for c in local.strokes.snapshot()] == [0, 1]
+
+
+def test_malformed_invalid_and_stale_messages_are_reported_and_the_bridge_keeps_running(local: Rig) -> None:
+    now = time.time()
+    overlapping = {**BALLS, 9: (BALLS[1][0] + 0.03, BALLS[1][1])}
+    cases = [
+        (b"{not json", "json_invalid", []),
+        (b"[1, 2]", "model_type", []),
+        (json.dumps({"seq": 1, "state": state(1)}).encode(), "missing", ["stamp"]),
+        (json.dumps({"seq": 1, "stamp": now, "state": state(1), "over": {"draw": True, "strokes": 3}}).encode(),
+         "state_or_over", []),
+        (perception(1, now, to_move=1, balls=overlapping), "value_error", ["state", "balls", 2]),
+        (perception(1, now, to_move=2), "literal_error", ["state", "to_move"]),
+        (json.dumps({"seq": 1, "stamp": now, "state": state(1), "extra": 1}).encode(), "extra_forbidden", ["extra"]),
+    ]
+    for payload, error_type, loc in cases:
+        event = local.send(payload)
+        assert event.kind == "state_rejected", (payload, event)
+        assert event.errors[0].type == error_type and event.errors[0].loc == loc, (payload, event.errors)
+
+    assert local.send(perception(5, now, to_move=1)).kind == "state_accepted"
+    for payload, loc in [
+        (perception(3, now + 1, to_move=1), ["seq"]),  # an older number
+        (perception(5, now + 1, to_move=1), ["seq"]),  # the same number again
+        (perception(6, now - 1, to_move=1), ["stamp"]),  # seen before the last accepted
+    ]:
+        event = local.send(payload)
+        assert event.kind == "state_rejected" and event.errors[0].type == "stale" and event.errors[0].loc == loc
+    assert local.send(perception(0, now + 2, to_move=1)).kind == "state_accepted"  # a restarted camera
+    assert local.send(perception(0, now + 2, to_move=1)).kind == "state_rejected"  # ... only once
+
+    # still planning: a robot turn gets its stroke, a query its plan
+    assert local.send(perception(1, now + 3)).kind == "state_accepted"
+    assert local.strokes.wait_for(lambda c: c.state_seq == 1).plan.stroke is not None
+    ok, err = local.query(json.dumps({"state": state(), "options": OPTIONS.model_dump()}).encode())
+    assert err is None and s.PlanResponse.model_validate_json(ok).stats.depth == 1
+
+
+def test_bad_plan_queries_get_error_replies_naming_the_field(local: Rig) -> None:
+    off_table = {**BALLS, 9: (-0.2, 0.5)}
+    cases = [
+        (b"", "json_invalid", []),
+        (json.dumps({"state": state(), "options": {"depth": 9}}).encode(), "less_than_equal", ["options", "depth"]),
+        (json.dumps({"table_id": "other", "state": state()}).encode(), "value_error", ["table_id"]),
+        (json.dumps({"state": state(balls=off_table)}).encode(), "value_error", ["state", "balls", 2]),
+    ]
+    for payload, error_type, loc in cases:
+        ok, err = local.query(payload)
+        assert ok is None
+        detail = ErrorOut.model_validate_json(err).detail
+        assert (detail[0].type, detail[0].loc) == (error_type, loc), (payload, detail)
+    rejected = local.events.wait_for(lambda e: e.kind == "query_rejected", nth=len(cases) - 1)
+    assert rejected.errors[0].loc == ["state", "balls", 2]
+    ok, err = local.query(json.dumps({"table_id": TABLE_ID, "state": state()}).encode())
+    assert err is None and s.PlanResponse.model_validate_json(ok).plan_id
+
+
+@pytest.fixture(scope="module")
+def rest_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """The real REST service under uvicorn on a free loopback port, in a thread."""
+    settings = Settings(data_dir=tmp_path_factory.mktemp("bridge-rest"), api_token=TOKEN)
+    srv = uvicorn.Server(uvicorn.Config(create_app(settings), host="127.0.0.1", port=0, log_level="warning"))
+    thread = threading.Thread(target=srv.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + WAIT_S
+    while not srv.started and time.monotonic() < deadline:
+        thread.join(0.05)
+    assert srv.started, "uvicorn did not start"
+    yield f"http://127.0.0.1:{srv.servers[0].sockets[0].getsockname()[1]}"
+    srv.should_exit = True
+    thread.join(30)
+
+
+def test_rest_planner_plans_on_the_service_and_the_service_stores_the_plan(rest_server: str) -> None:
+    import httpx
+
+    options = s.PlanOptions(depth=0, seed=3, time_budget_s=10.0)
+    with rig(RestPlanner(rest_server, TOKEN), options=options) as r:
+        r.send(perception(0, time.time()))
+        command = r.strokes.wait_for(lambda c: c.state_seq == 0)
+    assert_same_plan(command.plan, expected(options, tuning={}))  # the service plans with the defaults
+    latest = httpx.get(f"{rest_server}/v1/tables/{TABLE_ID}/suggestions", timeout=10).json()
+    assert latest["plan_id"] == command.plan.plan_id
+
+    request = s.PlanRequest(table_id=TABLE_ID, state=s.GameStateIn.model_validate(state()), options=options)
+    with pytest.raises(PlanFailed) as denied:
+        RestPlanner(rest_server, "not-the-token")(request)
+    assert denied.value.reason == "failed" and "401" in denied.value.errors[0].msg
+    overlapping = s.GameStateIn.model_validate(state(balls={**BALLS, 9: (0.61, 0.56)}))
+    with pytest.raises(PlanFailed) as invalid:
+        RestPlanner(rest_server, TOKEN)(request.model_copy(update={"state": overlapping}))
+    assert invalid.value.reason == "invalid" and invalid.value.errors[0].loc == ["state", "balls", 2]
+
+
+def test_settings_come_from_the_environment_and_name_bad_fields(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("ROBOPOOL_BRIDGE_PLANNER", "http://api:8000/")
+    monkeypatch.setenv("ROBOPOOL_BRIDGE_TABLE", "robot-2")
+    monkeypatch.setenv("ROBOPOOL_BRIDGE_OPTIONS", '{"depth": 2, "opponent_mode": "predictive"}')
+    monkeypatch.setenv("ROBOPOOL_API_TOKEN", "secret")
+    settings = BridgeSettings()
+    assert (settings.planner, settings.table, settings.options.depth) == ("http://api:8000", "robot-2", 2)
+    assert settings.api_token.get_secret_value() == "secret"
+    for field, value in [("planner", "ftp://x"), ("table", "a/b"), ("robot_player", 2), ("preset", "6ft")]:
+        with pytest.raises(ValueError, match=field):
+            BridgeSettings(**{field: value})
+    with pytest.raises(ValueError, match="table id"):
+        Keys.of("robopool/*")
