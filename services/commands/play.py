@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
 from physics import Table
 from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.experiments.stats import wilson
 from planner.game import play_game
 from planner.human_model import HumanModel
 from services.commands.plan import (
@@ -39,17 +39,6 @@ def _opponent(name: str, backend, gamma: float | None):
     if name == "model-human":
         return ModelHuman(HumanModel() if gamma is None else HumanModel(gamma=gamma), backend)
     return Greedy() if name == "greedy" else RandomLegal()
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a proportion k/n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
 
 
 def run(args: argparse.Namespace) -> int:

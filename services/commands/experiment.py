@@ -1,0 +1,122 @@
+"""``robopool experiment NAME``: the paper's evaluation studies (SPEC §10) — fig6, fig7,
+fig8, fig10 — and two beyond it (greedy, modes); see planner/experiments/studies.py.
+
+Writes ``<out>/<NAME>/checkpoint.jsonl`` (one line per finished game or state; ``--resume``
+continues from it), ``summary.json`` and ``<NAME>.png``; a progress bar goes to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+from functools import partial
+from pathlib import Path
+
+from planner.experiments.studies import STUDIES, PlanCost, StudyOptions, run_study
+from services.commands.plan import add_backend_arguments
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("experiment", help="run an evaluation study (fig6, fig7, fig8, fig10, greedy, modes)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("name", choices=sorted(STUDIES), help="the study")
+    p.add_argument("--games", type=int, default=None,
+                   help="games per arm (fig6: table states); default per study: "
+                        + ", ".join(f"{k} {v.default_games}" for k, v in STUDIES.items()))
+    p.add_argument("--deep-games", type=int, default=None, help="games of the arms planning at depth ≥ 2")
+    p.add_argument("--depth", type=int, default=1, help="the robot's depth in fig7 and greedy")
+    p.add_argument("--max-depth", type=int, default=2, help="deepest search in fig6, fig8, fig10 and modes")
+    p.add_argument("--seed", type=int, default=1, help="first rack seed (game i: seed + i // 2)")
+    p.add_argument("--table", default="8ft")
+    p.add_argument("--samples", type=int, default=PlanCost.samples, help="noisy samples per candidate")
+    p.add_argument("--candidates", type=int, default=PlanCost.candidates, help="pots kept per node")
+    p.add_argument("--intensities", default=",".join(f"{f:g}" for f in PlanCost.intensities),
+                   help="factors of each pot's default impulse, comma-separated")
+    p.add_argument("--safeties", type=int, default=PlanCost.safeties, help="safety strokes per node")
+    p.add_argument("--placements", type=int, default=PlanCost.placements, help="ball-in-hand spots tried")
+    p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
+    p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
+    p.add_argument("--jobs", type=int, default=1, help="processes playing games in parallel (same results)")
+    p.add_argument("--stop-after", type=int, default=None, help="stop after this many new games/states")
+    p.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    p.add_argument("--json", action="store_true", help="print the summary JSON to stdout")
+    add_backend_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _intensities(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"--intensities must be comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise ValueError("--intensities must name at least one factor")
+    return values
+
+
+def make_backend(kind: str, threads: int):
+    """A backend for one process (picklable through functools.partial)."""
+    from workers.select import make_backend as select
+
+    return select(kind, threads=threads)
+
+
+def provenance(argv: list[str] | None = None) -> dict:
+    """Where the numbers come from: the commit, uncommitted changes, the machine."""
+    root = Path(__file__).resolve().parents[2]
+
+    def git(*args: str) -> str | None:
+        try:
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10,
+                                  check=True).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return None
+
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": git("rev-parse", "HEAD"), "dirty": bool(status) if status is not None else None,
+            "argv": sys.argv if argv is None else argv, "python": platform.python_version(),
+            "machine": platform.machine(), "cpus": os.cpu_count(), "system": platform.platform()}
+
+
+def run(args: argparse.Namespace) -> int:
+    cost = PlanCost(samples=args.samples, candidates=args.candidates, intensities=_intensities(args.intensities),
+                    safeties=args.safeties, placements=args.placements)
+    options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
+                           seed=args.seed, table=args.table, cost=cost)
+    cost.config()  # validates the knobs (naming the field) before any game starts
+    summary = run_study(args.name, options, args.out, partial(make_backend, args.backend, args.threads),
+                        jobs=args.jobs, resume=args.resume, stop_after=args.stop_after, plot=not args.no_plot)
+    summary["provenance"] = provenance()
+    path = Path(args.out) / args.name / "summary.json"
+    path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(describe(summary))
+        print(f"wrote {path}")
+    return 0
+
+
+def describe(summary: dict) -> str:
+    """A few lines of text for the terminal."""
+    lines = [summary["title"] + ("" if summary["complete"] else "  [incomplete: --resume to continue]")]
+    if summary["study"] == "fig6":
+        for name, s in summary["scenarios"].items():
+            agree = s.get("shot", {}).get("patterns", s.get("shot_pairs"))
+            lines.append(f"  {name} ({s['label']}): {s['states']} states; shot agreement {agree}")
+        return "\n".join(lines)
+    for a in summary["arms"]:
+        lo, hi = a["win"]["ci95"]
+        share = a["successful_strokes"]
+        lines.append(f"  {a['label']:<46} wins {a['robot_wins']:>4}/{a['games']:<4} [{lo:.3f}, {hi:.3f}]  "
+                     f"successful strokes {share['k']}/{share['n']}")
+    for c in summary["comparisons"]:
+        if c["primary"]:
+            p = "n/a" if c["p"] is None else f"{c['p']:.3g}"
+            lines.append(f"  {c['a']} vs {c['b']}: t-test p = {p} ({c['significance']}), "
+                         f"paired p = {c['paired_p']:.3g}")
+    return "\n".join(lines)
