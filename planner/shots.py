@@ -120,8 +120,22 @@ class ShotCandidates:
         return cls(**out)
 
 
+def _per_table(table: Table, name: str, radius: float, build) -> np.ndarray:
+    """A read-only array derived from the table geometry, built once per (table, radius)."""
+    key = (name, radius)
+    if key not in table._cache:
+        arr = build(table, radius)
+        arr.flags.writeable = False
+        table._cache[key] = arr
+    return table._cache[key]
+
+
 def pocket_jaws(table: Table, radius: float) -> np.ndarray:
-    """(6, 2, 2) centres of the two jaw arcs bounding each pocket's gap."""
+    """(6, 2, 2) centres of the two jaw arcs bounding each pocket's gap (read-only)."""
+    return _per_table(table, "pocket_jaws", radius, _pocket_jaws)
+
+
+def _pocket_jaws(table: Table, radius: float) -> np.ndarray:
     geo = table.geometry(radius)
     jaws = geo.jaws[:, :2]
     out = np.empty((geo.mouths.shape[0], 2, 2))
@@ -132,7 +146,11 @@ def pocket_jaws(table: Table, radius: float) -> np.ndarray:
 
 
 def pocket_outward(table: Table, radius: float) -> np.ndarray:
-    """(6, 2) unit vectors from each jaw-gap midpoint into the pocket."""
+    """(6, 2) unit vectors from each jaw-gap midpoint into the pocket (read-only)."""
+    return _per_table(table, "pocket_outward", radius, _pocket_outward)
+
+
+def _pocket_outward(table: Table, radius: float) -> np.ndarray:
     geo = table.geometry(radius)
     v = geo.pockets[:, :2] - geo.mouths[:, :2]
     return v / np.hypot(v[:, 0], v[:, 1])[:, None]
