@@ -40,7 +40,7 @@ from workers.local import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_ID = "t1"
-BALLS = {0: (0.60, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
+BALLS = {0: (0.30, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
 OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=20.0)
 STATE_KINDS = ("state_accepted", "state_rejected", "game_over")
 TOKEN = "bridge-test-token"
@@ -65,6 +65,7 @@ def expected(options: s.PlanOptions, to_move: int = 0, tuning: dict = TINY_TUNIN
 
 
 def assert_same_plan(got: s.PlanResponse, want: PlanResult) -> None:
+    assert not want.foul and len(want.suggestions) >= 3  # the robot reaches: a real choice to compare
     assert got.foul == want.foul
     assert len(got.suggestions) == len(want.suggestions)
     for g, w in zip(got.suggestions, want.suggestions, strict=True):
@@ -161,7 +162,7 @@ def test_robot_turn_publishes_the_planned_stroke_once_per_state(local: Rig) -> N
 
 def test_malformed_invalid_and_stale_messages_are_reported_and_the_bridge_keeps_running(local: Rig) -> None:
     now = time.time()
-    overlapping = {**BALLS, 9: (BALLS[1][0] + 0.03, BALLS[1][1])}
+    overlapping = {**BALLS, 9: (BALLS[1][0] + 0.03, BALLS[1][1])}  # entry 2 of the list
     cases = [
         (b"{not json", "json_invalid", []),
         (b"[1, 2]", "model_type", []),
@@ -245,7 +246,7 @@ def test_rest_planner_plans_on_the_service_and_the_service_stores_the_plan(rest_
     with pytest.raises(PlanFailed) as denied:
         RestPlanner(rest_server, "not-the-token")(request)
     assert denied.value.reason == "failed" and "401" in denied.value.errors[0].msg
-    overlapping = s.GameStateIn.model_validate(state(balls={**BALLS, 9: (0.61, 0.56)}))
+    overlapping = s.GameStateIn.model_validate(state(balls={**BALLS, 9: (0.31, 0.56)}))
     with pytest.raises(PlanFailed) as invalid:
         RestPlanner(rest_server, TOKEN)(request.model_copy(update={"state": overlapping}))
     assert invalid.value.reason == "invalid" and invalid.value.errors[0].loc == ["state", "balls", 2]

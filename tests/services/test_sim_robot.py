@@ -119,7 +119,7 @@ def game(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ZenohGame]:
 
 def _first_robot_state() -> dict:
     """A position in play for the plan query: two object balls and the 8."""
-    balls = {0: (0.60, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
+    balls = {0: (0.30, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
     return {"table": "8ft", "balls": [{"id": b, "x": x, "y": y} for b, (x, y) in balls.items()]}
 
 
@@ -203,7 +203,7 @@ def test_a_sim_robot_without_a_bridge_gives_up_with_a_clear_error() -> None:
 
 @pytest.mark.slow
 def test_commands_become_the_robots_actions(game: ZenohGame) -> None:
-    command = game.commands[-1]
+    command = next(c for c in game.commands if not c.plan.foul)
     action = action_from(command)
     assert np.array_equal(action.stroke.as_array(), _stroke(command.plan.stroke))
     assert action_from(command.model_copy(update={"plan": command.plan.model_copy(update={"foul": True})})).stroke is None
