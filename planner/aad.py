@@ -12,11 +12,15 @@ sides of every candidate), each search running from its own start state (``start
 Reported bounds are angles that were simulated and pot; the true edge lies within ``tol``
 outside them.
 
-``impulse_nodes`` > 0 adds the impulse windows of eq. (10): [θl, θu] cut into strips, and
-at each strip's centre angle the impulses [pl, pu] that pot, found the same way (bisection
-outward from μp).  ``AADResult.pocket_probability`` then gives Ps over that union of
-rectangles; without them it is eq. (11).  Eq. (11) alone over-predicts where the impulse
-matters: on a straight shot a cue ball struck a little harder follows the object ball in.
+``AADResult.pocket_probability`` is the paper's Ps (11) over [θl, θu].  It assumes the
+strokes that pot form one interval of angles, the same at every impulse the player may
+execute.  On clean shots that holds (tests/planner/test_probability.py); where it does not
+— a dead-straight shot whose cue ball follows the object ball in when struck a little
+harder, a scratch lane that opens inside the AAD at a higher impulse, islands of potting
+angles beside it on thin cuts, a cue ball so close that the AAD spans holes —
+``pot_set_probability`` integrates eq. (10) over the simulated pot set itself: per
+Gauss–Hermite node of the impulse noise, a grid of stroke angles across μθ ± 4 σθ, every
+change between pot and miss bisected, the potting intervals integrated exactly.
 
 ``geometric_aad`` is the fast estimate: the jaw-tangent window of the object ball (the
 pocket's effective width seen from it, ``ShotCandidates.window``) mapped back through the
@@ -48,10 +52,10 @@ BRACKET_MIN = 4e-5  # rad
 SEARCH_SPAN = 0.25  # rad: an edge this far from the aim is taken as open (no bound found)
 NEIGHBOURHOOD_POINTS = 9  # stroke angles tried around an aim that does not pot
 NEIGHBOURHOOD_MIN = 1e-3  # rad: half-width of that neighbourhood at least
-IMPULSE_TOL = 2e-4  # N·s: bracket width at which the impulse-window bisection stops
-IMPULSE_NODES = 5  # strips of [θl, θu], each with its own impulse window (eq. (10))
-IMPULSE_SPAN_SIGMAS = 5.0  # the impulse window is searched this many σp either side of μp
-IMPULSE_SPAN_DEFAULT = 0.1  # N·s: the same without a skill (5 σp of the robot, SPEC §9)
+POT_SET_SPAN = 4.0  # pot_set_probability: stroke angles within μθ ± this many σθ
+POT_SET_STEP = 0.25  # its grid step, in σθ (a hole narrower than this may be missed)
+POT_SET_TOL = 0.005  # its bisection tolerance at each pot/miss change, in σθ
+POT_SET_NODES = 5  # its Gauss–Hermite nodes over the impulse noise
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,14 +67,6 @@ class AADResult:
     ``empty``: no potting angle was found near the aim (or the candidate was not searched);
     ``searched``: the candidate was searched; ``impulse``: μp used (N·s);
     ``geo_l``, ``geo_u``: the geometric estimate that seeded the search;
-    ``p_l`` ≤ ``impulse`` ≤ ``p_u``, (n, M): the impulse windows of eq. (10) (N·s).  [θl, θu]
-    is cut into M equal strips and the window found at each strip's centre angle, by
-    bisection within ``impulse_span`` of μp (a bound that still pots at the span's end is
-    reported there), so the pot region is a union of M rectangles (it is not one: a
-    dead-straight stroke lets the cue ball follow the object ball in at a lower impulse
-    than a slightly cut one).  M = 1 with −inf/+inf when not searched (eq. (11)'s
-    assumption that σp is small against the window); NaN where empty or where the strip's
-    centre does not pot at μp;
     ``n_simulations``, ``n_calls``: simulated strokes and ``simulate_batch`` calls in all.
     """
 
@@ -83,8 +79,6 @@ class AADResult:
     impulse: np.ndarray
     geo_l: np.ndarray
     geo_u: np.ndarray
-    p_l: np.ndarray
-    p_u: np.ndarray
     n_simulations: int
     n_calls: int
 
@@ -96,31 +90,16 @@ class AADResult:
     def pocket_probability(
         self, skill: PlayerSkill, mu_theta: np.ndarray | None = None, admissible: np.ndarray | None = None
     ) -> np.ndarray:
-        """(n,) Ps of each candidate played at ``mu_theta`` (default θm) and μp = ``impulse``
-        by a player with ``skill``'s σθ and σp — eq. (10) over the union of rectangles
-        strip × [pl, pu] with independent Gaussian noise: per strip, the angle factor of
-        eq. (11) (over the strip ∩ ``admissible`` when the robot's admissible intervals
-        (k, 2) are given, SPEC §5) times the same factor for the impulse (1 when the
-        impulse window was not searched), summed.  0 where empty."""
+        """(n,) Ps (11) of each candidate played at ``mu_theta`` (default θm) by a player
+        with ``skill``'s σθ, over [θl, θu] ∩ ``admissible`` when the robot's admissible
+        intervals (k, 2) are given (SPEC §5).  0 where empty."""
         mu = self.theta_m if mu_theta is None else np.broadcast_to(np.asarray(mu_theta, dtype=np.float64), self.theta_m.shape)
-        lo, hi = self.strips
         if admissible is None:
-            p_theta = pocket_probability(lo, hi, mu[:, None], skill.sigma_theta)
-        else:
-            p_theta = np.array([
-                [pocket_probability_within(a, b, m, skill.sigma_theta, admissible) for a, b in zip(la, ha, strict=True)]
-                for la, ha, m in zip(lo, hi, mu, strict=True)
-            ]).reshape(lo.shape)
-        p_impulse = pocket_probability(self.p_l, self.p_u, self.impulse[:, None], skill.sigma_p)
-        return np.where(self.empty, 0.0, np.sum(p_theta * p_impulse, axis=1))
-
-    @property
-    def strips(self) -> tuple[np.ndarray, np.ndarray]:
-        """(n, M) lower and upper angles of the strips of [θl, θu] the impulse windows
-        belong to (rad, unwrapped like theta_l)."""
-        m = self.p_l.shape[1]
-        cuts = self.theta_l[:, None] + (self.theta_u - self.theta_l)[:, None] * np.arange(m + 1)[None, :] / m
-        return cuts[:, :-1], cuts[:, 1:]
+            return pocket_probability(self.theta_l, self.theta_u, mu, skill.sigma_theta)
+        return np.array([
+            pocket_probability_within(lo, hi, m, skill.sigma_theta, admissible)
+            for lo, hi, m in zip(self.theta_l, self.theta_u, mu, strict=True)
+        ])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -446,20 +425,16 @@ def _grid_brackets(grid: np.ndarray, pots: np.ndarray, centre: np.ndarray):
     return found, inner, outer
 
 
-def _refine(probe, cand: np.ndarray, inner: np.ndarray, outer: np.ndarray, step: np.ndarray, tol: float,
-            limits: np.ndarray | None = None):
+def _refine(search: _Searcher, cand: np.ndarray, inner: np.ndarray, outer: np.ndarray, step: np.ndarray, tol: float):
     """Bisection (and outward expansion where no miss is known yet) of both edges of the
     candidates ``cand`` (m,) from ``inner`` (m, 2) potting and ``outer`` (m, 2) missing
-    values (NaN: none known) of the searched stroke parameter; ``probe(cand, values)``
-    returns pot flags, one simulate_batch call per iteration over every edge still open.
-    Expansion stops ``SEARCH_SPAN`` from the start, or at ``limits`` (m, 2) [low, high]
-    when given (an edge that still pots there stays open at the limit).  Returns the final
-    ``inner`` (m, 2)."""
+    angles (NaN: none known).  One simulate_batch call per iteration, over every edge still
+    open; expansion stops ``SEARCH_SPAN`` from the start (the edge stays open there).
+    Returns the final ``inner`` (m, 2)."""
     inner, outer = inner.copy(), outer.copy()
     sign = np.array([-1.0, 1.0])[None, :]
     step = np.broadcast_to(step[:, None], inner.shape).copy()
-    if limits is None:
-        limits = inner.mean(axis=1, keepdims=True) + sign * SEARCH_SPAN
+    limits = inner.mean(axis=1, keepdims=True) + sign * SEARCH_SPAN
     while True:
         expand = np.isnan(outer) & (sign * (limits - inner) > 0)
         bisect = ~np.isnan(outer) & (np.abs(outer - inner) > tol)
@@ -470,7 +445,7 @@ def _refine(probe, cand: np.ndarray, inner: np.ndarray, outer: np.ndarray, step:
         out = inner[r, s] + sign[0, s] * step[r, s]
         out = np.where(sign[0, s] > 0, np.minimum(out, limits[r, s]), np.maximum(out, limits[r, s]))
         trial = np.where(grow, out, 0.5 * (inner[r, s] + outer[r, s]))
-        ok = probe(cand[r], trial)
+        ok = search.run(cand[r], trial)
         inner[r[ok], s[ok]] = trial[ok]
         outer[r[~ok], s[~ok]] = trial[~ok]
         step[r[grow], s[grow]] *= 2.0
@@ -488,9 +463,6 @@ def simulated_aad(
     tol: float = AAD_TOL,
     reduce: bool = True,
     skip_blocked: bool = True,
-    impulse_nodes: int = IMPULSE_NODES,
-    impulse_span: float | None = None,
-    impulse_tol: float = IMPULSE_TOL,
     threads: int = 1,
 ) -> AADResult:
     """The simulated AAD [θl, θu] of the candidates (SPEC §4), found for all at once.
@@ -507,31 +479,17 @@ def simulated_aad(
         but scratched the cue ball (the removed balls could have stopped it), is searched
         again on the full table.  ``reduce=False`` searches on the full table throughout.
     skip_blocked: candidates ``blocked_throughout`` are not simulated (empty, searched).
-    impulse_nodes: M, the strips of [θl, θu] whose impulse windows [pl, pu] (the impulses
-        that pot at the strip's centre angle) are found by bisection outward from μp on the
-        full table, to ``impulse_tol`` within μp ± ``impulse_span`` (default
-        ``IMPULSE_SPAN_SIGMAS`` σp of ``skill``, else ``IMPULSE_SPAN_DEFAULT``), so that Ps
-        follows eq. (10) where the impulse matters (a cue ball that follows the object
-        ball in when struck harder); 0: not searched, eq. (11).
     threads: numba threads per ``simulate_batch`` call (results do not depend on it).
 
     Procedure: one call tries every candidate's aim (``geometric_aad`` with throw); one
     call tries a bracket around each seeded edge where the aim potted and a neighbourhood of
     ``NEIGHBOURHOOD_POINTS`` angles where it did not (the potting angle nearest the aim is
     the new start; none: AAD empty); then expansion/bisection, one call per iteration
-    over every open edge; then the same for the impulse window.
+    over every open edge.
     """
     n = len(cands)
     if not (math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a positive angle (rad), got {tol!r}")
-    if impulse_span is None:
-        impulse_span = IMPULSE_SPAN_DEFAULT if skill is None else IMPULSE_SPAN_SIGMAS * skill.sigma_p
-    if not (isinstance(impulse_nodes, int | np.integer) and impulse_nodes >= 0):
-        raise ValueError(f"impulse_nodes must be an int ≥ 0, got {impulse_nodes!r}")
-    if impulse_nodes and not (math.isfinite(impulse_span) and impulse_span > 0):
-        raise ValueError(f"impulse_span must be a positive impulse (N·s), got {impulse_span!r}")
-    if not (math.isfinite(impulse_tol) and impulse_tol > 0):
-        raise ValueError(f"impulse_tol must be a positive impulse (N·s), got {impulse_tol!r}")
     if impulse is None:
         imp = default_impulse(cands, params, skill)
     else:
@@ -580,44 +538,13 @@ def simulated_aad(
             _search_rows(search, redo, geo_l, geo_u, geo_aim, cands, tol, theta_l, theta_u, aim_pots, first_pass=False)
     empty = np.isnan(theta_l)
     mid = 0.5 * (theta_l + theta_u)
-    m = max(impulse_nodes, 1)
-    p_l = np.where(empty, np.nan, -np.inf)[:, None].repeat(m, axis=1)
-    p_u = np.where(empty, np.nan, np.inf)[:, None].repeat(m, axis=1)
-    if impulse_nodes and (~empty).any():
-        search.start_of = np.zeros(n, np.int64)
-        live = np.flatnonzero(~empty)
-        nodes = theta_l[live, None] + (theta_u - theta_l)[live, None] * (np.arange(m) + 0.5)[None, :] / m
-        lo, hi = _impulse_windows(search, np.repeat(live, m), nodes.ravel(), imp, impulse_span, impulse_tol)
-        p_l[live], p_u[live] = lo.reshape(len(live), m), hi.reshape(len(live), m)
     wrapped = wrap_angle(mid)
     shift = np.where(empty, 0.0, wrapped - mid)
     return AADResult(
         theta_l=theta_l + shift, theta_u=theta_u + shift, theta_m=np.where(empty, np.nan, wrapped),
         aim_pots=aim_pots, empty=empty, searched=searched, impulse=imp, geo_l=geo_l, geo_u=geo_u,
-        p_l=p_l, p_u=p_u, n_simulations=search.n_sims, n_calls=search.n_calls,
+        n_simulations=search.n_sims, n_calls=search.n_calls,
     )
-
-
-def _impulse_windows(search: _Searcher, cand: np.ndarray, angles: np.ndarray, imp: np.ndarray, span: float,
-                     tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Impulse windows (pl, pu), each (k,), of the candidates ``cand`` (k,) struck at
-    ``angles`` (k,): bisection outward from μp = ``imp[cand]`` within μp ± ``span``
-    (clipped to the simulator's impulse range); NaN where the angle does not pot at μp."""
-    p_l = np.full(len(cand), np.nan)
-    p_u = np.full(len(cand), np.nan)
-    ok = np.flatnonzero(search.run(cand, angles))
-    if len(ok) == 0:
-        return p_l, p_u
-    mu = imp[cand[ok]]
-    limits = np.stack([np.maximum(mu - span, IMPULSE_FLOOR), np.minimum(mu + span, MAX_IMPULSE)], axis=1)
-
-    def probe(rows: np.ndarray, impulses: np.ndarray) -> np.ndarray:
-        return search.run(cand[ok[rows]], angles[ok[rows]], impulses)
-
-    inner = _refine(probe, np.arange(len(ok)), np.stack([mu, mu], axis=1), np.full((len(ok), 2), np.nan),
-                    np.full(len(ok), span), tol, limits)
-    p_l[ok], p_u[ok] = inner[:, 0], inner[:, 1]
-    return p_l, p_u
 
 
 def _search_rows(search, sel, geo_l, geo_u, geo_aim, cands, tol, theta_l, theta_u, aim_pots, first_pass):
@@ -664,6 +591,137 @@ def _search_rows(search, sel, geo_l, geo_u, geo_aim, cands, tol, theta_l, theta_
         found[lost], inner[lost], outer[lost] = _grid_brackets(ngrid[lost], pots_n, np.full(len(lost), k // 2))
         step[lost] = span[lost] / (k - 1)
     live = np.flatnonzero(found)
-    inner = _refine(search.run, sel[live], inner[live], outer[live], step[live], tol)
+    inner = _refine(search, sel[live], inner[live], outer[live], step[live], tol)
     theta_l[sel[live]] = inner[:, 0]
     theta_u[sel[live]] = inner[:, 1]
+
+
+# ---------------------------------------------------------------------------------------------
+# Ps over the simulated pot set (eq. (10) without the one-interval assumption)
+
+
+@dataclass(frozen=True, eq=False)
+class PotSet:
+    """The strokes that pot near each candidate's aim, for one player's noise.
+
+    rows: (m,) candidate rows; mu_theta, mu_p: (m,) the planned stroke (rad, N·s);
+    impulses: (m, J) the executed impulse at each Gauss–Hermite node of the impulse noise
+    (clipped like ``players.noisy_strokes``), weights: (J,) their weights (sum 1);
+    intervals: per row, per node, a (q, 2) array of potting stroke-angle intervals within
+    μθ ± ``POT_SET_SPAN`` σθ (rad, unwrapped around μθ); sigma_theta: the player's σθ;
+    n_simulations, n_calls: the simulation cost.
+    """
+
+    rows: np.ndarray
+    mu_theta: np.ndarray
+    mu_p: np.ndarray
+    impulses: np.ndarray
+    weights: np.ndarray
+    intervals: tuple
+    sigma_theta: float
+    n_simulations: int
+    n_calls: int
+
+    def probability(self, admissible: np.ndarray | None = None) -> np.ndarray:
+        """(m,) Ps (10): Σ_j w_j Σ_intervals [Φ((hi − μθ)/σθ) − Φ((lo − μθ)/σθ)], over the
+        intervals ∩ ``admissible`` (the robot's admissible angles (k, 2)) if given."""
+        out = np.zeros(len(self.rows))
+        for i, per_node in enumerate(self.intervals):
+            for w, iv in zip(self.weights, per_node, strict=True):
+                if admissible is None:
+                    p = pocket_probability(iv[:, 0], iv[:, 1], self.mu_theta[i], self.sigma_theta).sum()
+                else:
+                    p = sum(pocket_probability_within(lo, hi, self.mu_theta[i], self.sigma_theta, admissible) for lo, hi in iv)
+                out[i] += w * p
+        return np.minimum(out, 1.0)
+
+
+def pot_set_probability(
+    table: Table,
+    state: TableState,
+    cands: ShotCandidates,
+    aad: AADResult,
+    skill: PlayerSkill,
+    params: Params = DEFAULT_PARAMS,
+    *,
+    rows: np.ndarray | None = None,
+    mu_theta: np.ndarray | None = None,
+    nodes: int = POT_SET_NODES,
+    step: float = POT_SET_STEP,
+    threads: int = 1,
+) -> PotSet:
+    """The simulated pot set of the candidates ``rows`` (default: every non-empty AAD) for
+    a player with ``skill``, played at ``mu_theta`` (default θm) and μp = ``aad.impulse``,
+    and Ps over it (``PotSet.probability``) — eq. (10) integrated over the strokes that
+    really pot instead of the rectangle [θl, θu] × [pl, pu].
+
+    Per candidate and per Gauss–Hermite node of N(μp, σp²) (``nodes`` of them; one when
+    σp = 0): one grid of stroke angles μθ + σθ·{−4, −4 + ``step``, …, 4} on the full table, then
+    every pot/miss change between neighbours bisected to ``POT_SET_TOL`` σθ; the potting
+    runs are integrated exactly against N(μθ, σθ²).  All candidates share each
+    ``simulate_batch`` call.  Holes or islands narrower than the grid step may be missed;
+    the mass beyond ±4 σθ (6e-5) is dropped; hit-offset noise is not integrated (zero for
+    the SPEC §9 players).  Raises ValueError for σθ = 0 (then Ps is just whether the aim
+    pots) or a bad ``nodes``.
+    """
+    if not skill.sigma_theta > 0:
+        raise ValueError("pot_set_probability needs skill.sigma_theta > 0 (a noiseless aim pots or not)")
+    if not (isinstance(nodes, int | np.integer) and nodes >= 1):
+        raise ValueError(f"nodes must be an int ≥ 1, got {nodes!r}")
+    if not (math.isfinite(step) and 0 < step <= POT_SET_SPAN):
+        raise ValueError(f"step must lie in (0, {POT_SET_SPAN}] (units of σθ), got {step!r}")
+    n = len(cands)
+    sel = np.flatnonzero(~aad.empty) if rows is None else np.asarray(rows, dtype=np.int64).reshape(-1)
+    if len(sel) and (sel.min() < 0 or sel.max() >= n):
+        raise ValueError("rows refers to a candidate that does not exist")
+    mu = aad.theta_m if mu_theta is None else np.broadcast_to(np.asarray(mu_theta, dtype=np.float64), (n,))
+    if not np.isfinite(mu[sel]).all():
+        raise ValueError("mu_theta: no aim for some rows (an empty AAD); pass mu_theta or drop those rows")
+    if skill.sigma_p > 0 and nodes > 1:
+        x, w = np.polynomial.hermite_e.hermegauss(nodes)
+        w = w / w.sum()
+    else:
+        x, w = np.zeros(1), np.ones(1)
+    m, J = len(sel), len(x)
+    sig = skill.sigma_theta
+    grid = np.linspace(-POT_SET_SPAN, POT_SET_SPAN, round(2 * POT_SET_SPAN / step) + 1)
+    G = len(grid)
+    imp = np.clip(aad.impulse[sel, None] + x[None, :] * skill.sigma_p, IMPULSE_FLOOR, skill.p_max)
+    search = _Searcher(table, state.positions[None, :, :], np.zeros(n, np.int64), cands.ball, cands.pocket,
+                       cands.first_ball, aad.impulse, params, threads)
+    angles = np.broadcast_to(mu[sel, None, None] + sig * grid[None, None, :], (m, J, G))
+    cand = np.broadcast_to(sel[:, None, None], (m, J, G))
+    imps = np.broadcast_to(imp[:, :, None], (m, J, G))
+    flags = search.run(cand.ravel(), angles.ravel(), imps.ravel()).reshape(m, J, G)
+    # Every change between neighbouring grid angles, bisected: (pot side, miss side).
+    i, j, g = np.nonzero(flags[:, :, 1:] != flags[:, :, :-1])
+    pot_first = flags[i, j, g]
+    a = np.where(pot_first, angles[i, j, g], angles[i, j, g + 1])
+    b = np.where(pot_first, angles[i, j, g + 1], angles[i, j, g])
+    while len(a) and np.abs(a - b).max() > POT_SET_TOL * sig:
+        open_ = np.flatnonzero(np.abs(a - b) > POT_SET_TOL * sig)
+        mid = 0.5 * (a[open_] + b[open_])
+        hit = search.run(sel[i[open_]], mid, imp[i[open_], j[open_]])
+        a[open_[hit]] = mid[hit]
+        b[open_[~hit]] = mid[~hit]
+    edge = np.full((m, J, G - 1), np.nan)
+    edge[i, j, g] = 0.5 * (a + b)
+    intervals = tuple(
+        tuple(_runs_of(flags[r, q], angles[r, q], edge[r, q]) for q in range(J)) for r in range(m)
+    )
+    return PotSet(
+        rows=sel, mu_theta=mu[sel].copy(), mu_p=aad.impulse[sel].copy(), impulses=imp, weights=w,
+        intervals=intervals, sigma_theta=sig, n_simulations=search.n_sims, n_calls=search.n_calls,
+    )
+
+
+def _runs_of(flags: np.ndarray, angles: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """(q, 2) potting intervals of one grid row: ``flags`` (G,) at ``angles`` (G,), with
+    the bisected change ``edge`` (G − 1,) between neighbours where the flag changes; a run
+    touching the grid's end stops there."""
+    ext = np.concatenate([[False], flags, [False]]).astype(np.int8)
+    starts = np.flatnonzero(np.diff(ext) == 1)  # first potting index of each run
+    stops = np.flatnonzero(np.diff(ext) == -1) - 1  # last potting index
+    lo = np.where(starts > 0, edge[np.maximum(starts - 1, 0)], angles[starts])
+    hi = np.where(stops < len(flags) - 1, edge[np.minimum(stops, len(edge) - 1)], angles[stops])
+    return np.column_stack([lo, hi])

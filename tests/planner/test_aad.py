@@ -23,11 +23,13 @@ from planner.aad import (
     AAD_TOL,
     ARRIVE_SPEED,
     JAW_OVERLAP,
+    POT_SET_TOL,
     blocked_throughout,
     corridor_states,
     default_impulse,
     geometric_aad,
     pot_mask,
+    pot_set_probability,
     simulated_aad,
     throw_angle,
 )
@@ -52,7 +54,7 @@ def one(balls, target, pocket, params=DEFAULT_PARAMS, **kw):
     state = state_of(balls)
     cands = candidate_shots(TABLE, state, [target], params)
     (k,) = np.flatnonzero(cands.pocket == pocket)
-    res = simulated_aad(TABLE, state, cands, params, rows=np.array([k]), impulse_nodes=kw.pop("impulse_nodes", 0), **kw)
+    res = simulated_aad(TABLE, state, cands, params, rows=np.array([k]), **kw)
     return state, cands, int(k), res
 
 
@@ -233,53 +235,65 @@ def test_whole_table_in_few_calls_and_each_candidate_independent_of_the_others()
     balls = {0: (0.55, 0.5), 1: (1.3, 0.3), 2: (1.75, 0.85), 3: (0.9, 0.85), 4: (1.6, 0.5), 12: (1.1, 0.55)}
     state = state_of(balls)
     cands = candidate_shots(TABLE, state, [1, 2, 3, 4, 12])
-    res = simulated_aad(TABLE, state, cands, impulse_nodes=0)
+    res = simulated_aad(TABLE, state, cands)
     found = np.flatnonzero(~res.empty)
     assert len(found) >= 4
     calls = []
     for k in np.flatnonzero(cands.playable):
-        alone = simulated_aad(TABLE, state, cands, rows=np.array([k]), impulse_nodes=0)
+        alone = simulated_aad(TABLE, state, cands, rows=np.array([k]))
         calls.append(alone.n_calls)
         assert alone.empty[k] == res.empty[k]
         if not res.empty[k]:
             assert alone.theta_l[k] == res.theta_l[k] and alone.theta_u[k] == res.theta_u[k]
     # One batch per search step for the whole table: as many calls as the slowest search.
     assert res.n_calls <= max(calls) + 2 < sum(calls) / 2
-    again = simulated_aad(TABLE, state, cands, impulse_nodes=0, threads=2)
+    again = simulated_aad(TABLE, state, cands, threads=2)
     np.testing.assert_array_equal(again.theta_l, res.theta_l)
     np.testing.assert_array_equal(again.theta_u, res.theta_u)
     assert not res.searched[~cands.playable].any()
 
 
-def test_impulse_windows_find_a_follow_in_scratch_on_a_straight_shot():
+def test_pot_set_of_a_clean_shot_is_its_aad():
+    balls, pocket = CLEAN["30° cut corner"]
+    state, cands, k, res = one(balls, 1, pocket, skill=ROBOT_DEFAULT)
+    pset = pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT)
+    np.testing.assert_array_equal(pset.rows, [k])
+    sig = ROBOT_DEFAULT.sigma_theta
+    centre = len(pset.weights) // 2
+    assert pset.impulses[0, centre] == res.impulse[k]  # the middle node is the planned impulse
+    (iv,) = pset.intervals[0][centre]  # one interval...
+    assert iv[0] == pytest.approx(res.theta_l[k], abs=POT_SET_TOL * sig + AAD_TOL)  # ...and it is the AAD
+    assert iv[1] == pytest.approx(res.theta_u[k], abs=POT_SET_TOL * sig + AAD_TOL)
+    for per_node in pset.intervals[0]:
+        assert len(per_node) == 1  # at every executed impulse
+    assert pset.probability()[0] == pytest.approx(res.pocket_probability(ROBOT_DEFAULT)[k], abs=0.01)
+    assert pset.n_calls < 15 and pset.n_simulations > 100
+
+
+def test_pot_set_finds_the_follow_in_scratch_of_a_straight_shot():
     # Dead straight into the side pocket: struck a little harder the cue ball follows the
-    # object ball in — but only near the straight line, not at the strips' sides.
+    # object ball in — near the straight line only, so a hole opens in the middle of the
+    # pot set at the harder nodes, which the AAD (found at μp) cannot know.
     balls, pocket = CLEAN["straight side"]
-    state, cands, k, res = one(balls, 1, pocket, impulse_nodes=5, skill=ROBOT_DEFAULT)
-    span = 5 * ROBOT_DEFAULT.sigma_p
-    mu = res.impulse[k]
-    centre = res.p_u[k, 2]
-    assert mu < centre < mu + span
-    assert res.p_u[k, 0] == pytest.approx(mu + span) and res.p_u[k, -1] == pytest.approx(mu + span)
-    lo, hi = res.strips
-    mid = 0.5 * (lo[k, 2] + hi[k, 2])
-    flags = pots(state, cands, k, np.full(2, mid), np.array([centre, centre + 2e-3]))
-    np.testing.assert_array_equal(flags, [True, False])
-    res_scratch = simulate(TABLE, state, Stroke(float(mid), float(centre + 2e-3)))
-    assert {b for b, _ in res_scratch.pocketed} == {0, 1}
-    # Eq. (10) counts those misses; eq. (11) (no impulse window) does not.
-    _, _, _, plain = one(balls, 1, pocket, impulse_nodes=0)
-    assert np.isinf(plain.p_u[k]).all()
-    ps10 = res.pocket_probability(ROBOT_DEFAULT)[k]
-    ps11 = plain.pocket_probability(ROBOT_DEFAULT)[k]
-    assert ps11 > 0.99 and ps10 < ps11 - 0.02
-    # The careful human's σp is half the robot's: the window costs it less.
-    assert res.pocket_probability(HUMAN_DEFAULT)[k] > ps10
+    state, cands, k, res = one(balls, 1, pocket, skill=ROBOT_DEFAULT)
+    pset = pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT)
+    pieces = [len(iv) for iv in pset.intervals[0]]
+    assert pieces[0] == 1 and pieces[-1] == 2  # softest node: whole; hardest: split
+    lo, hi = pset.intervals[0][-1][0, 1], pset.intervals[0][-1][1, 0]
+    assert lo < res.theta_m[k] + 0.002 and hi > res.theta_m[k] - 0.002
+    scratch = simulate(TABLE, state, Stroke(float(0.5 * (lo + hi)), float(pset.impulses[0, -1])))
+    assert {b for b, _ in scratch.pocketed} == {0, 1}
+    ps11 = res.pocket_probability(ROBOT_DEFAULT)[k]
+    ps = pset.probability()[0]
+    assert ps11 > 0.99 and ps < ps11 - 0.02
+    # The careful human's σp is half the robot's: the harder strokes are rarer.
+    human = pot_set_probability(TABLE, state, cands, res, HUMAN_DEFAULT).probability()[0]
+    assert human > ps
 
 
 def test_pocket_probability_over_admissible_angles():
     balls, pocket = CLEAN["30° cut corner"]
-    _, _, k, res = one(balls, 1, pocket)
+    state, cands, k, res = one(balls, 1, pocket)
     free = res.pocket_probability(ROBOT_DEFAULT)[k]
     everywhere = np.array([[-math.pi, math.pi]])
     assert res.pocket_probability(ROBOT_DEFAULT, admissible=everywhere)[k] == pytest.approx(free, abs=1e-12)
@@ -289,6 +303,12 @@ def test_pocket_probability_over_admissible_angles():
     assert half == pytest.approx(free / 2, rel=0.05)
     nowhere = np.array([[res.theta_m[k] + 1.0, res.theta_m[k] + 2.0]])
     assert res.pocket_probability(ROBOT_DEFAULT, admissible=nowhere)[k] == 0.0
+    # The same over the pot set.
+    pset = pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT, nodes=1)
+    full = pset.probability()[0]
+    assert pset.probability(admissible=everywhere)[0] == pytest.approx(full, abs=1e-12)
+    assert pset.probability(admissible=above)[0] == pytest.approx(full / 2, rel=0.05)
+    assert pset.probability(admissible=nowhere)[0] == 0.0
 
 
 def test_default_impulse_laws():
@@ -324,9 +344,16 @@ def test_bad_input_names_the_field():
         simulated_aad(TABLE, state, cands, rows=np.ones(3, dtype=bool))
     with pytest.raises(ValueError, match="rows refers"):
         simulated_aad(TABLE, state, cands, rows=np.array([99]))
-    with pytest.raises(ValueError, match="impulse_nodes"):
-        simulated_aad(TABLE, state, cands, impulse_nodes=-1)
-    with pytest.raises(ValueError, match="impulse_span"):
-        simulated_aad(TABLE, state, cands, impulse_span=-1.0)
+    res = simulated_aad(TABLE, state, cands)
+    with pytest.raises(ValueError, match="sigma_theta"):
+        pot_set_probability(TABLE, state, cands, res, PlayerSkill(sigma_theta=0.0, sigma_p=0.01))
+    with pytest.raises(ValueError, match="nodes"):
+        pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT, nodes=0)
+    with pytest.raises(ValueError, match="step"):
+        pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT, step=0.0)
+    with pytest.raises(ValueError, match="rows refers"):
+        pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT, rows=np.array([6]))
+    with pytest.raises(ValueError, match="mu_theta"):
+        pot_set_probability(TABLE, state, cands, res, ROBOT_DEFAULT, rows=np.array([0]))
     with pytest.raises(ValueError, match="jaw_overlap"):
         geometric_aad(TABLE, cands, jaw_overlap=R)
