@@ -204,7 +204,12 @@ class ZenohSettings(BaseSettings):
         callback subscriber otherwise hangs at exit."""
         import zenoh
 
-        return zenoh.open(self.config())
+        try:
+            return zenoh.open(self.config())
+        except zenoh.ZError as err:
+            raise ValueError(
+                f"cannot open a Zenoh session ({self.mode}, connect {self.connect!r}, listen {self.listen!r}): {err}"
+            ) from None
 
 
 def _endpoints(text: str) -> list[str]:
