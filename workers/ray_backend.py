@@ -193,7 +193,7 @@ class RayBackend:
         to Ray, that connection is used and left open.
     num_cpus:
         CPUs for a private cluster (default: all of this machine's), and the number of worker
-        actors (one CPU each; default: every CPU of the cluster).
+        actors (one CPU each; default and limit: the cluster's CPUs free at connect time).
     batch_size:
         strokes per task (≥ 1; below ~1000 the per-task overhead costs efficiency, see
         docs/scaling.md).
@@ -311,9 +311,11 @@ class RayBackend:
                         signal.signal(signal.SIGTERM, previous)
                 self._owns_connection = True
             self._ray = ray
-            cpus = int(ray.cluster_resources().get("CPU", 0))
+            cpus = int(ray.available_resources().get("CPU", 0))
             if cpus < 1:
-                raise RayBackendError("the Ray cluster has no CPU to run workers on")
+                raise RayBackendError(
+                    f"the Ray cluster has no free CPU for workers (of {ray.cluster_resources().get('CPU', 0):g})"
+                )
             self._n_workers = min(self.num_cpus or cpus, cpus)
             self._actor_class = ray.remote(SimulationWorker).options(
                 num_cpus=1, max_restarts=self.max_restarts, max_task_retries=self.max_restarts,
@@ -339,7 +341,7 @@ class RayBackend:
             for a in fresh:
                 self._ray.kill(a, no_restart=True)
             raise RayBackendError(
-                f"{missing} Ray worker(s) did not start within the deadline (cluster CPUs busy or lost?)"
+                f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
             ) from None
         self._actors.extend(fresh)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import signal
 import sys
 
 import pytest
@@ -23,8 +24,21 @@ SESSION_TEMP = f"/tmp/rp-t{os.getpid()}"
 
 # -- the session cluster -----------------------------------------------------------------
 
+def _service_sigterm(signum, frame):
+    """Stands for a service's graceful-shutdown handler, installed before Ray starts."""
+    raise SystemExit(128 + signum)
+
+
 @pytest.fixture(scope="session")
-def session_ray():
+def sigterm_handler():
+    """The SIGTERM handler this process had before the session cluster started."""
+    previous = signal.signal(signal.SIGTERM, _service_sigterm)
+    yield _service_sigterm
+    signal.signal(signal.SIGTERM, previous)
+
+
+@pytest.fixture(scope="session")
+def session_ray(sigterm_handler):
     """A ``RayBackend`` owning a private 2-CPU cluster; after the session, no process of it
     may be left."""
     from workers.ray_backend import RayBackend

@@ -54,7 +54,7 @@ def processes_of(marker: str) -> set[int]:
         found |= kids
 
 
-def stop_processes(pids: set[int], grace: float = 10.0) -> set[int]:
+def stop_processes(pids: set[int], grace: float = 3.0) -> set[int]:
     """SIGTERM, then SIGKILL what is left after ``grace`` s; the pids still alive after that."""
     for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 5.0)):
         for pid in pids & set(_parents()):

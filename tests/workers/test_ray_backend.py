@@ -108,15 +108,39 @@ def test_dead_pool_fails_or_falls_back_and_heals(ray_backend):
     got, want = both(ray_backend, 2500, 10)
     assert_same_batch(got, want)
     assert ray_backend.stats["chunks_local"] == local_before + 3
+    both(ray_backend, 10, 10)  # heals the pool again for the next tests
+    assert len(ray_backend.workers()) == 2
 
 
 def test_deadline_raises_or_falls_back(ray_backend):
+    assert len(ray_backend.workers()) == 2  # the deadline below must hit the batch, not a pool start
     ray_backend.timeout = 1e-3  # no chunk of 1000 strokes comes back within a millisecond
     with pytest.raises(RayBackendError, match="deadline"):
         both(ray_backend, 3000, 11)
     ray_backend.policy = "fallback-local"
     got, want = both(ray_backend, 3000, 11)
     assert_same_batch(got, want)
+
+
+def test_the_previous_sigterm_handler_is_restored(ray_backend, sigterm_handler):
+    assert signal.getsignal(signal.SIGTERM) is sigterm_handler
+
+
+def test_a_second_backend_on_a_full_cluster_fails_fast_or_falls_back(ray_backend):
+    import ray
+
+    assert len(ray_backend.workers()) == 2
+    end = time.monotonic() + 30
+    while ray.available_resources().get("CPU", 0) > 0 and time.monotonic() < end:
+        time.sleep(0.1)  # the cluster's resource view catches up with the workers' leases
+    with pytest.raises(RayBackendError, match="no free CPU"):
+        RayBackend(auth_mode="token")
+    second = RayBackend(auth_mode="token", policy="fallback-local")
+    assert not second.connected and second.ready()
+    got, want = both(second, 300, 12)
+    assert_same_batch(got, want)
+    second.close()
+    assert ray_backend.ready()  # closing the second one touched nothing of the first
 
 
 def test_an_address_other_than_the_connected_cluster_is_refused(ray_backend):
