@@ -443,24 +443,9 @@ class Bridge:
 
     def answer_query(self, query: Any) -> None:
         """Decode the PlanRequest, plan, reply the PlanResponse (or an ErrorOut)."""
-        payload = query.payload.to_bytes() if query.payload is not None else b""
-        try:
-            request = decode(s.PlanRequest, payload)
-        except MessageError as err:
-            self._reply_error(query, err.errors)
-            self.emit("query_rejected", f"{err.reason} plan query rejected", errors=err.errors)
-            return
-        if "table_id" not in request.model_fields_set:
-            request = request.model_copy(update={"table_id": self.keys.table_id})
-        elif request.table_id != self.keys.table_id:
-            errors = [ErrorItem(type="value_error", loc=["table_id"],
-                                msg=f"this bridge plans for table {self.keys.table_id!r}, not {request.table_id!r}")]
-            self._reply_error(query, errors)
-            self.emit("query_rejected", "plan query for another table rejected", errors=errors)
-            return
         started = time.perf_counter()
         try:
-            response = self.planner(request)
+            response = self.planner(self.plan_request(query))
         except PlanFailed as err:
             self._reply_error(query, err.errors)
             kind = "query_rejected" if err.reason == "invalid" else "query_failed"
@@ -475,6 +460,22 @@ class Bridge:
         query.reply(self.keys.plan, encode(response))
         self.emit("query_answered", f"plan {response.plan_id}: {response.kind} stroke", plan_id=response.plan_id,
                   seconds=time.perf_counter() - started)
+
+    def plan_request(self, query: Any) -> s.PlanRequest:
+        """The query's PlanRequest, for this bridge's table (the default when it names
+        none); PlanFailed ``invalid`` otherwise."""
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        try:
+            request = decode(s.PlanRequest, payload)
+        except MessageError as err:
+            raise PlanFailed("invalid", err.errors) from None
+        if "table_id" not in request.model_fields_set:
+            return request.model_copy(update={"table_id": self.keys.table_id})
+        if request.table_id != self.keys.table_id:
+            raise PlanFailed("invalid", [ErrorItem(
+                type="value_error", loc=["table_id"],
+                msg=f"this bridge plans for table {self.keys.table_id!r}, not {request.table_id!r}")])
+        return request
 
     def _reply_error(self, query: Any, errors: list[ErrorItem]) -> None:
         query.reply_err(encode(ErrorOut(detail=errors)))

@@ -168,12 +168,9 @@ class RemoteRobot:
     reach: KinematicMode
     timeout_s: float
     name: str = "robot"
-    commands: list[StrokeCommand] = field(default_factory=list)
 
     def act(self, game: GameState, seed: int) -> Action:
-        command = self.actuation.wait(self.camera.show(game), self.timeout_s)
-        self.commands.append(command)
-        return action_from(command)
+        return action_from(self.actuation.wait(self.camera.show(game), self.timeout_s))
 
 
 @dataclass

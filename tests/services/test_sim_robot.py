@@ -139,8 +139,8 @@ def test_the_game_ends_and_every_published_stroke_was_legal_for_the_robot_turn_i
     # the camera showed the table before every stroke, then the end
     assert [m.seq for m in states] == list(range(result["strokes"] + 1))
     assert all(m.state is not None for m in states[:-1])
-    assert states[-1].over == states[-1].over.model_copy(
-        update={"winner": result["winner"], "draw": result["draw"], "strokes": result["strokes"]})
+    over = states[-1].over
+    assert (over.winner, over.draw, over.strokes) == (result["winner"], result["draw"], result["strokes"])
     # one command per robot turn, answering it, and it is what the robot executed
     robot_turns = [m.seq for m in states[:-1] if m.state.to_move == result["robot_player"]]
     assert [c.state_seq for c in commands] == robot_turns and robot_turns
