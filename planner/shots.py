@@ -351,10 +351,11 @@ def _legal_positions(table: Table, R: float, xy: np.ndarray) -> np.ndarray:
 def _ghost_legal(table: Table, R: float, obj: np.ndarray, ghost: np.ndarray, window: np.ndarray) -> np.ndarray:
     """(n,) the ghost ball of the aim point, or of a window edge direction, is legal."""
     ok = _legal_positions(table, R, ghost)
-    for k in np.flatnonzero(~ok & ~np.isnan(window[:, 0])):
-        phi = window[k]
-        edges = obj[k] - 2 * R * np.stack([np.cos(phi), np.sin(phi)], axis=1)
-        ok[k] = _legal_positions(table, R, edges).any()
+    rows = np.flatnonzero(~ok & ~np.isnan(window[:, 0]))
+    if len(rows):
+        phi = window[rows]  # (r, 2) the window's edge directions
+        edges = obj[rows, None, :] - 2 * R * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        ok[rows] = _legal_positions(table, R, edges.reshape(-1, 2)).reshape(-1, 2).any(axis=1)
     return ok
 
 
