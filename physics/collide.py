@@ -152,6 +152,24 @@ def tandem(vel, spin, group, n) -> None:
 
 
 @njit(cache=True)
+def rail_stick(vel, spin, i, nx, ny) -> None:
+    """Resolve a sustained (pressed, resting) contact of ball i with a cushion or jaw lying
+    in direction (nx, ny): the rail holds the ball, so its normal velocity goes to zero and
+    so does the part of its spin that drives the cloth slip into the rail
+    (u·n = v·n − R ω·(ẑ × n)); the ball slides or rolls on along the rail.
+
+    The stand-in for the rail's lasting reaction force, as ``tandem`` is for two balls:
+    both projections remove energy, never add it.
+    """
+    vn = vel[i, 0] * nx + vel[i, 1] * ny
+    vel[i, 0] -= vn * nx
+    vel[i, 1] -= vn * ny
+    wn = spin[i, 0] * nx + spin[i, 1] * ny
+    spin[i, 0] = wn * nx
+    spin[i, 1] = wn * ny
+
+
+@njit(cache=True)
 def cushion(vel, spin, i, nx, ny, prm) -> None:
     """Rebound of ball i from a cushion (or jaw) lying in the horizontal direction (nx, ny).
 

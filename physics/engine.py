@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .collide import ball_ball, cushion, cushion_normal, jaw_normal, tandem
+from .collide import ball_ball, cushion, cushion_normal, jaw_normal, rail_stick, tandem
 from .events import (
     CONTACT_PRESSED,
     EV_BALL,
@@ -26,6 +26,7 @@ from .events import (
     ball_pair_time,
     pair_contact,
     pressed_group,
+    rail_contact,
     rail_time,
 )
 from .motion import (
@@ -260,11 +261,16 @@ def run_shot(
             if first < 0 and ea == 0:
                 first = eb
         elif ek == EV_CUSHION or ek == EV_JAW:
+            curvature = 0.0
             if ek == EV_CUSHION:
                 nx, ny = cushion_normal(cushions, eb)
             else:
                 nx, ny = jaw_normal(pos, ea, jaws[eb, 0], jaws[eb, 1])
-            cushion(vel, spin, ea, nx, ny, prm)
+                curvature = 1.0 / (R + jaws[eb, 2])
+            if rail_contact(pos, vel, spin, motion, ea, nx, ny, curvature, prm) == CONTACT_PRESSED:
+                rail_stick(vel, spin, ea, nx, ny)
+            else:
+                cushion(vel, spin, ea, nx, ny, prm)
             classify(vel, spin, motion, ea, R)
             if first < 0:
                 before |= 1 << ea

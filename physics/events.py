@@ -29,6 +29,8 @@ RESTING_APPROACH = 1e-9
 # pressing brings it back is in sustained contact: the end of an inelastic bounce train
 # (Zeno), or a sliding or rolling ball leaning on another.
 RESTING_GAP = 1e-6
+# Pressing below RESTING_PRESS (m/s²) is rounding noise (the cloth pulls at ≥ μr g).
+RESTING_PRESS = 1e-9
 # How a touching pair meets (``pair_contact``).
 CONTACT_NONE, CONTACT_CLOSING, CONTACT_PRESSED, CONTACT_RIGID = 0, 1, 2, 3
 EV_NONE, EV_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_ROLL, EV_STOP, EV_SPIN_STOP, EV_STROKE = range(9)
@@ -103,18 +105,32 @@ def _circle_time(ax, ay, bx, by, cx, cy, ox, oy, rad, horizon, drift=True) -> fl
 
 
 @njit(cache=True, inline="always")
-def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
-    """Classify the contact of touching balls i and j; detection and resolution share it.
+def contact_class(closing, press, centripetal) -> int:
+    """Classify a touching contact from its kinematics along the contact normal.
 
-    With f(τ) = |r_i − r_j|² − (2R)² along the current segments:
-    CONTACT_RIGID: both move and their trajectories are identical (a tandem pair).
-    CONTACT_PRESSED: the pair stays in contact to second order (f''(0) < 0) and closes or
-    opens slower than the resting speed max(RESTING_APPROACH, √(2 a_n RESTING_GAP)), a_n
-    the relative acceleration along the line of centres: a sustained contact, resolved by
-    ``collide.tandem`` over the ``pressed_group``.
-    CONTACT_CLOSING: closing faster than RESTING_APPROACH: an impact (``collide.ball_ball``).
-    CONTACT_NONE: none of these (separating, or resting without pressure).
+    ``closing`` (m/s) is the speed into contact, ``press`` (m/s²) the acceleration into
+    contact, ``centripetal`` (m/s²) the |v_rel|²/d a curved contact (radius d) needs to stay
+    closed (0 for a straight cushion).
+    CONTACT_PRESSED: press > centripetal + RESTING_PRESS (the contact stays closed to
+    second order), not opening faster than RESTING_APPROACH and closing no faster than
+    max(RESTING_APPROACH, √(2 press RESTING_GAP)): a sustained contact.
+    CONTACT_CLOSING: closing faster than RESTING_APPROACH: an impact.
+    CONTACT_NONE: neither (opening, or resting without pressure).  An opening contact that
+    is pressed comes back, slowly, and is then pressed and resting: never a zero-time event.
     """
+    if press > centripetal + RESTING_PRESS and -RESTING_APPROACH <= closing <= max(RESTING_APPROACH, math.sqrt(2.0 * press * RESTING_GAP)):
+        return CONTACT_PRESSED
+    if closing > RESTING_APPROACH:
+        return CONTACT_CLOSING
+    return CONTACT_NONE
+
+
+@njit(cache=True, inline="always")
+def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
+    """Classify the contact of touching balls i and j (``contact_class``); detection and
+    resolution share it.  CONTACT_RIGID: both move on identical trajectories (a tandem
+    pair).  A CONTACT_PRESSED pair is resolved by ``collide.tandem`` over its
+    ``pressed_group``, a CONTACT_CLOSING one by ``collide.ball_ball``."""
     ax, ay, bx, by, cx, cy = trajectory(pos, vel, spin, motion, i, prm)
     ax2, ay2, bx2, by2, cx2, cy2 = trajectory(pos, vel, spin, motion, j, prm)
     ax -= ax2
@@ -127,14 +143,17 @@ def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
         return CONTACT_RIGID if _moving(motion, i) else CONTACT_NONE
     d = math.sqrt(cx * cx + cy * cy)
     closing = pair_approach(pos, vel, i, j) / d
-    ca = ax * cx + ay * cy
-    if bx * bx + by * by + 2.0 * ca < 0.0:
-        press = -2.0 * ca / d
-        if abs(closing) <= max(RESTING_APPROACH, math.sqrt(2.0 * press * RESTING_GAP)):
-            return CONTACT_PRESSED
-    if closing > RESTING_APPROACH:
-        return CONTACT_CLOSING
-    return CONTACT_NONE
+    return contact_class(closing, -2.0 * (ax * cx + ay * cy) / d, (bx * bx + by * by) / d)
+
+
+@njit(cache=True, inline="always")
+def rail_contact(pos, vel, spin, motion, i, nx, ny, curvature, prm) -> int:
+    """Classify ball i's contact with a cushion (curvature 0) or a jaw arc (curvature
+    1/(R + ρ)) lying in direction (nx, ny) from its centre (``contact_class``).  A
+    CONTACT_PRESSED contact is resolved by ``collide.rail_stick``, a CONTACT_CLOSING one by
+    ``collide.cushion``."""
+    ax, ay, bx, by, _, _ = trajectory(pos, vel, spin, motion, i, prm)
+    return contact_class(normal_speed(vel, i, nx, ny), 2.0 * (ax * nx + ay * ny), curvature * (bx * bx + by * by))
 
 
 @njit(cache=True, inline="always")
@@ -237,11 +256,15 @@ def rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pock
         reach_hi = x1 if axis == 0.0 else y1
         if (sign > 0.0 and reach_lo > line) or (sign < 0.0 and reach_hi < line):
             continue
+        slope = sign * b
+        contact = CONTACT_CLOSING
         if h0 <= TOUCH:
             nx, ny = cushion_normal(cushions, s)
-            if normal_speed(vel, i, nx, ny) <= 0.0:
+            contact = rail_contact(pos, vel, spin, motion, i, nx, ny, 0.0, prm)
+            if contact == CONTACT_NONE:
                 h0 += TOUCH
-        t = first_entry(0.0, 0.0, sign * a, sign * b, h0, horizon)
+                slope = max(slope, 0.0)
+        t = 0.0 if contact == CONTACT_PRESSED else first_entry(0.0, 0.0, sign * a, slope, h0, horizon)
         if t < best:
             along = oc + ob * t + oa * t * t
             if cushions[s, SEG_LO] <= along <= cushions[s, SEG_HI]:
@@ -252,11 +275,19 @@ def rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pock
         if _box_gap(x0, x1, y0, y1, jaws[k, 0], jaws[k, 0], jaws[k, 1], jaws[k, 1]) > R + jaws[k, 2]:
             continue
         rad = R + jaws[k, 2]
+        drift = True
         if (cx - jaws[k, 0]) ** 2 + (cy - jaws[k, 1]) ** 2 <= (rad + TOUCH) ** 2:
             nx, ny = jaw_normal(pos, i, jaws[k, 0], jaws[k, 1])
-            if normal_speed(vel, i, nx, ny) <= 0.0:
+            contact = rail_contact(pos, vel, spin, motion, i, nx, ny, 1.0 / rad, prm)
+            if contact == CONTACT_PRESSED:
+                best = 0.0
+                kind = EV_JAW
+                idx = k
+                continue
+            if contact == CONTACT_NONE:
                 rad -= TOUCH
-        t = _circle_time(ax, ay, bx, by, cx, cy, jaws[k, 0], jaws[k, 1], rad, horizon)
+                drift = False
+        t = _circle_time(ax, ay, bx, by, cx, cy, jaws[k, 0], jaws[k, 1], rad, horizon, drift)
         if t < best:
             best = t
             kind = EV_JAW

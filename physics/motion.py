@@ -123,11 +123,24 @@ def advance(pos, vel, spin, motion, i, dt, prm) -> None:
         spin[i, 2] = max(w - d, 0.0) if w > 0.0 else min(w + d, 0.0)
 
 
+@njit(cache=True, inline="always")
+def lock_roll(vel, spin, i, R) -> None:
+    """End ball i's slip the way cloth friction does: the angular momentum about the contact
+    point is kept, v' = v − (2/7) u = (5 v + 2 R ω × ẑ)/7, and ω_xy locks to v'.  This is
+    exact when the slip u has run out (SPEC §2.2: 5/7 v0 after a centre hit) and, for the
+    rounding-level slip left at a segment end, never adds energy (locking ω to v would)."""
+    ux, uy = slip(vel, spin, i, R)
+    vel[i, 0] -= 2.0 / 7.0 * ux
+    vel[i, 1] -= 2.0 / 7.0 * uy
+    spin[i, 0] = -vel[i, 1] / R
+    spin[i, 1] = vel[i, 0] / R
+
+
 @njit(cache=True)
 def classify(vel, spin, motion, i, R) -> None:
     """Set ball i's motion state from its velocities (after an impulse or transition).
 
-    A slip below SLIP_EPS is snapped to rolling (ω_xy locked to v), a speed below SPEED_EPS
+    A slip below SLIP_EPS is snapped to rolling (``lock_roll``), a speed below SPEED_EPS
     to rest, so that states are exact and transitions cannot repeat.
     """
     if motion[i] == POCKETED:
@@ -136,10 +149,9 @@ def classify(vel, spin, motion, i, R) -> None:
     if ux * ux + uy * uy > SLIP_EPS * SLIP_EPS:
         motion[i] = SLIDING
         return
+    lock_roll(vel, spin, i, R)
     if vel[i, 0] ** 2 + vel[i, 1] ** 2 > SPEED_EPS * SPEED_EPS:
         motion[i] = ROLLING
-        spin[i, 0] = -vel[i, 1] / R
-        spin[i, 1] = vel[i, 0] / R
         return
     vel[i, 0] = 0.0
     vel[i, 1] = 0.0
@@ -157,8 +169,7 @@ def end_segment(vel, spin, motion, i, R) -> int:
     """Apply the transition that ends ball i's segment; returns the event kind code."""
     m = motion[i]
     if m == SLIDING:
-        spin[i, 0] = -vel[i, 1] / R
-        spin[i, 1] = vel[i, 0] / R
+        lock_roll(vel, spin, i, R)
         classify(vel, spin, motion, i, R)
         return 5
     if m == ROLLING:

@@ -1,9 +1,11 @@
-"""Sustained (resting) ball-ball contacts and the zero-time backstop.
+"""Sustained (resting) contacts, the end of a slide, and the zero-time backstop.
 
-The shots below were captured by ``bench/fuzz_physics.py`` when they ended at the event
-cap: two balls rolling into each other with no approach speed after an inelastic bounce
-train (Zeno), a row of four balls pushed along after the break, a sliding cue ball leaning
-on an object ball.  They must now finish within a normal event count, with every
+The shots below were captured by ``bench/fuzz_physics.py`` when they failed: two balls
+rolling into each other with no approach speed after an inelastic bounce train (Zeno), a
+row of four balls pushed along after the break, a sliding cue ball leaning on an object
+ball, a ball whose spin pressed it into a cushion (all ended at the event cap or the
+stall backstop), and a slow ball whose slide-to-roll transition raised its energy by
+1.6e-12 (relative).  They must now finish within a normal event count, with every
 invariant holding.
 """
 
@@ -13,8 +15,8 @@ import numpy as np
 import pytest
 
 from physics import DEFAULT_PARAMS, Stroke, Table, TableState, simulate
-from physics.collide import tandem
-from physics.engine import STALL_EVENTS, batch_serial, kinetic_energy
+from physics.collide import rail_stick, tandem
+from physics.engine import STALL_EVENTS, batch_serial, kinetic_energy, run_shot
 from physics.events import (
     CONTACT_CLOSING,
     CONTACT_NONE,
@@ -22,8 +24,18 @@ from physics.events import (
     CONTACT_RIGID,
     ball_pair_time,
     pair_contact,
+    rail_contact,
 )
-from physics.motion import SLIDING, STATIONARY, classify, segment_duration
+from physics.motion import (
+    POCKETED,
+    ROLLING,
+    SLIDING,
+    STATIONARY,
+    classify,
+    lock_roll,
+    segment_duration,
+    slip,
+)
 from physics.params import P_BB_MODEL, P_E_B
 from physics.simulate import _geometry_args
 
@@ -68,8 +80,18 @@ SPIN_LEAN = (  # random 9-ball state: the sliding 7 leans on the spinning cue ba
     (-1.4135268569357882, 0.15484588165492025, 0.2889796534369799, 0.2753597028916724),
 )
 
+RAIL_PRESS = (  # ball 11 ended sliding along the bottom rail, its spin pressing it in
+    {0: (2.1080650486737835, 0.058576126410124135), 7: (2.204978952055417, 0.3540920619887434), 11: (0.140863045717084, 0.029253105291363025)},
+    (-1.3253680957377614, 0.4423721782244327, -0.2411063405849556, -0.08763955440042895),
+)
+SLOW_ROLL = (  # the cue ball's last slide-to-roll, at mm/s, added energy
+    {0: (0.33387896082987195, 1.0449313058231988), 5: (0.35559742336327094, 0.7407180975184897)},
+    (-2.405374696825604, 0.6248039854352881, -0.3224293011777129, 0.004940141434232414),
+)
+CAPTURED = [BREAK_ZENO, BREAK_ROW, SPIN_LEAN, RAIL_PRESS, SLOW_ROLL]
 
-@pytest.mark.parametrize("shot", [BREAK_ZENO, BREAK_ROW, SPIN_LEAN], ids=["zeno-pair", "pushed-row", "spin-lean"])
+
+@pytest.mark.parametrize("shot", CAPTURED, ids=["zeno-pair", "pushed-row", "spin-lean", "rail-press", "slow-roll"])
 def test_captured_cap_shots_now_finish(shot):
     balls, stroke = shot
     res = simulate(TABLE, TableState.from_positions(balls), Stroke(*stroke), record=True)
@@ -172,3 +194,73 @@ def test_stall_backstop_ends_a_zero_time_loop_flagged():
     assert first[0] == 1
     assert STALL_EVENTS < n_events[0] < STALL_EVENTS + 10
     assert np.isfinite(final[0, :2]).all()
+
+
+def _run(pos, vel, spin):
+    """run_shot from a given moving state (balls not in ``pos`` are off the table)."""
+    motion = np.where(np.isnan(pos[:, 0]), POCKETED, STATIONARY).astype(np.int64)
+    for b in np.flatnonzero(motion != POCKETED):
+        classify(vel, spin, motion, b, R)
+    ws = [np.empty(16), np.empty((16, 16)), np.empty(16), *(np.empty(16, np.int64) for _ in range(4))]
+    rec = [np.empty(1), np.empty(1, np.int64), np.empty((1, 2), np.int64), np.empty((1, 16, 8))]
+    viol = np.zeros(4)
+    out = run_shot(pos, vel, spin, motion, P.to_array(), *_geometry_args(TABLE, P), P.event_cap, *ws, *rec, True, viol)
+    return out, viol
+
+
+def test_spin_pressing_a_ball_into_a_cushion_slides_it_along():
+    # On the bottom rail, 5e-11 m into its contact band, sliding at 0.5 m/s with spin
+    # (ωx > 0) whose cloth friction drives it into the rail.  Before rail contacts were
+    # classified this looped at the rail–jaw junction of the side pocket until the backstop.
+    pos = np.full((16, 2), np.nan)
+    pos[0] = (1.0, R - 5e-11)
+    vel = np.zeros((16, 2))
+    spin = np.zeros((16, 3))
+    vel[0] = (0.5, 0.0)
+    spin[0] = (3.0, 0.2 / R, 0.0)
+    (n_events, _, before, _, capped), viol = _run(pos, vel, spin)
+    assert not capped and n_events < 20
+    assert before & 1  # it touched a cushion
+    assert viol[0] <= 1e-9 and viol[1] <= 1e-9 and viol[2] <= 1e-12 and viol[3] == 0
+
+
+def test_rail_stick_holds_the_ball_and_never_adds_energy():
+    rng = np.random.default_rng(5)
+    prm = P.to_array()
+    for _ in range(200):
+        a = rng.uniform(-np.pi, np.pi)
+        nx, ny = np.cos(a), np.sin(a)
+        vel = np.zeros((16, 2))
+        spin = np.zeros((16, 3))
+        vel[0] = rng.normal(0, 0.5, 2)
+        spin[0] = rng.normal(0, 20.0, 3)
+        motion = np.full(16, POCKETED, np.int64)
+        motion[0] = SLIDING
+        e0 = kinetic_energy(vel, spin, motion, prm)
+        rail_stick(vel, spin, 0, nx, ny)
+        ux, uy = slip(vel, spin, 0, R)
+        assert abs(vel[0, 0] * nx + vel[0, 1] * ny) <= 1e-15
+        assert abs(ux * nx + uy * ny) <= 1e-12
+        assert kinetic_energy(vel, spin, motion, prm) <= e0 * (1 + 1e-14)
+        classify(vel, spin, motion, 0, R)
+        assert rail_contact(np.zeros((16, 2)), vel, spin, motion, 0, nx, ny, 0.0, prm) != CONTACT_PRESSED
+
+
+def test_lock_roll_keeps_contact_angular_momentum_and_never_adds_energy():
+    rng = np.random.default_rng(6)
+    prm = P.to_array()
+    for scale in (1e-12, 1e-6, 1.0):
+        for _ in range(100):
+            vel = np.zeros((16, 2))
+            spin = np.zeros((16, 3))
+            vel[0] = rng.normal(0, 1e-3, 2)
+            spin[0, :2] = (-vel[0, 1] / R, vel[0, 0] / R) + rng.normal(0, scale / R, 2)
+            motion = np.full(16, POCKETED, np.int64)
+            motion[0] = SLIDING
+            e0 = kinetic_energy(vel, spin, motion, prm)
+            # L about the contact point, per unit mass: R ẑ × v·… reduces to 5 v + 2 R ω × ẑ.
+            L0 = 5 * vel[0] + 2 * R * np.array([spin[0, 1], -spin[0, 0]])
+            lock_roll(vel, spin, 0, R)
+            motion[0] = ROLLING
+            assert np.allclose(7 * vel[0], L0, rtol=0, atol=1e-15 + 1e-14 * np.abs(L0).max())
+            assert kinetic_energy(vel, spin, motion, prm) <= e0 * (1 + 1e-15)
