@@ -32,6 +32,7 @@ from planner.human_model import HumanModel
 from services import schemas as s
 from services.auth import require_read, require_write
 from services.metrics import Metrics, MetricsMiddleware
+from services.opponents import NothingToFit, fit_opponent
 from services.plans import PlanBusy, PlanRunner, plan_status_out
 from services.settings import Settings
 from services.storage import (
@@ -197,6 +198,27 @@ def _add_api(app: FastAPI) -> None:
                              model=fitted.model["model"], fit=fitted.model.get("fit"))
 
 
+
+    @app.post(
+        V1 + "/opponents/{opponent_id}/fit",
+        response_model=s.OpponentOut,
+        tags=["opponents"],
+        dependencies=WRITE,
+        responses={422: {"description": "no stored observation of the opponent is a pot"}},
+    )
+    def fit_opponent_model(opponent_id: OpponentId, request: Request, storage: StorageDep, settings: SettingsDep) -> s.OpponentOut:
+        """Fit the opponent's human model (fp and γh, SPEC §7) from every observation stored
+        for them, store it, and use it in the plans that name this opponent from now on.
+        The answer carries the fit's report: strokes used, Pearson's r per difficulty
+        measure, the γh likelihood curve."""
+        observations = storage.list_observations(opponent_id)
+        try:
+            model, report = fit_opponent(opponent_id, observations, request.app.state.backend, settings.table)
+        except NothingToFit as err:
+            raise s.FieldError(("path", "opponent_id"), str(err)) from None
+        stored = storage.save_opponent_model(opponent_id, {"model": s.human_model_out(model).model_dump(), "fit": report})
+        return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=stored.fitted_at,
+                             n_observations=len(observations), model=stored.model["model"], fit=report)
 
     _add_plans(app)
 
@@ -364,7 +386,7 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
 
 async def _field_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, s.FieldError)
-    loc = list(exc.loc) if exc.loc and exc.loc[0] == "query" else ["body", *exc.loc]
+    loc = list(exc.loc) if exc.loc and exc.loc[0] in ("query", "path") else ["body", *exc.loc]
     return JSONResponse({"detail": [{"type": "value_error", "loc": loc, "msg": exc.msg}]}, status_code=422)
 
 
