@@ -375,25 +375,11 @@ class _Searcher:
         strokes = np.zeros((len(cand), 4))
         strokes[:, 0] = angles
         strokes[:, 1] = self.impulse[cand] if impulses is None else impulses
-        return self._pots(cand, strokes, nudges=3)
-
-    def _pots(self, cand: np.ndarray, strokes: np.ndarray, nudges: int) -> np.ndarray:
         self.n_sims += len(cand)
-        try:
-            batch = simulate_batch(
-                self.table, self.starts, strokes, self.params, start_index=self.start_of[cand],
-                threads=self.threads, validate=False,
-            )
-        except ZeroDivisionError:
-            # Physics bug (see the report): a ball left SLIDING with zero slip makes a
-            # kernel divide by zero and the whole batch fail.  Split to isolate the stroke,
-            # and retry it turned by a negligible 1e-9 rad; a stroke that keeps failing misses.
-            if len(cand) > 1:
-                half = len(cand) // 2
-                return np.concatenate([self._pots(cand[:half], strokes[:half], nudges), self._pots(cand[half:], strokes[half:], nudges)])
-            if nudges == 0:
-                return np.zeros(1, dtype=bool)
-            return self._pots(cand, strokes + np.array([1e-9, 0.0, 0.0, 0.0]), nudges - 1)
+        batch = simulate_batch(
+            self.table, self.starts, strokes, self.params, start_index=self.start_of[cand],
+            threads=self.threads, validate=False,
+        )
         ball, pocket, first = self.ball[cand], self.pocket[cand], self.first[cand]
         pots = pot_mask(batch, ball, pocket, first)
         dropped = (batch.pocket_of[np.arange(len(cand)), ball] == pocket) & (batch.first_contact.astype(np.int64) == first)
