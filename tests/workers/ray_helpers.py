@@ -1,21 +1,26 @@
 """Helpers of the worker tests: Ray processes found and stopped by pid (their command lines
 name the cluster's temp dir; agents and workers are their descendants) — never ``ray stop``,
-which would take down every Ray cluster on the host — and batch inputs from racked and
-broken tables."""
+which would take down every Ray cluster on the host — batch inputs from racked and broken
+tables, game positions to plan, and the ``robopool`` command in a subprocess."""
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from physics import Table, break_stroke, rack, simulate
+from physics import Table, TableState, break_stroke, rack, simulate
+from planner.rules import GameState, Group, apply_shot, new_game
 
 TABLE = Table.preset("8ft")
+ROOT = str(Path(__file__).resolve().parents[2])
 
 
 # -- processes ---------------------------------------------------------------------------
@@ -111,3 +116,29 @@ def assert_same_batch(a, b) -> None:
         x, y = getattr(a, f.name), getattr(b, f.name)
         assert x.dtype == y.dtype and x.shape == y.shape, f.name
         assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), f"{f.name} differs"
+
+
+# -- plans ---------------------------------------------------------------------------
+
+def after_break(seed: int) -> GameState:
+    game = new_game(TABLE, seed)
+    return apply_shot(game, simulate(TABLE, game.table, break_stroke(TABLE, game.table)))[0]
+
+
+# Groups fixed, two own balls each, the 8 in the middle: a position with real choices.
+OPEN_PLAY = GameState(
+    table=TableState.from_positions({0: (0.55, 0.55), 1: (0.25, 0.25), 2: (1.3, 0.8), 9: (1.9, 0.3),
+                                     10: (2.0, 0.9), 8: (1.6, 0.55)}),
+    groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False, strokes=10, is_break=False,
+    winner=None, draw=False, board=TABLE,
+)
+
+
+def robopool(*args: str, env: dict | None = None) -> dict:
+    """``robopool ARGS --json`` in a fresh process: its JSON, without the wall-clock field."""
+    done = subprocess.run([sys.executable, "-m", "services.cli", *args], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT, env=env, check=False)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout)
+    out["stats"].pop("seconds")
+    return out

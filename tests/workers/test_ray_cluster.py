@@ -1,6 +1,7 @@
 """A real two-node Ray cluster on one host — head on 127.0.0.2, worker on 127.0.0.3, both
-started with ``ray start`` by the test and stopped by it — driven through ``RAY_ADDRESS`` and
-``make_backend("auto")`` from a separate driver process, with token auth on every node."""
+started with ``ray start`` by the test and stopped by it — driven through ``RAY_ADDRESS`` from
+separate driver processes (``make_backend("auto")``, ``robopool plan --backend ray``), with
+token auth on every node."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import sys
 import textwrap
 
 import pytest
-from ray_helpers import processes_of, stop_processes, wait_gone
+from ray_helpers import OPEN_PLAY, processes_of, robopool, stop_processes, wait_gone
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TEMP = f"/tmp/rp-2n{os.getpid()}"
@@ -84,3 +85,13 @@ def test_two_node_cluster_runs_a_batch_identically(two_nodes):
     assert out["kind"] == "ray" and out["same"]
     assert out["nodes"] == ["127.0.0.2", "127.0.0.3"]  # one worker actor per node (SPREAD)
     assert out["chunks"] == 6
+
+
+@pytest.mark.slow
+def test_cli_plan_through_ray_address_equals_local(two_nodes, tmp_path):
+    state = tmp_path / "state.json"
+    state.write_text(json.dumps(OPEN_PLAY.to_dict()))
+    args = (str(state), "--depth", "2", "--seed", "8", "--kinematics", "without-constraints", "--json")
+    on_cluster = robopool("plan", *args, "--backend", "ray", env={**os.environ, "RAY_ADDRESS": two_nodes})
+    assert on_cluster == robopool("plan", *args, "--backend", "local")
+    assert on_cluster["stats"]["simulations"] > 5000

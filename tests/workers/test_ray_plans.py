@@ -1,0 +1,86 @@
+"""Plans on Ray equal plans in-process (SPEC §8 determinism, §11): same stroke, same Q, same
+runners-up, bit for bit — at depths 1 and 2, for several seeds and positions, also when a
+worker is SIGKILLed mid-plan; and ``robopool plan --backend ray`` prints the local plan."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+
+import pytest
+from ray_helpers import OPEN_PLAY, after_break, processes_of, robopool
+
+from planner.search import PlanConfig, plan
+from workers import LocalBackend
+
+LOCAL = LocalBackend()
+
+
+GAMES = {"open-play": OPEN_PLAY, **{f"break-{s}": after_break(s) for s in (1, 2, 3, 6)}}
+
+
+def assert_same_plan(a, b) -> None:
+    assert a.suggestions == b.suggestions  # strokes, Q, Ps, targets: exact float equality
+    assert (a.player, a.foul, a.repositioned) == (b.player, b.foul, b.repositioned)
+    sa, sb = a.stats, b.stats
+    assert (sa.nodes, sa.simulations, sa.batches, sa.depth) == (sb.nodes, sb.simulations, sb.batches, sb.depth)
+
+
+@pytest.mark.parametrize(("game", "depth", "seed", "kinematics"), [
+    ("open-play", 1, 0, "without-constraints"),
+    ("break-3", 1, 1, "without-repositioning"),
+    ("break-2", 1, 2, "without-constraints"),
+    ("break-6", 1, 3, "with-repositioning"),
+    ("open-play", 2, 4, "without-constraints"),   # ~11 000 simulations
+    ("break-1", 2, 5, "without-repositioning"),   # ~3 700
+    ("break-6", 2, 6, "with-repositioning"),      # ~4 300
+])
+def test_plan_on_ray_equals_plan_in_process(ray_backend, game, depth, seed, kinematics):
+    cfg = PlanConfig(depth=depth, seed=seed, kinematic_mode=kinematics)
+    on_ray = plan(GAMES[game], cfg, ray_backend)
+    assert_same_plan(on_ray, plan(GAMES[game], cfg, LOCAL))
+    assert on_ray.stats.simulations > 0
+
+
+def test_sigkill_of_a_worker_during_a_depth2_plan(ray_backend):
+    ray_backend.batch_size = 250
+    cfg = PlanConfig(depth=2, seed=6, kinematic_mode="without-constraints")
+    victim = ray_backend.workers()[1]["pid"]
+    start = ray_backend.stats["chunks"]
+    seen = {}
+
+    def kill_during_level_two():
+        end = time.monotonic() + 300
+        while ray_backend.stats["calls"] < calls_before + 2 and time.monotonic() < end:
+            time.sleep(0.005)  # level 1 is one call; level 2 the next
+        seen["chunks_at_kill"] = ray_backend.stats["chunks"] - start
+        os.kill(victim, signal.SIGKILL)
+
+    calls_before = ray_backend.stats["calls"]
+    killer = threading.Thread(target=kill_during_level_two)
+    killer.start()
+    on_ray = plan(OPEN_PLAY, cfg, ray_backend)
+    killer.join()
+    assert seen["chunks_at_kill"] < ray_backend.stats["chunks"] - start, "the kill came after the plan"
+    assert_same_plan(on_ray, plan(OPEN_PLAY, cfg, LOCAL))
+    assert victim not in {w["pid"] for w in ray_backend.workers()}
+
+
+@pytest.fixture(scope="module")
+def state_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plan") / "state.json"
+    path.write_text(json.dumps(OPEN_PLAY.to_dict()))
+    return str(path)
+
+
+def test_cli_plan_on_a_private_ray_cluster_equals_local(state_file):
+    before = processes_of("/tmp/rp-ray")
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    args = (state_file, "--depth", "2", "--seed", "3", "--kinematics", "without-constraints", "--json")
+    on_ray = robopool("plan", *args, "--backend", "ray", env=env)
+    assert on_ray == robopool("plan", *args, "--backend", "local", env=env)
+    assert on_ray["stats"]["simulations"] > 5000
+    assert not processes_of("/tmp/rp-ray") - before  # the private cluster is gone with the command
