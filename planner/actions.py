@@ -134,7 +134,8 @@ def pot_actions(
     lo, hi, aim = geometric_aad(table, cands, params, imp)
     mouth = table.geometry(params.radius).mouths[cands.pocket, :2]
     table_side = np.einsum("ij,ij->i", cands.object_xy - mouth, pocket_outward(table, params.radius)[cands.pocket]) < 0
-    ok = table_side & ~np.isnan(aim) & ~cands.cue_blocked & ~cands.object_blocked & (cands.cut_angle < max_cut)
+    ok = table_side & cands.ghost_legal & ~np.isnan(aim) & ~cands.cue_blocked & ~cands.object_blocked
+    ok &= cands.cut_angle < max_cut
     rows = np.flatnonzero(ok)
     if len(rows) == 0:
         return Actions.empty()
