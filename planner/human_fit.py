@@ -1,10 +1,12 @@
-"""Fitting the human model offline (SPEC §7; paper §IV-1, §IV-2): the human stroke
-difficulty κh from the two psychological experiments, eqs. (12)–(15), and a player's
-pocket probability Ph = fp(κh) from recorded strokes, eqs. (16)–(17), with the paper's
-comparison of AAD, κ and κh (Tables III/IV, Fig. 4).
+"""Fitting the human model offline (SPEC §7; paper §IV): the human stroke difficulty κh
+from the two psychological experiments, eqs. (12)–(15); a player's pocket probability
+Ph = fp(κh) from recorded strokes, eqs. (16)–(17), with the paper's comparison of AAD, κ
+and κh (Tables III/IV, Fig. 4); the discount γh by maximum likelihood from recorded
+decisions, eq. (18) (Fig. 5); the whole model from whatever data is given, written with
+its plots (``fit_human_model``, ``write_fit``: what ``robopool fit`` runs).
 
 Larger κ means easier, for every form and measure here.  Everything returns plain numbers
-and dataclasses with ``to_dict()``; nothing here knows the planner's types.
+and dataclasses with ``to_dict()``.
 
 Decisions where the paper is silent (docs/human-data.md explains them at length):
 
@@ -654,17 +656,19 @@ def fit_capped_line(x, y, weights=None) -> tuple[float, float]:
     return float(best.x[0]), float(best.x[1])
 
 
-def fit_capped_line_mle(x, hit, start: tuple[float, float]) -> tuple[float, float]:
+def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None) -> tuple[float, float]:
     """Maximum likelihood of P(hit) = clip(slope · x + intercept, 0, 1) over the raw
-    strokes (Bernoulli), from ``start``: (slope, intercept).  Probabilities are kept in
-    [1e-9, 1 − 1e-9] so a miss where the line is capped costs much but stays finite."""
+    strokes (Bernoulli; ``hit`` may be fractional, ``weights`` count strokes), from
+    ``start``: (slope, intercept).  Probabilities are kept in [1e-9, 1 − 1e-9] so a miss
+    where the line is capped costs much but stays finite."""
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(hit, dtype=np.float64)
+    w = np.ones_like(x) if weights is None else np.asarray(weights, dtype=np.float64)
     eps = 1e-9
 
     def nll(p: np.ndarray) -> float:
         q = np.clip(p[0] * x + p[1], eps, 1.0 - eps)
-        return float(-(y * np.log(q) + (1.0 - y) * np.log1p(-q)).sum())
+        return float(-(w * (y * np.log(q) + (1.0 - y) * np.log1p(-q))).sum())
 
     best = minimize(nll, np.asarray(start, dtype=np.float64), method="Nelder-Mead",
                     options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
@@ -791,14 +795,18 @@ def decision_options(
     noise-free batch per decision (``ModelHuman.options``), so any γh grid is evaluated
     without simulating again.  Decisions with no pot on offer are dropped."""
     human = ModelHuman(model, backend, params)
-    out = []
-    for dec in decisions:
-        pots, terms = human.options(decision_game(dec))
-        if len(pots) == 0:
-            continue
-        match = np.flatnonzero((pots.ball == dec.ball) & (pots.pocket == dec.pocket))
-        out.append(DecisionOptions(pots.ball, pots.pocket, terms, int(match[0]) if len(match) else -1))
-    return out
+    out = [options_at(human, decision_game(dec), dec.ball, dec.pocket) for dec in decisions]
+    return [o for o in out if o is not None]
+
+
+def options_at(human: ModelHuman, game: GameState, ball: int, pocket: int) -> DecisionOptions | None:
+    """The options ``human`` weighs at ``game`` with the pot (ball, pocket) as the choice
+    made; None when no pot is on offer."""
+    pots, terms = human.options(game)
+    if len(pots) == 0:
+        return None
+    match = np.flatnonzero((pots.ball == ball) & (pots.pocket == pocket))
+    return DecisionOptions(pots.ball, pots.pocket, terms, int(match[0]) if len(match) else -1)
 
 
 def _argmax_plateau(values: np.ndarray) -> tuple[int, int]:
