@@ -43,8 +43,9 @@ def pocket_probability_within(
     theta_l: float, theta_u: float, mu: float, sigma: float, admissible: np.ndarray | None
 ) -> float:
     """Ps of one stroke over [θl, θu] ∩ ``admissible`` ((n, 2) intervals, radians, from
-    ``kinematics.admissible_intervals``); ``admissible=None`` means unconstrained."""
-    if math.isnan(theta_l) or math.isnan(theta_u):
+    ``kinematics.admissible_intervals``); ``admissible=None`` means unconstrained.  An
+    empty AAD (θu < θl, e.g. a rounding-thin one) gives 0, as (11) does unconstrained."""
+    if math.isnan(theta_l) or math.isnan(theta_u) or theta_u < theta_l:
         return 0.0
     if admissible is None:
         return float(pocket_probability(theta_l, theta_u, mu, sigma))

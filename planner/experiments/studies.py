@@ -258,8 +258,11 @@ class GameStudy:
         by_arm = {a.name: sorted((r for r in rows.values() if r["group"] == a.name), key=lambda r: r["index"])
                   for a in arms}
         primary = set(self.primary(arms))
-        comparisons = [compare_arms(a.name, b.name, by_arm[a.name], by_arm[b.name], (a.name, b.name) in primary)
-                       for a, b in combinations(arms, 2)]
+        comparisons = []
+        for a, b in combinations([a.name for a in arms], 2):
+            if (b, a) in primary:  # the pair as the study states it
+                a, b = b, a
+            comparisons.append(compare_arms(a, b, by_arm[a], by_arm[b], (a, b) in primary))
         comparisons.sort(key=lambda c: not c["primary"])
         out = {"study": self.name, "title": self.title, "paper": self.paper, "options": options.to_dict(),
                "arms": [arm_summary(a, by_arm[a.name]) for a in arms], "comparisons": comparisons}
@@ -308,8 +311,12 @@ def _fig8_primary(arms: list[Arm]) -> list[tuple[str, str]]:
     pairs = [(names[i + 1], names[i]) for i in range(0, len(names), 2)]
     for kin in ("deceived", "without-repositioning"):
         mine = [n for n in names if n.startswith(kin + "/")]
-        pairs += [(mine[j], mine[j + 1]) for j in range(len(mine) - 1)]
+        pairs += [(mine[j + 1], mine[j]) for j in range(len(mine) - 1)]
     return pairs
+
+
+def _deep_first(arms: list[Arm]) -> list[tuple[str, str]]:
+    return [(arms[-1].name, arms[0].name)]
 
 
 def _fig10_arms(o: StudyOptions) -> list[Arm]:
@@ -490,7 +497,7 @@ GAME_STUDIES = {
         "20–25 % more than 'deceived repositioning'."),
     "fig10": GameStudy(
         "fig10", "Fig. 10: share of successful robot strokes, depth 0 vs deep, human model", 40, _fig10_arms,
-        _first_pair,
+        _deep_first,
         "Robot hardware: 25 of 89 strokes successful at depth 0, 34 of 67 at depth 2 with the human model "
         "(significant, two-sample t-test)."),
     "greedy": GameStudy(

@@ -44,6 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stop-after", type=int, default=None, help="stop after this many new games/states")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG")
     p.add_argument("--json", action="store_true", help="print the summary JSON to stdout")
+    p.add_argument("--markdown", action="store_true", help="print the result tables as Markdown (docs/RESULTS.md)")
     add_backend_arguments(p)
     p.set_defaults(func=run)
 
@@ -95,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(summary, indent=2))
+    elif args.markdown:
+        print(markdown(summary))
     else:
         print(describe(summary))
         print(f"wrote {path}")
@@ -119,4 +122,48 @@ def describe(summary: dict) -> str:
             p = "n/a" if c["p"] is None else f"{c['p']:.3g}"
             lines.append(f"  {c['a']} vs {c['b']}: t-test p = {p} ({c['significance']}), "
                          f"paired p = {c['paired_p']:.3g}")
+    return "\n".join(lines)
+
+
+def _ci(share: dict) -> str:
+    lo, hi = share["ci95"]
+    rate = "–" if share["rate"] is None else f"{100 * share['rate']:.1f} %"
+    return f"{rate} [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def _pv(p: float | None) -> str:
+    return "n/a" if p is None else f"{p:.2g}"
+
+
+def markdown(summary: dict) -> str:
+    """The study's result tables in Markdown."""
+    if summary["study"] == "fig6":
+        lines = [("| scenario | states | all depths agree | only 0 = 1 | only 0 = 2 | only 1 = 2 | all differ "
+                 "| same exact stroke at all depths |"), "|---|---|---|---|---|---|---|---|"]
+        for s in summary["scenarios"].values():
+            if "shot" not in s:
+                continue
+            p, e = s["shot"]["patterns"], s["stroke"]["patterns"]
+            lines.append(f"| {s['label']} | {s['states']} | {p['all']} | {p['01']} | {p['02']} | {p['12']} "
+                         f"| {p['none']} | {e['all']} |")
+        return "\n".join(lines)
+    lines = [("| arm | games | robot wins | win rate [95 % CI] | successful strokes [95 % CI] | robot fouls "
+             "(unreachable) |"), "|---|---|---|---|---|---|"]
+    for a in summary["arms"]:
+        share = a["successful_strokes"]
+        extra = "" if "p_vs_half" not in a else f" (vs 50 %: p = {_pv(a['p_vs_half'])})"
+        lines.append(f"| {a['label']} | {a['games']} | {a['robot_wins']} | {_ci(a['win'])}{extra} "
+                     f"| {share['k']}/{share['n']} = {_ci(share)} | {a['robot_fouls']} ({a['robot_unreachable']}) |")
+    lines += ["", ("| comparison (a vs b) | win-rate difference a − b | t-test p | | paired games: a only / b only "
+              "| McNemar p |"), "|---|---|---|---|---|---|"]
+    labels = {a["name"]: a["label"] for a in summary["arms"]}
+    for c in summary["comparisons"]:
+        if not c["primary"]:
+            continue
+        diff = "n/a" if c["diff"] is None else f"{100 * c['diff']:+.1f} pp"
+        lines.append(f"| {labels[c['a']]} vs {labels[c['b']]} | {diff} | {_pv(c['p'])} | {c['significance']} "
+                     f"| {c['paired_a_only']} / {c['paired_b_only']} | {_pv(c['paired_p'])} |")
+    if summary["study"] == "fig10":
+        o, p = summary["strokes"]["ours"], summary["strokes"]["paper"]
+        lines += ["", f"Strokes, t-test: ours p = {_pv(o['p'])}; the paper's 25/89 vs 34/67: p = {_pv(p['p'])}."]
     return "\n".join(lines)

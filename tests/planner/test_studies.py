@@ -141,6 +141,18 @@ def test_random_states_come_from_play_and_repeat():
     assert len({random_state(table, s).table.positions.tobytes() for s in range(1, 6)}) == 5
 
 
+def test_game_with_a_rounding_thin_aad_completes(backend):
+    """fig7 game 107 (rack 54, human breaks) met an AAD with θu < θl by 3e-6 rad under the
+    robot's reach; Ps of an empty AAD is 0 and the game plays to its end."""
+    task = next(t for t in GAME_STUDIES["fig7"].tasks(StudyOptions(games=108))
+                if t.key == "without-repositioning/rational/107")
+    from planner.probability import pocket_probability_within
+
+    assert pocket_probability_within(2.4064925, 2.4064895, 2.40649, 0.004, np.array([[0.0, 3.0]])) == 0.0
+    row = task.payload.run(backend)
+    assert row["winner"] in (0, 1) or row["draw"]
+
+
 # -- paired seeds --------------------------------------------------------------------------
 
 
