@@ -7,6 +7,10 @@ where it stopped (a line cut off by the kill is dropped).  Each row carries the 
 fingerprint: resuming with a changed configuration under the same key is an error rather
 than a silent mix.  Results depend only on the tasks, never on the order they finished in,
 the number of processes or the restarts: summaries sort rows by key.
+
+A task that raises is recorded as a row with "error" (type and message) and the study goes
+on; such rows do not count as finished, so the next resume tries them again, and
+``RunReport.errors`` lists them — a bug stops neither a long run nor hides in its numbers.
 """
 
 from __future__ import annotations
@@ -109,15 +113,23 @@ def _init_worker(factory: Callable[[], Any]) -> None:
 
 
 def _run_in_worker(payload: Payload) -> dict:
-    return payload.run(_WORKER_BACKEND)
+    return _attempt(payload, _WORKER_BACKEND)
+
+
+def _attempt(payload: Payload, backend: Any) -> dict:
+    try:
+        return payload.run(backend)
+    except Exception as err:  # noqa: BLE001 — recorded in the checkpoint, retried on resume
+        return {"error": f"{type(err).__name__}: {err}"}
 
 
 @dataclass
 class RunReport:
-    rows: dict[str, dict]  # every finished row by key (old and new)
-    new: int  # tasks finished in this run
-    complete: bool  # every task has a row
+    rows: dict[str, dict]  # every finished row by key (old and new), failed ones left out
+    new: int  # tasks run in this run
+    complete: bool  # every task has a finished row
     seconds: float  # wall time of this run
+    errors: dict[str, str]  # key → error of the tasks that failed (in this run or before)
 
 
 def run_tasks(
@@ -151,16 +163,15 @@ def run_tasks(
     todo = []
     for t in tasks:
         row = rows.get(t.key)
-        if row is None:
+        if row is None or "error" in row:
             todo.append(t)
         elif row.get("fingerprint") != t.fingerprint:
             raise ValueError(
                 f"checkpoint {path}: row {t.key!r} was made with another configuration "
                 f"(fingerprint {row.get('fingerprint')} ≠ {t.fingerprint}); use another --out or remove the file"
             )
-    budget = len(todo) if stop_after is None else min(stop_after, len(todo))
-    todo = todo[:budget]
-    bar = Progress(label, len(tasks), sum(k in rows for k in keys), sys.stderr if progress else None)
+    bar = Progress(label, len(tasks), len(tasks) - len(todo), sys.stderr if progress else None)
+    todo = todo[: len(todo) if stop_after is None else stop_after]
     bar.draw()
     started = time.perf_counter()
     by_key = {t.key: t for t in todo}
@@ -171,13 +182,13 @@ def run_tasks(
             out.flush()
             os.fsync(out.fileno())
             rows[task.key] = row
-            bar.step(task.group)
+            bar.step(f"{task.group} FAILED: {row['error']}" if "error" in row else task.group)
 
         if jobs == 1 or len(todo) <= 1:
             own = backend if backend is not None else backend_factory()
             try:
                 for task in todo:
-                    record(task, task.payload.run(own))
+                    record(task, _attempt(task.payload, own))
             finally:
                 if backend is None:
                     own.close()
@@ -193,13 +204,18 @@ def run_tasks(
                     finished, _ = wait(running, return_when=FIRST_COMPLETED)
                     for fut in finished:
                         key = running.pop(fut)
-                        record(by_key[key], fut.result())
+                        try:
+                            row = fut.result()
+                        except Exception as err:  # noqa: BLE001 — the worker process died
+                            row = {"error": f"{type(err).__name__}: {err}"}
+                        record(by_key[key], row)
                         nxt = next(queue, None)
                         if nxt is not None:
                             running[pool.submit(_run_in_worker, nxt.payload)] = nxt.key
     bar.close()
-    complete = all(k in rows for k in keys)
-    return RunReport({k: rows[k] for k in keys if k in rows}, len(todo), complete, time.perf_counter() - started)
+    done = {k: rows[k] for k in keys if k in rows and "error" not in rows[k]}
+    errors = {k: rows[k]["error"] for k in keys if k in rows and "error" in rows[k]}
+    return RunReport(done, len(todo), len(done) == len(keys), time.perf_counter() - started, errors)
 
 
 __all__ = ["Progress", "RunReport", "Task", "read_checkpoint", "run_tasks"]

@@ -552,7 +552,8 @@ def run_study(
                        stop_after=stop_after, backend=backend)
     summary = spec.summarise(report.rows, options)
     summary["complete"] = report.complete
-    summary["tasks"] = {"total": len(tasks), "finished": len(report.rows)}
+    summary["tasks"] = {"total": len(tasks), "finished": len(report.rows), "failed": len(report.errors)}
+    summary["errors"] = report.errors
     summary["run"] = {"new_tasks": report.new, "wall_seconds": report.seconds, "jobs": jobs, **timing(report.rows)}
     if plot:
         from .plots import plot_summary

@@ -107,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
 def describe(summary: dict) -> str:
     """A few lines of text for the terminal."""
     lines = [summary["title"] + ("" if summary["complete"] else "  [incomplete: --resume to continue]")]
+    lines += [f"  FAILED {key}: {err} (retried on --resume)" for key, err in summary["errors"].items()]
     if summary["study"] == "fig6":
         for name, s in summary["scenarios"].items():
             agree = s.get("shot", {}).get("patterns", s.get("shot_pairs"))

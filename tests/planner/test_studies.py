@@ -276,6 +276,34 @@ class _Square:
         return {"value": self.x * self.x}
 
 
+class _Flaky(_Square):
+    """Raises until the file ``fixed`` exists (a bug, then its fix)."""
+
+    def __init__(self, x: int, fixed: Path) -> None:
+        super().__init__(x)
+        self.fixed = fixed
+
+    def __repr__(self) -> str:
+        return f"_Flaky({self.x})"
+
+    def run(self, backend) -> dict:
+        if not self.fixed.exists():
+            raise ValueError(f"bug at {self.x}")
+        return super().run(backend)
+
+
+def test_failed_task_is_recorded_reported_and_retried(tmp_path):
+    path, fixed = tmp_path / "c.jsonl", tmp_path / "fixed"
+    tasks = [Task("t/0", "t", 0, _Square(0)), Task("t/1", "t", 1, _Flaky(1, fixed)), Task("t/2", "t", 2, _Square(2))]
+    first = run_tasks(tasks, path, LocalBackend, progress=False)
+    assert not first.complete and sorted(first.rows) == ["t/0", "t/2"]
+    assert first.errors == {"t/1": "ValueError: bug at 1"}
+    fixed.touch()
+    second = run_tasks(tasks, path, LocalBackend, progress=False)
+    assert second.new == 1 and second.complete and not second.errors
+    assert second.rows["t/1"]["value"] == 1
+
+
 def test_cut_off_line_is_dropped_and_changed_config_refused(tmp_path):
     path = tmp_path / "c.jsonl"
     tasks = [Task(f"t/{i}", "t", i, _Square(i)) for i in range(4)]
