@@ -741,10 +741,14 @@ def fit_pocket_model(
     if not np.isfinite(kh).all():
         raise ValueError(f"{log.source}: κh ({kappa_form}) is not finite for some strokes")
     measures: dict[str, MeasureBins] = {}
-    if np.isfinite(cols["aad"]).all():
-        measures["aad"] = bin_measure("aad", cols["aad"], hit, n_bins)
-    measures["kappa"] = bin_measure("kappa", expert_difficulty(cols["d1"], cols["d2"], cols["theta_c"]), hit, n_bins)
-    measures["kappa_h"] = mh = bin_measure("kappa_h", kh, hit, n_bins)
+    try:
+        if np.isfinite(cols["aad"]).all():
+            measures["aad"] = bin_measure("aad", cols["aad"], hit, n_bins)
+        measures["kappa"] = bin_measure("kappa", expert_difficulty(cols["d1"], cols["d2"], cols["theta_c"]), hit,
+                                        n_bins)
+        measures["kappa_h"] = mh = bin_measure("kappa_h", kh, hit, n_bins)
+    except ValueError as err:
+        raise ValueError(f"{log.source}: fields 'd1', 'd2', 'theta_c': {err}") from None
     slope, intercept = fit_capped_line(mh.unnormalised(mh.mean_difficulty), mh.pocket_rate, mh.count)
     if method == "mle":
         slope, intercept = fit_capped_line_mle(kh, hit, (slope, intercept))
@@ -967,7 +971,10 @@ def write_fit(fit: HumanModelFit, out: str | Path) -> dict[str, Path]:
     file goes to a temporary name first and is renamed into place, the model last, so
     a failure leaves no partial file.  Returns the paths by name."""
     d = Path(out)
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"{d}:0: field '(directory)': cannot create the output folder ({err})") from None
     written: dict[str, Path] = {}
     plots = (("pocket", fit.pocket, plot_pocket_probability),
              ("difficulty", fit.difficulty, plot_rank_fit))

@@ -301,3 +301,12 @@ def test_fit_command_bad_input_writes_nothing(tmp_path, capsys):
     assert not out.exists()
     assert main(["fit", "--out", str(out)]) == 2
     assert "give --strokes" in capsys.readouterr().err
+    same = tmp_path / "same.jsonl"
+    same.write_text(json.dumps(good) + "\n" + json.dumps({**good, "pocketed": False}) + "\n")
+    assert main(["fit", "--strokes", str(same), "--out", str(out), "--no-gamma"]) == 2
+    assert f"{same}: fields 'd1', 'd2', 'theta_c': kappa: every stroke has the same difficulty" in capsys.readouterr().err
+    good_file = tmp_path / "good.jsonl"
+    good_file.write_text(json.dumps(good) + "\n" + json.dumps({**good, "d1": 0.9, "pocketed": False}) + "\n")
+    (tmp_path / "taken").write_text("a file, not a folder")
+    assert main(["fit", "--strokes", str(good_file), "--out", str(tmp_path / "taken"), "--no-gamma"]) == 2
+    assert "cannot create the output folder" in capsys.readouterr().err
