@@ -45,7 +45,8 @@ def after_break(seed: int) -> dict:
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
-    settings = Settings(data_dir=tmp_path_factory.mktemp("opponents") / "data", api_token=TOKEN, plan_grace_s=COLD_START_S)
+    settings = Settings(data_dir=tmp_path_factory.mktemp("opponents") / "data", api_token=TOKEN, plan_grace_s=COLD_START_S,
+                        sync_plan_max_s=300)
     with TestClient(create_app(settings)) as c:
         yield c
 
@@ -65,7 +66,7 @@ def test_plans_use_the_opponents_fitted_model(client: TestClient) -> None:
     assert shown["source"] == "fitted" and shown["model"] == s.human_model_out(CAREFUL).model_dump()
 
     state = after_break(seed=5)
-    options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "seed": 2}
+    options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "seed": 2, "time_budget_s": 300}
     plans = {}
     for who in ("bob", "carol"):  # carol has no fit: the default model
         resp = client.post("/v1/plans", json={"state": state, "options": options | {"opponent_id": who}}, headers=AUTH)
@@ -145,7 +146,8 @@ def test_fit_from_observations(client: TestClient) -> None:
     assert client.get("/v1/opponents/dora").json() == {k: v for k, v in body.items()}
     fitted = s.human_model_from(s.HumanModelWire.model_validate(body["model"]))
     state = after_break(seed=5)
-    options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "opponent_id": "dora"}
+    options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "opponent_id": "dora",
+               "time_budget_s": 300}  # never cut by the clock: compared with the planner's own plan
     plan = client.post("/v1/plans", json={"state": state, "options": options}, headers=AUTH).json()
     request = s.PlanRequest.model_validate({"state": state, "options": options}, strict=False)
     direct = compute_plan(s.game_input_from(request.state, "8ft"), request.options, fitted, LocalBackend())

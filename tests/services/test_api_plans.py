@@ -30,6 +30,9 @@ TOKEN = "plan-test-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 TABLE = Table.preset("8ft")
 FREE = {"kinematic_mode": "without-constraints"}  # the robot reaches everywhere: pots, not fouls
+# A budget that never cuts the search, for tests that compare plans: the anytime planner
+# returns a shallower plan when the clock runs out (a cold numba cache, a loaded machine).
+UNHURRIED = {"time_budget_s": 300}
 
 
 def after_break(seed: int = 4) -> dict:
@@ -56,7 +59,7 @@ def make_client(tmp_path: Path, **overrides) -> TestClient:
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
-    with make_client(tmp_path_factory.mktemp("plans")) as c:
+    with make_client(tmp_path_factory.mktemp("plans"), sync_plan_max_s=300) as c:
         yield c
 
 
@@ -82,10 +85,10 @@ def gated(c: TestClient, gate: Gate, limit: int = 1) -> None:
 
 
 def test_quick_plan_is_the_planners_own_answer(client: TestClient) -> None:
-    resp = client.post("/v1/plans", json=plan_body(seed=3), headers=AUTH)
+    resp = client.post("/v1/plans", json=plan_body(seed=3, **UNHURRIED), headers=AUTH)
     assert resp.status_code == 200, resp.text
     body = resp.json()
-    request = s.PlanRequest.model_validate(plan_body(seed=3), strict=False)
+    request = s.PlanRequest.model_validate(plan_body(seed=3, **UNHURRIED), strict=False)
     direct = compute_plan(s.game_input_from(request.state, "8ft"), request.options, HumanModel(), LocalBackend())
     assert body["status"] == "done" and body["table_id"] == "t1" and len(body["plan_id"]) == 32
     assert body["stroke"] == {"angle": direct.stroke.angle, "impulse": direct.stroke.impulse,
@@ -97,13 +100,14 @@ def test_quick_plan_is_the_planners_own_answer(client: TestClient) -> None:
     assert qs == sorted(qs, reverse=True)
     chosen = {k: body[k] for k in ("stroke", "q", "ps", "kind", "target_ball", "pocket", "cue_ball")}
     assert body["suggestions"][0] == chosen
-    assert body["stats"]["depth"] == 1 and body["stats"]["simulations"] > 0
+    assert body["stats"]["depth"] == direct.stats.depth == 1 and body["stats"]["simulations"] > 0
     assert body["state"]["table"] == "8ft" and body["options"]["seed"] == 3
 
 
 def test_same_seed_same_plan_and_it_is_stored(client: TestClient) -> None:
-    a = client.post("/v1/plans", json=plan_body("t2", seed=11), headers=AUTH).json()
-    b = client.post("/v1/plans", json=plan_body("t2", seed=11), headers=AUTH).json()
+    a = client.post("/v1/plans", json=plan_body("t2", seed=11, **UNHURRIED), headers=AUTH).json()
+    b = client.post("/v1/plans", json=plan_body("t2", seed=11, **UNHURRIED), headers=AUTH).json()
+    assert a["stats"]["depth"] == b["stats"]["depth"] == 1
     assert a["plan_id"] != b["plan_id"]
     assert (a["stroke"], a["q"], a["suggestions"]) == (b["stroke"], b["q"], b["suggestions"])
     assert client.get(f"/v1/plans/{a['plan_id']}").json() == a
