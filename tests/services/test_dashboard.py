@@ -27,7 +27,7 @@ ARTIFACTS = ROOT / "artifacts"
 TOKEN = "dashboard-test-token"
 TABLE = Table.preset("8ft")
 R = DEFAULT_PARAMS.radius
-WAIT_S = 60
+WAIT_S = 180  # a bound, not a pace: a cold numba cache compiles kernels on the first requests
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
