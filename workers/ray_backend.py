@@ -1,6 +1,7 @@
 """The Ray backend (SPEC §11): the same batches as ``LocalBackend``, spread over a Ray cluster.
 
-A batch of K strokes is cut into chunks of ``batch_size`` consecutive rows.  Each chunk runs
+A batch of K strokes is cut into chunks of at most ``batch_size`` consecutive rows
+(``chunk_bounds``).  Each chunk runs
 on one of a pool of long-lived worker actors (one per CPU, so numba compiles or loads its
 kernels once per worker process, not once per task).  The table and the physics parameters
 go into the object store once per ``(table, params)``, the start positions once per
@@ -46,6 +47,7 @@ Ray, and nothing here runs at import time.
 from __future__ import annotations
 
 import collections
+import itertools
 import logging
 import os
 import re
@@ -68,8 +70,25 @@ log = logging.getLogger(__name__)
 POLICIES = ("fail", "fallback-local")
 AUTH_MODES = ("token", "disabled")
 DEFAULT_BATCH_SIZE = 2000
+DEFAULT_MIN_BATCH = 1000
 DEFAULT_TEMP_DIR = "/tmp/rp-ray"
 _MAX_SOCKET_DIR = 60  # leaves room for Ray's session_<date>_<pid>/sockets/<name> under 107 bytes
+
+
+def chunk_bounds(K: int, batch_size: int, workers: int, min_batch: int = 1) -> list[tuple[int, int]]:
+    """Row ranges ``[(start, end)]`` cutting K strokes into near-equal chunks for ``workers``.
+
+    Chunks hold at most ``batch_size`` strokes.  Their count is then raised towards a whole
+    number of rounds (a multiple of ``workers``: no worker idles behind a lone tail chunk)
+    as long as no chunk gets shorter than ``min_batch`` (docs/scaling.md).
+    """
+    if K == 0:
+        return []
+    n = -(-K // batch_size)
+    if workers > 1:
+        n = max(n, min(workers * -(-n // workers), K // max(1, min_batch)))
+    edges = [i * K // n for i in range(n + 1)]
+    return list(itertools.pairwise(edges))
 
 
 class RayBackendError(RuntimeError):
@@ -195,8 +214,10 @@ class RayBackend:
         CPUs for a private cluster (default: all of this machine's), and the number of worker
         actors (one CPU each; default and limit: the cluster's CPUs free at connect time).
     batch_size:
-        strokes per task (≥ 1; below ~1000 the per-task overhead costs efficiency, see
-        docs/scaling.md).
+        most strokes per task (≥ 1).
+    min_batch:
+        fewest strokes per task when a batch is split further to keep every worker busy
+        (SPEC §11: ≥ 1000, so the per-task overhead stays small: docs/scaling.md).
     max_in_flight:
         chunks submitted and not yet collected (default: 2 per worker, so no worker waits for
         the driver between chunks).
@@ -229,6 +250,7 @@ class RayBackend:
         *,
         num_cpus: int | None = None,
         batch_size: int = DEFAULT_BATCH_SIZE,
+        min_batch: int = DEFAULT_MIN_BATCH,
         max_in_flight: int | None = None,
         policy: str = "fail",
         timeout: float = 600.0,
@@ -243,6 +265,8 @@ class RayBackend:
             raise ValueError(f"num_cpus must be at least 1, got {num_cpus}")
         if batch_size < 1:
             raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+        if min_batch < 1:
+            raise ValueError(f"min_batch must be at least 1, got {min_batch}")
         if max_in_flight is not None and max_in_flight < 1:
             raise ValueError(f"max_in_flight must be at least 1, got {max_in_flight}")
         if policy not in POLICIES:
@@ -265,6 +289,7 @@ class RayBackend:
         self.address = address
         self.num_cpus = num_cpus
         self.batch_size = batch_size
+        self.min_batch = min_batch
         self.max_in_flight = max_in_flight
         self.policy = policy
         self.timeout = timeout
@@ -407,7 +432,7 @@ class RayBackend:
         starts = np.ascontiguousarray(starts, dtype=np.float64)
         start_index = np.ascontiguousarray(start_index, dtype=np.int64)
         strokes = np.ascontiguousarray(strokes, dtype=np.float64)
-        bounds = [(s, min(s + self.batch_size, K)) for s in range(0, K, self.batch_size)]
+        bounds = chunk_bounds(K, self.batch_size, len(self._actors), min(self.min_batch, self.batch_size))
         parts: list[BatchResult | None] = [None] * len(bounds)
         try:
             self._run_on_ray(table, params, starts, start_index, strokes, bounds, parts)
@@ -476,4 +501,4 @@ class RayBackend:
                     pass  # best effort: an uncancellable chunk just finishes and is dropped
 
 
-__all__ = ["RayBackend", "RayBackendError", "SimulationWorker", "probe_address"]
+__all__ = ["RayBackend", "RayBackendError", "SimulationWorker", "chunk_bounds", "probe_address"]

@@ -56,7 +56,7 @@ def session_ray(sigterm_handler):
 @pytest.fixture
 def ray_backend(session_ray):
     """The session backend, its tunable knobs put back after the test."""
-    knobs = ("batch_size", "max_in_flight", "policy", "timeout")
+    knobs = ("batch_size", "min_batch", "max_in_flight", "policy", "timeout")
     saved = {k: getattr(session_ray, k) for k in knobs}
     yield session_ray
     for k, v in saved.items():

@@ -18,6 +18,7 @@ from ray_helpers import TABLE, assert_same_batch, random_batch
 
 from physics import DEFAULT_PARAMS
 from workers import LocalBackend, RayBackend, RayBackendError
+from workers.ray_backend import chunk_bounds
 
 LOCAL = LocalBackend()
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -31,8 +32,8 @@ def both(backend, K: int, seed: int):
 
 
 @pytest.mark.parametrize(("K", "batch_size", "max_in_flight", "seed"), [
-    (3000, 1000, None, 1),   # whole chunks
-    (2501, 1000, None, 2),   # a short last chunk
+    (3000, 1000, None, 1),   # three chunks of 1000
+    (2501, 1000, None, 2),   # unequal chunks
     (700, 1000, None, 3),    # one chunk
     (57, 4, 1, 4),           # many tiny chunks, one at a time: order must survive
 ])
@@ -41,6 +42,28 @@ def test_batches_are_bit_identical_to_local(ray_backend, K, batch_size, max_in_f
     got, want = both(ray_backend, K, seed)
     assert len(got) == K
     assert_same_batch(got, want)
+
+
+@pytest.mark.parametrize(("K", "batch_size", "workers", "min_batch", "count"), [
+    (0, 10, 2, 1, 0),
+    (10, 10, 2, 1, 2),               # one chunk would idle a worker: two of 5
+    (3000, 1000, 2, 1000, 3),        # four would be under the floor: three of 1000
+    (3000, 1000, 2, 500, 4),         # four of 750: two full rounds
+    (57, 4, 2, 4, 15),
+    (100_000, 2000, 40, 1000, 80),   # two rounds of 1250 instead of 50 chunks (a half-idle round)
+    (100_000, 2000, 200, 1000, 100), # spread down to the floor: 100 chunks of 1000
+    (80_001, 2000, 40, 1000, 80),
+    (7, 1, 3, 1, 7),
+    (5000, 2000, 1, 1000, 3),        # one worker: chunks of batch_size
+])
+def test_chunks_cover_the_batch_in_order(K, batch_size, workers, min_batch, count):
+    bounds = chunk_bounds(K, batch_size, workers, min_batch)
+    assert len(bounds) == count
+    edges = [0] + [e for _, e in bounds]
+    assert [s for s, _ in bounds] == edges[:-1] and edges[-1] == K
+    sizes = [e - s for s, e in bounds]
+    assert all(0 < n <= batch_size for n in sizes) and (not sizes or max(sizes) - min(sizes) <= 1)
+    assert count <= -(-K // batch_size) or min(sizes) >= min_batch  # splitting stops at the floor
 
 
 def test_empty_batch(ray_backend):
@@ -107,7 +130,7 @@ def test_dead_pool_fails_or_falls_back_and_heals(ray_backend):
     local_before = ray_backend.stats["chunks_local"]
     got, want = both(ray_backend, 2500, 10)
     assert_same_batch(got, want)
-    assert ray_backend.stats["chunks_local"] == local_before + 3
+    assert ray_backend.stats["chunks_local"] == local_before + len(chunk_bounds(2500, 1000, 2, 1000))
     both(ray_backend, 10, 10)  # heals the pool again for the next tests
     assert len(ray_backend.workers()) == 2
 
@@ -149,7 +172,7 @@ def test_an_address_other_than_the_connected_cluster_is_refused(ray_backend):
 
 
 @pytest.mark.parametrize("bad", [
-    {"batch_size": 0}, {"num_cpus": 0}, {"max_in_flight": 0}, {"policy": "retry"}, {"timeout": 0},
+    {"batch_size": 0}, {"min_batch": 0}, {"num_cpus": 0}, {"max_in_flight": 0}, {"policy": "retry"}, {"timeout": 0},
     {"auth_mode": "tls"}, {"temp_dir": "/tmp/" + "x" * 80}, {"temp_dir": "relative"}, {"max_restarts": -1},
 ])
 def test_bad_settings_name_the_field(bad):
