@@ -20,9 +20,9 @@ sample indices from the root) comes from a Philox stream keyed by (seed, path, a
 plan whatever the batching or the backend.
 
 Anytime: with ``time_budget`` the planner deepens iteratively (depth 0, 1, … up to
-``depth``), skips a depth whose projected cost (simulations of the last depth × the
-branching, at the measured rate) exceeds the time left, abandons one that overruns, and
-returns the deepest completed plan.
+``depth``), does not start a depth when less time is left than the previous depth took
+(a deeper tree costs more), abandons one that overruns the budget, and returns the
+deepest completed plan.  Depth 0 always completes.
 """
 
 from __future__ import annotations
@@ -61,7 +61,6 @@ from .shot_grid import GridGeometry
 OPPONENT_MODES = ("minimax", "predictive", "rational")
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
 MAX_BATCH = 65536  # strokes per backend call (results do not depend on it)
-PROJECTED_SIM_SECONDS = 3e-5  # assumed cost of one simulation before any was measured
 
 
 @dataclass(frozen=True)
@@ -553,20 +552,18 @@ def plan(game: GameState, config: PlanConfig, backend) -> PlanResult:
         return _result(planner, planner.search(config.depth), config.depth, started)
     deadline = started + config.time_budget
     done: PlanResult | None = None
-    per_node = config.samples * (config.candidates * len(config.intensities) + 2 * config.safeties)
+    last = 0.0  # seconds the previous depth took
     for depth in range(config.depth + 1):
-        if done is not None:
-            sims = done.stats.simulations
-            rate = sims / done.stats.seconds if sims else 1.0 / PROJECTED_SIM_SECONDS
-            projected = per_node if depth == 1 else sims * per_node
-            if time.perf_counter() + projected / rate > deadline:
-                break
+        began = time.perf_counter()
+        if done is not None and began + last > deadline:
+            break  # a deeper search costs more than the last one: it cannot fit
         planner = _Planner(game, config, backend, deadline if done is not None else None)
         try:
             root = planner.search(depth)
         except _Deadline:
             break
         done = _result(planner, root, depth, started)
+        last = time.perf_counter() - began
     return done
 
 
