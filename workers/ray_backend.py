@@ -55,6 +55,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from typing import Self
@@ -108,12 +109,16 @@ class SimulationWorker:
         stroke = break_stroke(table, state)
         simulate_batch(table, state, stroke.as_array()[None, :], validate=False)
         self._chunks = 0
+        self._busy = 0.0
+        self._cpu = 0.0
 
     def info(self) -> dict:
-        """This worker's process id, node IP address, and the chunks this process started."""
+        """This worker's process id, node IP address, the chunks this process started, and the
+        wall and CPU seconds it spent simulating them."""
         import ray
 
-        return {"pid": os.getpid(), "node_ip": ray.util.get_node_ip_address(), "chunks": self._chunks}
+        return {"pid": os.getpid(), "node_ip": ray.util.get_node_ip_address(), "chunks": self._chunks,
+                "busy_s": self._busy, "cpu_s": self._cpu}
 
     def run(self, shared: tuple[Table, Params], starts: np.ndarray, start_index: np.ndarray,
             strokes: np.ndarray) -> BatchResult:
@@ -123,7 +128,12 @@ class SimulationWorker:
         # Arrays from the object store are read-only views; numba would compile a second
         # specialisation for read-only arrays, so hand it writable copies (tiny).
         starts = np.require(starts, np.float64, ["C", "W"])
-        return simulate_batch(table, starts, strokes, params, start_index=start_index, validate=False)
+        t, c = time.perf_counter(), time.thread_time()
+        try:
+            return simulate_batch(table, starts, strokes, params, start_index=start_index, validate=False)
+        finally:
+            self._busy += time.perf_counter() - t
+            self._cpu += time.thread_time() - c
 
 
 def _import_ray(auth_mode: str | None):
@@ -306,6 +316,7 @@ class RayBackend:
         self._actors: list = []
         self._n_workers = 0
         self._shared: tuple | None = None  # ((table, params), object ref)
+        self._pool_lock = threading.Lock()  # run() may be called from several threads at once
         self._connect()
 
     # -- connection and worker pool -------------------------------------------------------
@@ -324,6 +335,7 @@ class RayBackend:
                 if self.address is not None:
                     probe_address(self.address, self.connect_timeout)
                 previous = signal.getsignal(signal.SIGTERM)
+                main_thread = threading.current_thread() is threading.main_thread()
                 try:
                     if self.address is None:
                         ray.init(address="local", num_cpus=self.num_cpus, include_dashboard=False,
@@ -332,7 +344,7 @@ class RayBackend:
                     else:
                         ray.init(address=self.address, log_to_driver=False, logging_level=logging.WARNING)
                 finally:
-                    if previous is not None:
+                    if previous is not None and main_thread:  # Ray only replaces it in the main thread
                         signal.signal(signal.SIGTERM, previous)
                 self._owns_connection = True
             self._ray = ray
@@ -354,21 +366,27 @@ class RayBackend:
             log.warning("Ray backend unavailable (%s); simulating in this process", err)
             self.close()
 
-    def _ensure_pool(self, deadline: float) -> None:
-        """Top the pool up to ``_n_workers`` live actors and wait until they are warm."""
-        missing = self._n_workers - len(self._actors)
-        if missing <= 0:
-            return
-        fresh = [self._actor_class.remote() for _ in range(missing)]
-        try:
-            self._ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
-        except self._ray.exceptions.GetTimeoutError:
-            for a in fresh:
-                self._ray.kill(a, no_restart=True)
-            raise RayBackendError(
-                f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
-            ) from None
-        self._actors.extend(fresh)
+    def _ensure_pool(self, deadline: float) -> list:
+        """Top the pool up to ``_n_workers`` live actors, wait until they are warm; the pool."""
+        with self._pool_lock:
+            missing = self._n_workers - len(self._actors)
+            if missing > 0:
+                fresh = [self._actor_class.remote() for _ in range(missing)]
+                try:
+                    self._ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
+                except self._ray.exceptions.GetTimeoutError:
+                    for a in fresh:
+                        self._ray.kill(a, no_restart=True)
+                    raise RayBackendError(
+                        f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
+                    ) from None
+                self._actors.extend(fresh)
+            return list(self._actors)
+
+    def _drop(self, actor) -> None:
+        with self._pool_lock:
+            if actor in self._actors:
+                self._actors.remove(actor)
 
     @property
     def connected(self) -> bool:
@@ -381,7 +399,8 @@ class RayBackend:
         return list(self._actors)
 
     def workers(self) -> list[dict]:
-        """``[{"pid", "node_ip", "chunks"}]`` of the worker actors (for operators and drills)."""
+        """``[{"pid", "node_ip", "chunks", "busy_s", "cpu_s"}]`` of the worker actors (for
+        operators, drills and benchmarks)."""
         if not self.connected:
             return []
         return self._ray.get([a.info.remote() for a in self._actors], timeout=self.timeout)
@@ -390,7 +409,7 @@ class RayBackend:
         if not self.connected:
             return self.policy == "fallback-local"
         try:
-            self._ray.get([a.info.remote() for a in self._actors], timeout=10.0)
+            self._ray.get([a.info.remote() for a in self._actors], timeout=5.0)
         except self._ray.exceptions.RayError:
             return self.policy == "fallback-local"
         return bool(self._actors) or self.policy == "fallback-local"
@@ -432,7 +451,7 @@ class RayBackend:
         starts = np.ascontiguousarray(starts, dtype=np.float64)
         start_index = np.ascontiguousarray(start_index, dtype=np.int64)
         strokes = np.ascontiguousarray(strokes, dtype=np.float64)
-        bounds = chunk_bounds(K, self.batch_size, len(self._actors), min(self.min_batch, self.batch_size))
+        bounds = chunk_bounds(K, self.batch_size, max(1, self._n_workers), min(self.min_batch, self.batch_size))
         parts: list[BatchResult | None] = [None] * len(bounds)
         try:
             self._run_on_ray(table, params, starts, start_index, strokes, bounds, parts)
@@ -454,19 +473,19 @@ class RayBackend:
         exc = ray.exceptions
         deadline = time.monotonic() + self.timeout
         try:
-            self._ensure_pool(deadline)
+            pool = self._ensure_pool(deadline)
             shared = self._shared_ref(table, params)
             starts_ref = ray.put(starts)
         except exc.RayError as err:
             raise RayBackendError(f"the Ray cluster failed: {err}") from err
-        limit = self.max_in_flight or 2 * max(1, len(self._actors))
+        limit = self.max_in_flight or 2 * max(1, len(pool))
         todo = collections.deque(range(len(bounds)))
-        load = {id(a): 0 for a in self._actors}
+        load = {id(a): 0 for a in pool}
         pending: dict = {}  # object ref -> (chunk, actor)
         try:
             while todo or pending:
-                while todo and self._actors and len(pending) < limit:
-                    actor = min(self._actors, key=lambda a: load[id(a)])
+                while todo and pool and len(pending) < limit:
+                    actor = min(pool, key=lambda a: load[id(a)])
                     i = todo.popleft()
                     s, e = bounds[i]
                     ref = actor.run.remote(shared, starts_ref, start_index[s:e], strokes[s:e])
@@ -486,8 +505,9 @@ class RayBackend:
                     self.stats["chunks"] += 1
                 except exc.ActorDiedError:
                     # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
-                    if actor in self._actors:
-                        self._actors.remove(actor)
+                    if actor in pool:
+                        pool.remove(actor)
+                    self._drop(actor)
                     todo.appendleft(i)
                     self.stats["resubmitted"] += 1
                 except (exc.ActorUnavailableError, exc.WorkerCrashedError, exc.ObjectLostError):

@@ -104,6 +104,24 @@ def test_sigkill_of_a_worker_mid_batch_changes_nothing(ray_backend):
     assert victim not in pids and len(pids) == 2  # Ray restarted the actor in a new process
 
 
+def test_concurrent_runs_from_several_threads(ray_backend):
+    """The service plans on several threads at once through one backend."""
+    out = {}
+
+    def one(seed):
+        out[seed] = both(ray_backend, 2500, seed)
+
+    threads = [threading.Thread(target=one, args=(seed,)) for seed in (21, 22, 23)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(out) == [21, 22, 23]
+    for got, want in out.values():
+        assert_same_batch(got, want)
+    assert len(ray_backend.workers()) == 2
+
+
 def test_application_errors_are_raised_not_retried(ray_backend):
     starts, idx, strokes = random_batch(10, 8)
     before = ray_backend.workers()

@@ -1,0 +1,244 @@
+"""Benchmark: Ray scaling (SPEC §11) — the inputs of the scaling model in docs/scaling.md.
+
+Measured here, on private local Ray clusters (``RayBackend(num_cpus=n)``, token auth):
+
+    batch               a large batch of mid-game strokes (post-break tables, random angles,
+                        planner-like impulses): simulations per second in-process (one numba
+                        thread) and on Ray with 1 and 2 CPUs; efficiency per CPU = Ray rate /
+                        (CPUs × in-process rate).  Each Ray run is paired with an in-process
+                        run just before it, so both see the same machine load; the figures
+                        are medians of the per-pair ratios.  worker_busy_fraction: the share
+                        of the wall time the workers spent inside the kernel (1 − orchestration
+                        overhead, whatever the machine load); worker_stroke_time_vs_in_process:
+                        a stroke's kernel time in a worker over its time in-process (> 1 when
+                        the processes compete for the cores).
+    overhead            on one worker: a batch of K strokes cut into chunks of 10 … 3000
+                        strokes; the least-squares line T = a + chunks · t_task gives the
+                        per-task overhead; the per-call fixed overhead t_call is the median
+                        time of a one-stroke call (minus one stroke's simulation).
+    plan                a depth-2 plan (``PlanConfig(depth=2)``, the robot reaching everywhere)
+                        in-process and on Ray with 1 and 2 CPUs: seconds, simulations, the
+                        time spent inside ``backend.run`` and the rest (the planner's own
+                        serial work in the driver); identical plans are checked.
+
+Projected (not measured): ``projected`` evaluates the model of docs/scaling.md with the
+measured t_sim, t_task, t_call and planner time for W = 1 … 160 workers, a dedicated core
+each (t_sim and the planner's time are CPU seconds, which the other processes on a shared
+machine do not inflate; t_task and t_call are wall seconds measured under that load: an
+upper bound); ``workers_planner_free``: the same without the planner's serial work.
+
+Prints one JSON object.  Run: ``.venv/bin/python -m bench.ray_scaling [--strokes 40000]
+[--repeats 3] [--skip-plan]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from physics import DEFAULT_PARAMS, Table, break_stroke, rack, simulate
+from planner.rules import apply_shot, new_game
+from planner.search import PlanConfig, plan
+from workers import LocalBackend, RayBackend
+from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
+
+TABLE = Table.preset("8ft")
+TEMP_DIR = "/tmp/rp-bench"
+
+
+def mid_game_batch(K: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Post-break tables (cue ball on) and K strokes: any angle, 0.1–0.6 N·s, no spin."""
+    starts, s = [], 100
+    while len(starts) < 8:
+        state = rack(TABLE, seed=s)
+        final = simulate(TABLE, state, break_stroke(TABLE, state)).final
+        if final.has(0):
+            starts.append(final.positions)
+        s += 1
+    rng = np.random.default_rng(seed)
+    strokes = np.column_stack([rng.uniform(-np.pi, np.pi, K), rng.uniform(0.1, 0.6, K), np.zeros(K), np.zeros(K)])
+    return np.stack(starts), rng.integers(0, len(starts), K), strokes
+
+
+def timed(backend, batch) -> float:
+    t = time.perf_counter()
+    backend.run(TABLE, DEFAULT_PARAMS, *batch)
+    return time.perf_counter() - t
+
+
+def timed_cpu(backend, batch) -> tuple[float, float]:
+    """(wall, CPU) seconds of one call; CPU of this process only."""
+    t, c = time.perf_counter(), time.process_time()
+    backend.run(TABLE, DEFAULT_PARAMS, *batch)
+    return time.perf_counter() - t, time.process_time() - c
+
+
+class TimedBackend:
+    """Wraps a backend and adds up the time its ``run`` calls take."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.name, self.seconds, self.cpu, self.sizes = inner, inner.name, 0.0, 0.0, []
+
+    def run(self, table, params, starts, start_index, strokes):
+        t, c = time.perf_counter(), time.process_time()
+        try:
+            return self.inner.run(table, params, starts, start_index, strokes)
+        finally:
+            self.seconds += time.perf_counter() - t
+            self.cpu += time.process_time() - c
+            self.sizes.append(len(strokes))
+
+    def ready(self) -> bool:
+        return self.inner.ready()
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+def plan_game():
+    """A post-break table whose depth-2 tree (robot reaching everywhere) is paper-sized."""
+    game = new_game(TABLE, 3)
+    return apply_shot(game, simulate(TABLE, game.table, break_stroke(TABLE, game.table)))[0]
+
+
+def measure_plan(backend, game, cfg) -> tuple[dict, object]:
+    probe = TimedBackend(backend)
+    t, c = time.perf_counter(), time.process_time()
+    result = plan(game, cfg, probe)
+    seconds, cpu = time.perf_counter() - t, time.process_time() - c
+    sims = result.stats.simulations
+    return {"seconds": seconds, "simulations": sims, "sims_per_s": sims / seconds, "backend_seconds": probe.seconds,
+            "planner_seconds": seconds - probe.seconds, "planner_cpu_seconds": cpu - probe.cpu,
+            "backend_calls": probe.sizes}, result
+
+
+def overhead_fit(backend, batch_size_list, K: int) -> dict:
+    """T(b) for chunks of b strokes on one worker; per-task overhead from the fit."""
+    batch = mid_game_batch(K, seed=7)
+    backend.min_batch = 1
+    rows = []
+    for b in batch_size_list:
+        backend.batch_size = b
+        times = [timed(backend, batch) for _ in range(3)]
+        rows.append((len(chunk_bounds(K, b, 1)), statistics.median(times)))
+    chunks = np.array([r[0] for r in rows], float)
+    secs = np.array([r[1] for r in rows])
+    slope, intercept = np.polyfit(chunks, secs, 1)
+    one = mid_game_batch(1, seed=8)
+    call = statistics.median(timed(backend, one) for _ in range(30))
+    backend.batch_size, backend.min_batch = DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH
+    return {"K": K, "by_batch_size": {str(b): {"chunks": int(c), "seconds": s} for b, (c, s) in
+                                      zip(batch_size_list, rows, strict=True)},
+            "per_task_s": float(slope), "fit_intercept_s": float(intercept), "one_stroke_call_s": call}
+
+
+def project(t_sim: float, t_task: float, t_call: float, levels: list[int], planner_s: float,
+            batch_size: int = DEFAULT_BATCH_SIZE, min_batch: int = DEFAULT_MIN_BATCH,
+            workers=(1, 2, 4, 8, 16, 40, 80, 160)) -> dict:
+    """docs/scaling.md: T_batch(K, W) = t_call + max(rounds · (chunk · t_sim + t_task),
+    chunks · t_task) — the workers' rounds, or the driver handling every task (its bound, taking
+    all of t_task as the driver's) — chunks from ``chunk_bounds``; T_plan = planner time + Σ
+    over the tree's backend calls of T_batch."""
+    out = {}
+    for W in workers:
+        batch_times = []
+        for K in levels:
+            bounds = chunk_bounds(K, batch_size, W, min_batch)
+            rounds = -(-len(bounds) // W)
+            chunk = max(e - s for s, e in bounds)
+            batch_times.append(t_call + max(rounds * (chunk * t_sim + t_task), len(bounds) * t_task))
+        sim_seconds = sum(levels) * t_sim
+        t_batches = sum(batch_times)
+        out[str(W)] = {"plan_s": planner_s + t_batches, "simulation_efficiency": sim_seconds / (W * t_batches),
+                       "plan_speedup": (planner_s + sim_seconds) / (planner_s + t_batches)}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--strokes", type=int, default=40_000, help="strokes in the large batch")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--skip-plan", action="store_true")
+    args = ap.parse_args()
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    load_start = os.getloadavg()
+    local = LocalBackend()
+    batch = mid_game_batch(args.strokes)
+    timed(local, mid_game_batch(10))  # compile / load the kernels
+    game, cfg = plan_game(), PlanConfig(depth=2, seed=1, kinematic_mode="without-constraints")
+    out = {"machine": {"cores": os.cpu_count(), "python": platform.python_version()},
+           "batch": {"strokes": args.strokes, "batch_size": DEFAULT_BATCH_SIZE, "min_batch": DEFAULT_MIN_BATCH}}
+    first = [timed_cpu(local, batch) for _ in range(args.repeats)]
+    local_cpu = [c for _, c in first]
+    out["batch"]["in_process_1_thread"] = {"sims_per_s": args.strokes / statistics.median(t for t, _ in first)}
+    plans = {}
+    if not args.skip_plan:
+        plan(game, replace(cfg, depth=1), local)  # compile / load the planner's kernels
+        plans["in_process"], reference = measure_plan(local, game, cfg)
+    for n in (1, 2):
+        start = time.perf_counter()
+        backend = RayBackend(num_cpus=n, temp_dir=TEMP_DIR, auth_mode="token")
+        startup = time.perf_counter() - start
+        try:
+            timed(backend, mid_game_batch(4 * n, seed=3))  # first call: object store, pool warm
+            ratios, rates, busy, per_stroke, cpu_ratio = [], [], [], [], []
+            for _ in range(args.repeats):
+                t_local, c_local = timed_cpu(local, batch)
+                local_cpu.append(c_local)
+                before = backend.workers()
+                t_ray = timed(backend, batch)
+                after = backend.workers()
+                worked = sum(w["busy_s"] for w in after) - sum(w["busy_s"] for w in before)
+                cpu = sum(w["cpu_s"] for w in after) - sum(w["cpu_s"] for w in before)
+                rates.append(args.strokes / t_ray)
+                ratios.append(t_local / (n * t_ray))
+                busy.append(worked / (n * t_ray))
+                per_stroke.append(worked / t_local)
+                cpu_ratio.append(cpu / c_local)
+            out["batch"][f"ray_{n}_cpu"] = {
+                "sims_per_s": statistics.median(rates), "efficiency_per_cpu": statistics.median(ratios),
+                "worker_busy_fraction": statistics.median(busy),
+                "worker_stroke_time_vs_in_process": statistics.median(per_stroke),
+                "worker_stroke_cpu_vs_in_process": statistics.median(cpu_ratio), "cluster_start_s": startup,
+            }
+            if n == 1:
+                out["overhead"] = overhead_fit(backend, [10, 30, 100, 300, 1000, 3000], 3000)
+            if not args.skip_plan:
+                plans[f"ray_{n}_cpu"], result = measure_plan(backend, game, cfg)
+                plans[f"ray_{n}_cpu"]["identical"] = result.suggestions == reference.suggestions
+        finally:
+            backend.close()
+    if plans:
+        out["plan"] = {"depth": 2, "kinematics": "without-constraints", **plans}
+        ref = plans["in_process"]
+        for n in (1, 2):
+            plans[f"ray_{n}_cpu"]["efficiency_per_cpu"] = ref["seconds"] / (n * plans[f"ray_{n}_cpu"]["seconds"])
+    # Projections assume a dedicated core per worker and for the driver: the CPU times.
+    t_sim = statistics.median(local_cpu) / args.strokes
+    out["batch"]["in_process_1_thread"]["cpu_sims_per_s"] = 1.0 / t_sim
+    ov = out["overhead"]
+    t_call = max(0.0, ov["one_stroke_call_s"] - t_sim)
+    planner_s = plans["in_process"]["planner_cpu_seconds"] if plans else 0.0
+    # the measured plan's backend calls (its tree levels); without it, a paper-sized tree
+    levels = plans["in_process"]["backend_calls"] if plans else [1_100, 110_000]
+    out["projected"] = {
+        "model_inputs": {"t_sim_s": t_sim, "t_task_s": ov["per_task_s"], "t_call_s": t_call,
+                         "planner_s": planner_s, "levels": levels},
+        "workers": project(t_sim, ov["per_task_s"], t_call, levels, planner_s),
+        "workers_planner_free": project(t_sim, ov["per_task_s"], t_call, levels, 0.0),
+        "chunk_for_90pct_per_task": 9 * ov["per_task_s"] / t_sim,
+        "chunk_for_90pct_one_round": 9 * (ov["per_task_s"] + t_call) / t_sim,
+    }
+    out["machine"]["load_average"] = {"start": load_start[0], "end": os.getloadavg()[0]}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
