@@ -343,6 +343,9 @@ class RayBackend:
                                  log_to_driver=False, logging_level=logging.WARNING)
                     else:
                         ray.init(address=self.address, log_to_driver=False, logging_level=logging.WARNING)
+                except Exception as err:  # Ray raises many types here; all mean "no cluster"
+                    where = self.address or "a private local cluster"
+                    raise RayBackendError(f"ray.init for {where} failed: {type(err).__name__}: {err}") from err
                 finally:
                     if previous is not None and main_thread:  # Ray only replaces it in the main thread
                         signal.signal(signal.SIGTERM, previous)
@@ -374,12 +377,14 @@ class RayBackend:
                 fresh = [self._actor_class.remote() for _ in range(missing)]
                 try:
                     self._ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
-                except self._ray.exceptions.GetTimeoutError:
+                except self._ray.exceptions.RayError as err:
                     for a in fresh:
                         self._ray.kill(a, no_restart=True)
-                    raise RayBackendError(
-                        f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
-                    ) from None
+                    if isinstance(err, self._ray.exceptions.GetTimeoutError):
+                        raise RayBackendError(
+                            f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
+                        ) from None
+                    raise RayBackendError(f"Ray workers failed to start: {err}") from err
                 self._actors.extend(fresh)
             return list(self._actors)
 
