@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import shutil
 import signal
 import sys
 
@@ -50,6 +51,7 @@ def session_ray(sigterm_handler):
         backend.close()
         left = wait_gone(SESSION_TEMP)
         stop_processes(left)
+        shutil.rmtree(SESSION_TEMP, ignore_errors=True)  # the session's logs and sockets
         assert not left, f"Ray processes left behind after close(): {sorted(left)}"
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -47,6 +48,7 @@ def two_nodes():
     finally:
         stop_processes(processes_of(TEMP))
         left = wait_gone(TEMP, 5.0)
+        shutil.rmtree(TEMP, ignore_errors=True)
         assert not left, f"processes of the two-node cluster left behind: {sorted(left)}"
 
 
