@@ -29,7 +29,6 @@ from .search import PlanConfig, PlanResult, plan
 from .shot_grid import GridGeometry
 
 HUMAN_CANDIDATES = 8  # pots a model human weighs
-HUMAN_PLACEMENTS = 3
 
 
 @dataclass(frozen=True)
@@ -114,13 +113,7 @@ class ModelHuman:
             return _break(game, self.params)
         judge = Judge("human", self.model.skill, self.model)
         geom = self._geometry(game)
-        placement = None
-        if game.ball_in_hand:
-            spots = best_placements(game.board, game.table, game.target_mask(), judge, geom, HUMAN_PLACEMENTS,
-                                    self.params)
-            xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, self.params)
-            game = place_cue_ball(game, xy, self.params)
-            placement = xy
+        game, placement = _take_ball_in_hand(game, judge, geom, self.params)
         pots, terms = self.options(game)
         if len(pots):
             k = terms.choose(self.model.gamma)
@@ -143,6 +136,18 @@ def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:
     return Action(_stroke(safe.strokes[0]), placement)
 
 
+def _take_ball_in_hand(
+    game: GameState, judge: Judge, geom: GridGeometry, params: Params
+) -> tuple[GameState, tuple[float, float] | None]:
+    """With ball in hand: the cue ball on the spot with the judge's best pot (the head
+    spot's nearest legal spot when there is none); otherwise the game unchanged."""
+    if not game.ball_in_hand:
+        return game, None
+    spots = best_placements(game.board, game.table, game.target_mask(), judge, geom, 1, params)
+    xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, params)
+    return place_cue_ball(game, xy, params), xy
+
+
 def _centre_spot(game: GameState, params: Params) -> tuple[float, float]:
     """The legal spot nearest the head spot."""
     table = game.board
@@ -163,13 +168,7 @@ class Greedy:
         if game.is_break:
             return _break(game, self.params)
         judge = Judge("robot", self.skill)
-        placement = None
-        if game.ball_in_hand:
-            spots = best_placements(game.board, game.table, game.target_mask(), judge,
-                                    GridGeometry.build(game.board, self.params), 1, self.params)
-            xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, self.params)
-            game = place_cue_ball(game, xy, self.params)
-            placement = xy
+        game, placement = _take_ball_in_hand(game, judge, GridGeometry.build(game.board, self.params), self.params)
         pots = pot_actions(game.board, game.table, game.target_mask(), judge, 1, (1.0,), self.params)
         if len(pots):
             return Action(_stroke(pots.strokes[0]), placement, int(pots.ball[0]), int(pots.pocket[0]))
