@@ -31,6 +31,8 @@ from .events import (
 )
 from .motion import (
     POCKETED,
+    ROLLING,
+    SLIDING,
     STATIONARY,
     advance,
     classify,
@@ -95,6 +97,13 @@ def kinetic_energy(vel, spin, motion, prm) -> float:
     return e
 
 
+@njit(cache=True, inline="always")
+def _moves(motion, i) -> bool:
+    """Ball i travels (slides or rolls): only such balls start pair events.  Checked before
+    the (inlined, large) pair-time call, which is costly even when it returns at once."""
+    return motion[i] == SLIDING or motion[i] == ROLLING
+
+
 @njit(cache=True)
 def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx):
     """Recompute every cached event time that involves ball b (pair_t is symmetric)."""
@@ -103,10 +112,13 @@ def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, ja
     rail_t[b] = t
     rail_kind[b] = kind
     rail_idx[b] = idx
+    b_moves = _moves(motion, b)
     for n in range(n_active):
         k = active[n]
         if k != b:
-            t = ball_pair_time(pos, vel, spin, motion, seg_end, min(b, k), max(b, k), now, prm)
+            t = INF
+            if b_moves or _moves(motion, k):
+                t = ball_pair_time(pos, vel, spin, motion, seg_end, min(b, k), max(b, k), now, prm)
             pair_t[b, k] = t
             pair_t[k, b] = t
 
@@ -186,11 +198,13 @@ def run_shot(
         rail_t[i] = t
         rail_kind[i] = kind
         rail_idx[i] = idx
+        i_moves = _moves(motion, i)
         for m in range(n + 1, n_active):
             j = active[m]
-            t = ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm)
-            pair_t[i, j] = t
-            pair_t[j, i] = t
+            if i_moves or _moves(motion, j):  # resting pairs have no event (pair_t is INF)
+                t = ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm)
+                pair_t[i, j] = t
+                pair_t[j, i] = t
     recording = rec_t.shape[0] > 1
     if recording:
         _record(0, 0.0, EV_STROKE, 0, -1, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, rec_state)
