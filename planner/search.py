@@ -60,7 +60,7 @@ from .shot_grid import GridGeometry
 
 OPPONENT_MODES = ("minimax", "predictive", "rational")
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
-MAX_BATCH = 65536  # strokes per backend call (results do not depend on it)
+MAX_BATCH = 1 << 18  # strokes per backend call (results do not depend on it)
 
 
 @dataclass(frozen=True)
