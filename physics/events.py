@@ -125,7 +125,7 @@ def contact_class(closing, press, centripetal) -> int:
     return CONTACT_NONE
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
     """Classify the contact of touching balls i and j (``contact_class``); detection and
     resolution share it.  CONTACT_RIGID: both move on identical trajectories (a tandem
@@ -146,7 +146,7 @@ def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
     return contact_class(closing, -2.0 * (ax * cx + ay * cy) / d, (bx * bx + by * by) / d)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rail_contact(pos, vel, spin, motion, i, nx, ny, curvature, prm) -> int:
     """Classify ball i's contact with a cushion (curvature 0) or a jaw arc (curvature
     1/(R + ρ)) lying in direction (nx, ny) from its centre (``contact_class``).  A
