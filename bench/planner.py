@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import statistics
 import sys
@@ -19,10 +20,12 @@ from pathlib import Path
 # this file is named like the package it measures: keep bench/ off the import path
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from physics import Table, break_stroke, simulate  # noqa: E402
-from planner.rules import apply_shot, new_game, place_cue_ball  # noqa: E402
-from planner.search import PlanConfig, plan  # noqa: E402
-from workers.local import LocalBackend  # noqa: E402
+import numpy as np
+
+from physics import Table, break_stroke, simulate
+from planner.rules import apply_shot, new_game, place_cue_ball
+from planner.search import PlanConfig, plan
+from workers.local import LocalBackend
 
 
 class TimedBackend:
@@ -64,6 +67,31 @@ def states(n: int):
     return out
 
 
+def scattered(n: int):
+    """Mid-game tables: cue ball, 8 and five balls of each group scattered uniformly
+    (non-overlapping, off the cushions), solids to move — many pots, ~300 strokes a node."""
+    from physics import DEFAULT_PARAMS, TableState, validate_state
+    from planner.rules import GameState, Group
+
+    table = Table.preset("8ft")
+    rng = np.random.default_rng(11)
+    R = DEFAULT_PARAMS.radius
+    out = []
+    while len(out) < n:
+        balls = {}
+        for b in (0, 1, 2, 3, 4, 5, 8, 9, 10, 11, 12, 13):
+            while True:
+                xy = (float(rng.uniform(3 * R, table.length - 3 * R)), float(rng.uniform(3 * R, table.width - 3 * R)))
+                if all(math.dist(xy, o) > 2.2 * R for o in balls.values()):
+                    balls[b] = xy
+                    break
+        state = TableState.from_positions(balls)
+        validate_state(table, state)
+        out.append(GameState(table=state, groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False,
+                             strokes=6, is_break=False, winner=None, draw=False, board=table))
+    return out
+
+
 def measure(games, depth: int, threads: int, kinematics: str) -> dict:
     rows = []
     for i, game in enumerate(games):
@@ -97,11 +125,13 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--depth2", action="store_true", help="also time depth-2 plans (slow)")
     ap.add_argument("--kinematics", default="without-constraints")
+    ap.add_argument("--scattered", action="store_true", help="mid-game tables instead of broken racks")
     args = ap.parse_args()
-    games = states(args.states)
+    games = scattered(args.states) if args.scattered else states(args.states)
     plan(games[0], PlanConfig(depth=1), LocalBackend(threads=args.threads))  # compile
     out = {"machine": f"{platform.machine()} {platform.python_version()}, 2 shared cores",
-           "date": time.strftime("%Y-%m-%d"), "results": []}
+           "date": time.strftime("%Y-%m-%d"), "positions": "scattered" if args.scattered else "broken racks",
+           "results": []}
     for threads in sorted({1, args.threads}):
         out["results"].append(measure(games, 1, threads, args.kinematics))
     if args.depth2:
