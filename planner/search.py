@@ -69,7 +69,8 @@ class PlanConfig:
 
     depth: simulated levels (0 = judge the root's shots by Ps alone).
     candidates: pots kept per node; intensities: factors of each pot's default impulse;
-    samples: K noisy executions per (candidate, intensity); safeties: own balls offered
+    samples: K noisy executions per (candidate, intensity), raised at a node with few
+    candidates to about ``node_budget`` // candidates (0: never raised); safeties: own balls offered
     as legal-contact strokes (two impulses each); placements: ball-in-hand spots tried.
     With the defaults a node costs (8 × 3 + 2 × 2) × 11 ≈ 300 simulations.
     root_simulated_aad: the root's pots aimed and judged by the simulated AAD.
@@ -84,6 +85,7 @@ class PlanConfig:
     candidates: int = 8
     intensities: tuple[float, ...] = (0.8, 1.0, 1.3)
     samples: int = 11
+    node_budget: int = 300
     safeties: int = 2
     placements: int = 3
     suggestions: int = 8
@@ -108,7 +110,7 @@ class PlanConfig:
             raise ValueError(f"PlanConfig.time_budget must be a positive number of seconds, got {self.time_budget!r}")
         if not (math.isfinite(self.w) and self.w >= 0):
             raise ValueError(f"PlanConfig.w must be a finite number ≥ 0, got {self.w!r}")
-        for name, low in (("candidates", 1), ("samples", 1), ("safeties", 0), ("placements", 1),
+        for name, low in (("candidates", 1), ("samples", 1), ("node_budget", 0), ("safeties", 0), ("placements", 1),
                           ("suggestions", 1), ("max_batch", 1)):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= low):
@@ -320,6 +322,11 @@ class _Planner:
     def _gamma(self, robot_turn: bool) -> float:
         return self.cfg.robot.gamma if robot_turn else self.cfg.human.gamma
 
+    def _samples(self, n_actions: int) -> int:
+        """K at a node of n_actions: ``samples``, raised so the node gets about
+        ``node_budget`` simulations when it has few actions."""
+        return max(self.cfg.samples, self.cfg.node_budget // max(n_actions, 1))
+
     def _noise(self, path: tuple[int, ...], rows: int) -> np.ndarray:
         """Standard normals (rows, 4) of the node at ``path``: a Philox stream keyed by
         (seed, path), read in (candidate, sample) order."""
@@ -342,7 +349,6 @@ class _Planner:
     def expand(self, nodes: list[_Node], last: bool) -> list[_Node]:
         """Simulate every candidate of ``nodes``; fill their rewards and, on the last level,
         their leaf values; return the child nodes otherwise."""
-        K = self.cfg.samples
         starts, index, strokes = [], [], []
         n_start = 0
         live = [n for n in nodes if n.forced is None and len(n.actions)]
@@ -350,6 +356,7 @@ class _Planner:
             self._check_time()
             skill = self._skill(node.robot_turn)
             acts = node.actions
+            K = self._samples(len(acts))
             planned = np.repeat(acts.strokes, K, axis=0)
             executed = noisy_strokes(planned, skill, self._noise(node.path, len(acts) * K))
             base = sum(len(i) for i in index)
@@ -371,6 +378,7 @@ class _Planner:
         r = self.robot
         w = self.cfg.w
         for node in live:
+            K = node.rows.shape[1]
             kids: list[_Node | None] = [None] * node.rows.size
             for s, stance in enumerate(node.stances):
                 acts_s = np.flatnonzero(node.actions.stance == s)

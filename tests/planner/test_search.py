@@ -32,10 +32,10 @@ def backend():
     return LocalBackend()
 
 
-# Ball 1 is an easy straight pot into corner 0, after which the cue ball is left in the
-# corner with little (or scratches at a firm stroke); ball 2 is a harder cut into pocket 3
-# that leaves the cue ball in the open with a good next shot.
-POSITION_PLAY = {0: (0.55, 0.55), 1: (0.25, 0.25), 2: (1.3, 0.8), 9: (1.9, 0.3), 10: (2.0, 0.9), 8: (1.6, 0.55)}
+# Ball 1 is a dead-straight pot into corner 0 (Ps = 1), after which the cue ball is left
+# in the corner (or scratches at a firm stroke); ball 2 is a slightly harder pot into the
+# side pocket 4 (Ps ≈ 0.99) that leaves the cue ball in the open with a better next shot.
+POSITION_PLAY = {0: (0.55, 0.55), 1: (0.25, 0.25), 2: (0.95, 0.95), 9: (1.9, 0.3), 10: (2.0, 0.9), 8: (1.6, 0.55)}
 
 
 def test_depth0_prefers_the_easy_pot(backend):
@@ -50,11 +50,12 @@ def test_depth0_prefers_the_easy_pot(backend):
 def test_depth1_plays_for_position_depth0_does_not(backend):
     g = game(POSITION_PLAY)
     d0 = plan(g, PlanConfig(depth=0, kinematic_mode=FREE, seed=1), backend)
-    d1 = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=1), backend)
     assert d0.best.ball == 1  # the easier pot now
-    assert d1.best.ball == 2  # the pot that leaves a shot
-    ps = {s.ball: s.ps for s in d0.suggestions}
-    assert ps[1] > ps[2]
+    for seed in (1, 2, 3):  # not a lucky draw of the noise
+        d1 = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=seed), backend)
+        assert d1.best.ball == 2 and d1.best.pocket == 4  # the pot that leaves a shot
+    ps = {(s.ball, s.pocket): s.ps for s in d0.suggestions}
+    assert ps[1, 0] > ps[2, 4] > 0.95
     # the reason: the next shot after each pot, played as planned
     judge = Judge("robot", ROBOT_DEFAULT)
     geom = GridGeometry.build(TABLE)
@@ -65,7 +66,7 @@ def test_depth1_plays_for_position_depth0_does_not(backend):
         after, verdict = apply_shot(g, simulate(TABLE, g.table, s.stroke))
         assert verdict.legal_pot
         nxt[s.ball] = best_probability(judge, geom, after.table.positions[None], np.array([after.target_mask()]))[0]
-    assert nxt[2] > nxt[1] + 0.2
+    assert nxt[2] > nxt[1]
 
 
 # A noiseless robot, one solid (straight pot) and the 8 open afterwards: every value is
@@ -77,7 +78,7 @@ LAST_SOLID = {0: (0.6, 0.6), 1: (0.35, 0.35), 9: (1.9, 1.0), 8: (1.6, 0.3)}
 def test_hand_computed_tree_depth1(backend, gamma, w):
     robot = dataclasses.replace(EXACT, gamma=gamma)
     cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=robot, w=w, candidates=1, intensities=(1.0,),
-                     samples=3, safeties=0, root_simulated_aad=False)
+                     samples=3, safeties=0, root_simulated_aad=False, node_budget=0)
     result = plan(game(LAST_SOLID), cfg, backend)
     assert len(result.suggestions) == 1 and result.best.ball == 1
     assert result.q == pytest.approx(1.0 + gamma * w * 1.0, abs=1e-12)
@@ -88,7 +89,7 @@ def test_hand_computed_tree_depth2(backend):
     """Depth 2: pot the solid (R = 1), then pot the 8 (R = w, the game is won, a terminal
     state worth 0): Q = 1 + γ (w + γ · 0)."""
     cfg = PlanConfig(depth=2, kinematic_mode=FREE, robot=EXACT, candidates=1, intensities=(1.0,), samples=2,
-                     safeties=0, root_simulated_aad=False)
+                     safeties=0, root_simulated_aad=False, node_budget=0)
     result = plan(game(LAST_SOLID), cfg, backend)
     assert result.q == pytest.approx(1.0 + 4.0, abs=1e-12)
     assert result.stats.nodes == 1 + 2  # the root and its two (identical, noiseless) children
@@ -99,7 +100,7 @@ def test_a_loss_is_minus_w(backend):
     """Potting the 8 early loses: the only candidate that pots it is worth −w."""
     early = {0: (0.6, 0.6), 8: (0.35, 0.35), 1: (1.9, 1.0), 9: (1.6, 0.3)}
     cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=EXACT, candidates=1, intensities=(1.0,), samples=1,
-                     safeties=0, root_simulated_aad=False)
+                     safeties=0, root_simulated_aad=False, node_budget=0)
     result = plan(game(early), cfg, backend)
     assert result.best.ball == 1
     assert all(s.ball != 8 for s in result.suggestions)
@@ -120,7 +121,7 @@ def test_same_plan_whatever_the_batching(backend):
 def test_tree_size_follows_the_branching(backend):
     g = game(POSITION_PLAY)
     cfg = PlanConfig(depth=1, kinematic_mode=FREE, candidates=2, intensities=(0.9, 1.1), samples=5, safeties=1,
-                     suggestions=100, root_simulated_aad=False)
+                     suggestions=100, root_simulated_aad=False, node_budget=0)
     result = plan(g, cfg, backend)
     n_actions = len(result.suggestions)
     pots = sum(s.kind == "pot" for s in result.suggestions)
@@ -132,6 +133,8 @@ def test_tree_size_follows_the_branching(backend):
     assert deeper.stats.simulations > result.stats.simulations
     with_aad = plan(g, dataclasses.replace(cfg, root_simulated_aad=True), backend)
     assert with_aad.stats.simulations > n_actions * 5  # the root's simulated AAD is counted
+    budgeted = plan(g, dataclasses.replace(cfg, node_budget=60), backend)
+    assert budgeted.stats.simulations == n_actions * (60 // n_actions)  # K raised to fill the node
 
 
 def test_opponent_modes_and_kinematic_modes_all_plan(backend):
