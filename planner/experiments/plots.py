@@ -4,6 +4,7 @@ of agreement across depths (Fig. 6)."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +60,8 @@ def plot_games(summary: dict, out: str | Path) -> Path:
         for j in range(n):
             if i != j:
                 text = significance(None if np.isnan(p[i, j]) else p[i, j])
-                axp.text(j, i, text, ha="center", va="center", fontsize=7)
+                dark = -math.log10(shown[i, j]) > 2
+                axp.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "black")
     ticks = [str(k) for k in range(1, n + 1)]
     axp.set_xticks(range(n), ticks)
     axp.set_yticks(range(n), ticks)
