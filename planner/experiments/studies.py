@@ -70,15 +70,17 @@ class PlanCost:
     intensities: tuple[float, ...] = PlanConfig.intensities
     safeties: int = PlanConfig.safeties
     placements: int = PlanConfig.placements
+    node_budget: int = PlanConfig.node_budget  # samples raised at nodes with few actions
 
     def config(self, **kwargs) -> PlanConfig:
         """A PlanConfig of this size (validated there); kwargs set the rest."""
         return PlanConfig(samples=self.samples, candidates=self.candidates, intensities=tuple(self.intensities),
-                          safeties=self.safeties, placements=self.placements, **kwargs)
+                          safeties=self.safeties, placements=self.placements, node_budget=self.node_budget,
+                          **kwargs)
 
     def to_dict(self) -> dict:
         return {"samples": self.samples, "candidates": self.candidates, "intensities": list(self.intensities),
-                "safeties": self.safeties, "placements": self.placements}
+                "safeties": self.safeties, "placements": self.placements, "node_budget": self.node_budget}
 
 
 @dataclass(frozen=True)
@@ -224,7 +226,7 @@ def arm_summary(arm: Arm, rows: list[dict]) -> dict:
 def _config_dict(cfg: PlanConfig) -> dict:
     return {"depth": cfg.depth, "opponent_mode": cfg.opponent_mode, "kinematic_mode": cfg.kinematic_mode.value,
             "samples": cfg.samples, "candidates": cfg.candidates, "intensities": list(cfg.intensities),
-            "safeties": cfg.safeties, "placements": cfg.placements, "w": cfg.w}
+            "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.node_budget, "w": cfg.w}
 
 
 def compare_arms(a: str, b: str, rows_a: list[dict], rows_b: list[dict], primary: bool) -> dict:

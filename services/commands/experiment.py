@@ -38,6 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="factors of each pot's default impulse, comma-separated")
     p.add_argument("--safeties", type=int, default=PlanCost.safeties, help="safety strokes per node")
     p.add_argument("--placements", type=int, default=PlanCost.placements, help="ball-in-hand spots tried")
+    p.add_argument("--node-budget", type=int, default=PlanCost.node_budget,
+                   help="simulations a node with few actions is raised to (0: never)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
     p.add_argument("--jobs", type=int, default=1, help="processes playing games in parallel (same results)")
@@ -85,7 +87,7 @@ def provenance(argv: list[str] | None = None) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     cost = PlanCost(samples=args.samples, candidates=args.candidates, intensities=_intensities(args.intensities),
-                    safeties=args.safeties, placements=args.placements)
+                    safeties=args.safeties, placements=args.placements, node_budget=args.node_budget)
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
                            seed=args.seed, table=args.table, cost=cost)
     cost.config()  # validates the knobs (naming the field) before any game starts

@@ -41,7 +41,7 @@ from planner.experiments.studies import (
 from workers.local import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
-TINY = PlanCost(samples=2, candidates=2, intensities=(1.0,), safeties=1, placements=1)
+TINY = PlanCost(samples=2, candidates=2, intensities=(1.0,), safeties=1, placements=1, node_budget=0)
 
 
 def tiny(**kw) -> StudyOptions:
@@ -323,7 +323,8 @@ def test_killed_cli_study_resumes(tmp_path):
     """A real ``robopool experiment`` killed (SIGKILL) after its first games continues with
     --resume to the summary of an uninterrupted run."""
     args = [sys.executable, "-m", "services.cli", "experiment", "greedy", "--games", "4", "--samples", "2",
-            "--candidates", "2", "--intensities", "1", "--safeties", "1", "--placements", "1", "--no-plot"]
+            "--candidates", "2", "--intensities", "1", "--safeties", "1", "--placements", "1", "--node-budget", "0",
+            "--no-plot"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     subprocess.run([*args, "--out", str(tmp_path / "whole")], cwd=ROOT, env=env, check=True, capture_output=True)
     checkpoint = tmp_path / "killed" / "greedy" / "checkpoint.jsonl"
