@@ -291,12 +291,12 @@ class _Planner:
         else:
             stances, placements = [game], [None]
         actions = self._actions(stances, judge, root)
-        if not len(actions) and judge.constrained and not game.ball_in_hand:
-            if cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING:
-                xy = reposition(self.table, game.table, None, cfg.profile, cfg.params)
-                node.repositioned = (float(xy[0]), float(xy[1]))
-                stances = [game.replace(table=game.table.with_ball(CUE, xy))]
-                actions = self._actions(stances, judge, root)
+        if (not len(actions) and judge.constrained and not game.ball_in_hand
+                and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
+            xy = reposition(self.table, game.table, None, cfg.profile, cfg.params)
+            node.repositioned = (float(xy[0]), float(xy[1]))
+            stances = [game.replace(table=game.table.with_ball(CUE, xy))]
+            actions = self._actions(stances, judge, root)
         node.stances, node.placements, node.actions = stances, placements, actions
         self.simulations += actions.simulations
         if len(actions) == 0:

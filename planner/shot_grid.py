@@ -315,6 +315,5 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                     c = math.cos(res[3])
                     kappa = c ** (judge[3] + judge[4] * res[3]) / (res[4] ** judge[1] * res[5] ** judge[2])
                     v = min(1.0, max(0.0, judge[5] * kappa + judge[6]))
-                if v > best:
-                    best = v
+                best = max(best, v)
         out[s] = best

@@ -25,14 +25,14 @@ def load_json(path: str | Path) -> dict[str, Any]:
     except json.JSONDecodeError as err:
         raise ValueError(f"{p}: not valid JSON ({err})") from None
     if not isinstance(data, dict):
-        raise ValueError(f"{p}: expected a JSON object at the top level")
+        raise ValueError(f"{p}: expected a JSON object at the top level")  # noqa: TRY004 (the CLI reports ValueErrors)
     return data
 
 
 def table_from(data: dict[str, Any], source: str = "state") -> Table:
     name = data.get("table", "8ft")
     if not isinstance(name, str):
-        raise ValueError(f"{source}.table must be a preset name such as '8ft'")
+        raise ValueError(f"{source}.table must be a preset name such as '8ft'")  # noqa: TRY004 (as above)
     return Table.preset(name)
 
 

@@ -16,7 +16,6 @@ import warnings
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import stats
 
 Z95 = 1.959963984540054  # two-sided 95 % normal quantile
 
@@ -57,6 +56,9 @@ def ttest(a: Sequence[float], b: Sequence[float]) -> dict:
     diff = float(a.mean() - b.mean()) if len(a) and len(b) else None
     if len(a) < 2 or len(b) < 2:
         return {"t": None, "p": None, "diff": diff}
+    # scipy.stats is imported lazily: it costs ~0.7 s, and every CLI start builds this parser
+    from scipy import stats
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # (nearly) constant samples: p is NaN → None
         res = stats.ttest_ind(a, b, equal_var=True)
@@ -73,14 +75,17 @@ def paired_test(a: Sequence[int], b: Sequence[int]) -> dict:
         raise ValueError(f"paired_test: need two 1-D samples of one length, got {a.shape} and {b.shape}")
     a_only = int(np.sum((a == 1) & (b == 0)))
     b_only = int(np.sum((a == 0) & (b == 1)))
-    n = a_only + b_only
-    p = 1.0 if n == 0 else float(stats.binomtest(a_only, n, 0.5).pvalue)
-    return {"a_only": a_only, "b_only": b_only, "p": p}
+    p = binomial_half(a_only, a_only + b_only)
+    return {"a_only": a_only, "b_only": b_only, "p": 1.0 if p is None else p}
 
 
 def binomial_half(k: int, n: int) -> float | None:
     """Two-sided exact binomial p of k successes in n against 1/2 (None when n = 0)."""
-    return None if n == 0 else float(stats.binomtest(int(k), int(n), 0.5).pvalue)
+    if n == 0:
+        return None
+    from scipy import stats  # lazily, as in ttest
+
+    return float(stats.binomtest(int(k), int(n), 0.5).pvalue)
 
 
 def indicators(k: int, n: int) -> np.ndarray:

@@ -10,10 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.human_data import load_experiments, load_strokes
-from planner.human_fit import fit_human_model, write_fit
-from workers.local import LocalBackend
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fit", help="fit the human model from stroke logs and experiment files")
@@ -29,6 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # imported here, not at module level: every CLI start builds every parser, and these pull in scipy
+    from planner.human_data import load_experiments, load_strokes
+    from planner.human_fit import fit_human_model, write_fit
+    from workers.local import LocalBackend
+
     if not (args.strokes or args.experiments):
         raise ValueError("give --strokes FILE, --experiments DIR or both")
     if args.maxiter < 1:

@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 
-from physics import ShotResult, Table, TableState, break_stroke, rack, simulate
+from physics import DEFAULT_PARAMS, ShotResult, Table, TableState, break_stroke, rack, simulate
 from services.io import load_json, state_from, stroke_from, table_from
 
 
@@ -72,8 +72,8 @@ def result_to_dict(table: Table, state: TableState, stroke, result: ShotResult) 
 
 def describe(result: ShotResult, stroke) -> str:
     lines = [
-        f"stroke: angle {math.degrees(stroke.angle):.2f} deg, impulse {stroke.impulse:.3f} N·s "
-        f"(cue ball {stroke.impulse / 0.17:.2f} m/s), side {stroke.side:+.2f} R, top {stroke.top:+.2f} R",
+        (f"stroke: angle {math.degrees(stroke.angle):.2f} deg, impulse {stroke.impulse:.3f} N·s "
+         f"(cue ball {stroke.impulse / DEFAULT_PARAMS.mass:.2f} m/s), side {stroke.side:+.2f} R, top {stroke.top:+.2f} R"),
         f"{result.n_events} events over {result.duration:.2f} s" + (" (event cap hit)" if result.capped else ""),
         f"first contact: {'none' if result.first_contact is None else f'ball {result.first_contact}'}",
         "pocketed: " + (", ".join(f"ball {b} in pocket {p}" for b, p in result.pocketed) or "nothing"),

@@ -75,7 +75,7 @@ def test_deceived_robot_fouls_when_it_cannot_reach(backend):
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "services.cli", *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run([sys.executable, "-m", "services.cli", *args], check=False, capture_output=True, text=True, timeout=600)
 
 
 def test_plan_command(tmp_path):
