@@ -6,9 +6,11 @@ Python each; ``shot_grid`` computes the same frictionless geometry for N states 
 compiled call:
 
 - ghost-ball aim at the jaw-gap midpoint, cut angle θc, d1 (cue–object), d2 (object–aim);
-- feasible: the table side of the mouth, θc < max_cut, a non-empty jaw window, and no other
-  ball centre within 2R of the cue ball's path to the ghost ball or of the object ball's
-  path to the aim point (as ``ShotCandidates.feasible``);
+- feasible: the table side of the mouth, θc < max_cut, a non-empty jaw window, a ghost ball
+  where a ball may stand (``shots`` ghost legality: at the aim point or, for a ball frozen
+  on a rail, at an edge of the jaw window), and no other ball centre within 2R of the cue
+  ball's path to the ghost ball or of the object ball's path to the aim point (as
+  ``ShotCandidates.feasible``);
 - the geometric AAD: the jaw window seen from the object ball (``shots.jaw_window`` with the
   overlap of ``aad.JAW_OVERLAP``) mapped to stroke angles through the ghost ball, and the
   stroke angle θaim that sends the object ball along the window's centre line (as
@@ -28,6 +30,8 @@ import numpy as np
 from numba import njit
 
 from physics import DEFAULT_PARAMS, Params, Table
+from physics.engine import outside_depth
+from physics.state import OVERLAP_TOL
 
 from .aad import JAW_OVERLAP
 from .kinematics import DEFAULT_PROFILE, RobotProfile
@@ -45,6 +49,7 @@ class GridGeometry:
     outward: np.ndarray  # (6, 2) unit vectors from the mouth into the pocket
     jaws: np.ndarray  # (6, 2, 2) the two jaw-arc centres of each pocket
     jaw_clear: float  # R + jaw radius − JAW_OVERLAP
+    legal: tuple  # (cushions, jaws (J, 3), mouths (6, 3), R + jaw radius, box clear of jaws): where a ball may stand
     jaw_tip: float  # jaw radius + cue tip radius (reach check)
     radius: float
     length: float
@@ -68,6 +73,8 @@ class GridGeometry:
             outward=np.ascontiguousarray(pocket_outward(table, R)),
             jaws=np.ascontiguousarray(pocket_jaws(table, R)),
             jaw_clear=R + jaw_r - JAW_OVERLAP,
+            legal=(np.ascontiguousarray(geo.cushions), np.ascontiguousarray(geo.jaws),
+                   np.ascontiguousarray(geo.mouths), R + jaw_r, _box_clear_of_jaws(table, R, geo.jaws)),
             jaw_tip=jaw_r + profile.tip_radius,
             radius=R,
             length=table.length,
@@ -75,6 +82,12 @@ class GridGeometry:
             max_cut=max_cut,
             reach=np.array([profile.l_min, profile.l_max, profile.cue_length, profile.tip_radius]),
         )
+
+
+def _box_clear_of_jaws(table: Table, R: float, jaws: np.ndarray) -> bool:
+    """Every point of the rectangle shrunk by R keeps R + ρ from every jaw centre."""
+    near = np.stack([np.clip(jaws[:, 0], R, table.length - R), np.clip(jaws[:, 1], R, table.width - R)], axis=1)
+    return bool((np.hypot(*(jaws[:, :2] - near).T) >= R + jaws[:, 2] - OVERLAP_TOL).all())
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +120,7 @@ def shot_grid(
     out = np.zeros((7, n, N_BALLS, N_POCKETS))
     _grid(
         pos, masks, reach, geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip,
-        geom.radius, geom.length, geom.width, geom.max_cut, geom.reach, out,
+        geom.radius, geom.length, geom.width, geom.max_cut, geom.reach, geom.legal, out,
     )
     return ShotGrid(out[0] > 0.5, out[1], out[2], out[3], out[4], out[5], out[6])
 
@@ -122,7 +135,7 @@ def best_shot(
     _best(
         pos, np.ascontiguousarray(target_masks, dtype=np.int64), np.ascontiguousarray(check_reach, dtype=np.bool_),
         geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
-        geom.max_cut, geom.reach, np.ascontiguousarray(judge, dtype=np.float64), out,
+        geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out,
     )
     return out
 
@@ -156,6 +169,46 @@ def _stroke_angle(cx, cy, ox, oy, phi, R) -> float:
     gx = ox - 2.0 * R * math.cos(phi)
     gy = oy - 2.0 * R * math.sin(phi)
     return math.atan2(gy - cy, gx - cx)
+
+
+@njit(cache=True, inline="always")
+def _may_stand(x, y, R, length, width, legal) -> bool:
+    """A ball centre may stand at (x, y) (``shots._legal_positions``: inside the rectangle
+    shrunk by R and clear of the jaws without asking, else ``outside_depth``)."""
+    if R <= x <= length - R and R <= y <= width - R:
+        if legal[4]:  # no jaw reaches into the box (jaw arcs tangent to the nose lines)
+            return True
+        jaws = legal[1]
+        clear = True
+        for k in range(jaws.shape[0]):
+            dx = x - jaws[k, 0]
+            dy = y - jaws[k, 1]
+            r = R + jaws[k, 2]
+            if dx * dx + dy * dy < r * r:
+                clear = False
+                break
+        if clear:
+            return True
+    return outside_depth(x, y, R, length, width, legal[0], legal[1], legal[2]) <= OVERLAP_TOL
+
+
+@njit(cache=True)
+def _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal) -> bool:
+    """``shots`` ghost legality: a ball may stand at the ghost (gx, gy), or at the ghost of
+    an edge of the jaw window without overlap (a0, a1: the jaw-centre angles around phi0 at
+    distances dj0, dj1) when that window is open."""
+    if _may_stand(gx, gy, R, length, width, legal):
+        return True
+    clear = legal[3]
+    lo = a0 + math.asin(min(1.0, clear / dj0))
+    hi = a1 - math.asin(min(1.0, clear / dj1))
+    if not hi > lo:
+        return False
+    for edge in (lo, hi):
+        phi = phi0 + edge
+        if _may_stand(ox - 2.0 * R * math.cos(phi), oy - 2.0 * R * math.sin(phi), R, length, width, legal):
+            return True
+    return False
 
 
 @njit(cache=True, inline="always")
@@ -199,8 +252,9 @@ def _reachable(pos, theta, length, width, reach, jaws, jaw_tip, R) -> bool:
     return True
 
 
-@njit(cache=True)
-def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, res):
+@njit(cache=True, inline="always")
+def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
+          res):
     """Shot of ball b into pocket p (see the module docstring); fills res[0:6] = aim, lo,
     hi, cut, d1, d2 and returns whether it is ok."""
     cx = pos[0, 0]
@@ -249,6 +303,9 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
         return False
     if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):
         return False
+    near_rail = not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
+    if near_rail and not _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal):
+        return False  # (an object ball 3R inside the cushions has its ghost ball inside them)
     t_aim = math.atan2(vy, vx)
     th_a = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + 0.5 * (w_lo + w_hi), R) - t_aim)
     th_l = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + w_lo, R) - t_aim)
@@ -267,7 +324,8 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
 
 
 @njit(cache=True)
-def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, out):
+def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
+          out):
     res = np.empty(6)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
@@ -278,7 +336,7 @@ def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                 continue
             for p in range(N_POCKETS):
                 if _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
-                         max_cut, reach, res):
+                         max_cut, reach, legal, res):
                     out[0, s, b, p] = 1.0
                     for c in range(6):
                         out[1 + c, s, b, p] = res[c]
@@ -286,7 +344,7 @@ def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
 
 @njit(cache=True)
 def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach,
-          judge, out):
+          legal, judge, out):
     """out[s] = the best pot probability of state s: judge[0] = 0 → eq. (11) with
     σθ = judge[1]; 1 → fp(κh) (16) with κh's c1, c2, c30, c31 = judge[1:5] and fp's slope,
     intercept = judge[5:7]."""
@@ -303,7 +361,7 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                 continue
             for p in range(N_POCKETS):
                 if not _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
-                             max_cut, reach, res):
+                             max_cut, reach, legal, res):
                     continue
                 if judge[0] == 0.0:
                     sig = judge[1] * root2

@@ -1,5 +1,5 @@
 """The compiled shot grid equals the reference implementations it stands in for:
-shots.candidate_shots (blocking, cut, table side), aad.geometric_aad without impulse (the
+shots.candidate_shots (blocking, cut, table side, ghost legality), aad.geometric_aad without impulse (the
 window and θaim), kinematics.admissible (reach at θaim), and the judges' probabilities."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from physics import Stroke, Table, break_stroke, rack, simulate
+from physics import Stroke, Table, TableState, break_stroke, rack, simulate
 from planner.aad import geometric_aad
 from planner.actions import Judge, best_probability
 from planner.human_model import HumanModel
@@ -43,7 +43,7 @@ def _reference(state):
     lo, hi, aim = geometric_aad(TABLE, c)
     mouth = TABLE.geometry(0.028575).mouths[c.pocket, :2]
     side = np.einsum("ij,ij->i", c.object_xy - mouth, pocket_outward(TABLE, 0.028575)[c.pocket]) < 0
-    ok = side & ~np.isnan(aim) & ~c.cue_blocked & ~c.object_blocked & (c.cut_angle < MAX_CUT_DEFAULT)
+    ok = side & ~np.isnan(aim) & ~c.cue_blocked & ~c.object_blocked & (c.cut_angle < MAX_CUT_DEFAULT) & c.ghost_legal
     return c, lo, hi, aim, ok
 
 
@@ -100,3 +100,29 @@ def test_best_probability_is_the_max_of_the_grid(states, judge):
     grid = shot_grid(geom, pos, masks, np.full(len(states), judge.constrained))
     expect = judge.grid_probability(grid).reshape(len(states), -1).max(axis=1)
     np.testing.assert_allclose(best_probability(judge, geom, pos, masks), expect, atol=1e-12)
+
+
+def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
+    """A ball on the foot rail: the pockets along that rail stay playable (the ghost ball
+    fits at a window edge), a pocket across the table does not (its ghost ball would stand
+    inside the cushion) — as shots.ghost_legal, on states built around rail balls."""
+    R = 0.028575
+    geom = GridGeometry.build(TABLE)
+    L, W = TABLE.length, TABLE.width
+    states = []
+    for frac in (0.3, 0.5, 0.7):
+        for cue in ((0.5 * L, 0.5 * W), (0.3 * L, 0.2 * W), (0.8 * L, 0.6 * W)):
+            # ball 3 frozen on the y = 0 rail, ball 11 frozen on the x = L rail
+            states.append(TableState.from_positions({0: cue, 3: (frac * L, R), 11: (L - R, frac * W)}))
+    pos = np.stack([s.positions for s in states])
+    grid = shot_grid(geom, pos, np.full(len(states), ALL, np.int64))
+    illegal = 0
+    for n, state in enumerate(states):
+        c = candidate_shots(TABLE, state, [3, 11])
+        np.testing.assert_array_equal(grid.ok[n, c.ball, c.pocket] & ~c.ghost_legal, False)
+        illegal += int((~c.ghost_legal).sum())
+        # ball 3: the pocket straight across (the far side pocket) is never playable
+        far_side = int(np.argmax(TABLE.geometry(R).mouths[:, 1]  # the pockets at y = W …
+                                 - np.abs(TABLE.geometry(R).mouths[:, 0] - 0.5 * L)))  # … nearest mid-length
+        assert not grid.ok[n, 3, far_side]
+    assert illegal > 0
