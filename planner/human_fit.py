@@ -990,6 +990,30 @@ def write_fit(fit: HumanModelFit, out: str | Path) -> dict[str, Path]:
     return written
 
 
+def load_model(path: str | Path) -> HumanModel:
+    """The fitted HumanModel of a ``model.json`` that ``write_fit`` wrote (``robopool fit
+    --out DIR``: pass DIR/model.json or DIR).  Errors name the file and the field."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / MODEL_FILE
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{p}:0: field '(file)': no such file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{p}:0: field '(file)': cannot read ({err})") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{p}:{err.lineno}: field '(file)': not valid JSON ({err.msg})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("model"), dict):
+        raise ValueError(f"{p}:1: field 'model': missing; expected the model.json of `robopool fit`")  # noqa: TRY004
+    try:
+        return HumanModel.from_dict(data["model"])
+    except KeyError as err:
+        raise ValueError(f"{p}:1: field 'model.{err.args[0]}': missing") from None
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{p}:1: field 'model': {err}") from None
+
+
 def _atomic(path: Path, write: Callable[[Path], Any]) -> Path:
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
     try:

@@ -64,6 +64,15 @@ class HumanModel:
             "coeffs": {"c1": c.c1, "c2": c.c2, "c30": c.c30, "c31": c.c31},
         }
 
+    @classmethod
+    def from_dict(cls, data: dict, skill: PlayerSkill = HUMAN_DEFAULT) -> HumanModel:
+        """The model of ``to_dict`` (the execution noise is not part of it: ``skill``).
+        Raises KeyError naming a missing key, ValueError/TypeError for a bad value."""
+        c = data["coeffs"]
+        coeffs = HumanDifficultyCoeffs(float(c["c1"]), float(c["c2"]), float(c["c30"]), float(c["c31"]))
+        return cls(gamma=float(data["gamma"]), fp=PocketProbabilityMap.from_dict(data["fp"]), coeffs=coeffs,
+                   skill=skill)
+
 
 @dataclass(frozen=True, eq=False)
 class ChoiceTerms:

@@ -88,7 +88,10 @@ class StudyOptions:
     """games: games per arm (fig6: table states), None = the study's default; deep_games:
     games of the arms planning at depth ≥ 2 (None = games); depth: the robot's depth in
     fig7 and greedy; max_depth: the deepest search of fig6, fig8, fig10 and modes; seed:
-    the first rack seed; table: the table preset."""
+    the first rack seed; table: the table preset; planner_human: the planner's model of
+    the human in every arm that plays the model human (None: the default ``HumanModel``,
+    e.g. a fitted one from ``human_fit.load_model``; the simulated opponent is unchanged);
+    arms: run only these arms of a game study (None: all)."""
 
     games: int | None = None
     deep_games: int | None = None
@@ -97,6 +100,8 @@ class StudyOptions:
     seed: int = 1
     table: str = "8ft"
     cost: PlanCost = field(default_factory=PlanCost)
+    planner_human: HumanModel | None = None
+    arms: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         for name, low in (("games", 1), ("deep_games", 1)):
@@ -110,10 +115,26 @@ class StudyOptions:
         if not (isinstance(self.seed, int) and self.seed >= 0):
             raise ValueError(f"StudyOptions.seed must be an integer ≥ 0, got {self.seed!r}")
         Table.preset(self.table)
+        if self.planner_human is not None and not isinstance(self.planner_human, HumanModel):
+            raise ValueError(f"StudyOptions.planner_human must be a HumanModel, got {self.planner_human!r}")
+        if self.arms is not None and not (self.arms and all(isinstance(a, str) for a in self.arms)):
+            raise ValueError(f"StudyOptions.arms must be a non-empty tuple of arm names, got {self.arms!r}")
+
+    def config(self, **kwargs) -> PlanConfig:
+        """An arm's PlanConfig: the tree size of ``cost``, the planner's human model
+        ``planner_human`` unless the arm sets ``human`` itself, and kwargs."""
+        if self.planner_human is not None:
+            kwargs.setdefault("human", self.planner_human)
+        return self.cost.config(**kwargs)
 
     def to_dict(self) -> dict:
-        return {"games": self.games, "deep_games": self.deep_games, "depth": self.depth,
-                "max_depth": self.max_depth, "seed": self.seed, "table": self.table, "cost": self.cost.to_dict()}
+        out = {"games": self.games, "deep_games": self.deep_games, "depth": self.depth,
+               "max_depth": self.max_depth, "seed": self.seed, "table": self.table, "cost": self.cost.to_dict()}
+        if self.planner_human is not None:
+            out["planner_human"] = self.planner_human.to_dict()
+        if self.arms is not None:
+            out["arms"] = list(self.arms)
+        return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -226,7 +247,8 @@ def arm_summary(arm: Arm, rows: list[dict]) -> dict:
 def _config_dict(cfg: PlanConfig) -> dict:
     return {"depth": cfg.depth, "opponent_mode": cfg.opponent_mode, "kinematic_mode": cfg.kinematic_mode.value,
             "samples": cfg.samples, "candidates": cfg.candidates, "intensities": list(cfg.intensities),
-            "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.node_budget, "w": cfg.w}
+            "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.node_budget, "w": cfg.w,
+            "human": cfg.human.to_dict()}
 
 
 def compare_arms(a: str, b: str, rows_a: list[dict], rows_b: list[dict], primary: bool) -> dict:
@@ -252,14 +274,25 @@ class GameStudy:
     paper: str  # the paper's finding
     kind: str = "games"
 
+    def selected(self, options: StudyOptions) -> list[Arm]:
+        """The study's arms, or those ``options.arms`` names (in the study's order)."""
+        arms = self.arms(options)
+        if options.arms is None:
+            return arms
+        names = [a.name for a in arms]
+        unknown = [a for a in options.arms if a not in names]
+        if unknown:
+            raise ValueError(f"arms: {self.name} has no arm {', '.join(map(repr, unknown))}; its arms: {', '.join(names)}")
+        return [a for a in arms if a.name in options.arms]
+
     def tasks(self, options: StudyOptions) -> list[Task]:
-        return game_tasks(self.arms(options), options, self.default_games)
+        return game_tasks(self.selected(options), options, self.default_games)
 
     def summarise(self, rows: dict[str, dict], options: StudyOptions) -> dict:
-        arms = self.arms(options)
+        arms = self.selected(options)
         by_arm = {a.name: sorted((r for r in rows.values() if r["group"] == a.name), key=lambda r: r["index"])
                   for a in arms}
-        primary = set(self.primary(arms))
+        primary = set(self.primary(self.arms(options)))  # stated on all arms, used where both ran
         comparisons = []
         for a, b in combinations([a.name for a in arms], 2):
             if (b, a) in primary:  # the pair as the study states it
@@ -289,7 +322,7 @@ def _fig7_arms(o: StudyOptions) -> list[Arm]:
     for kin in ("without-repositioning", "with-repositioning", "without-constraints"):
         for mode, what in (("minimax", "human model"), ("rational", "no human model")):
             arms.append(Arm(f"{kin}/{mode}", f"{kin.replace('-', ' ')}, {what}",
-                            o.cost.config(depth=o.depth, opponent_mode=mode, kinematic_mode=kin)))
+                            o.config(depth=o.depth, opponent_mode=mode, kinematic_mode=kin)))
     return arms
 
 
@@ -303,7 +336,7 @@ def _fig8_arms(o: StudyOptions) -> list[Arm]:
     for depth in range(o.max_depth + 1):
         for kin, label in (("deceived", "deceived repositioning"), ("without-repositioning", "without repositioning")):
             arms.append(Arm(f"{kin}/d{depth}", f"{label}, depth {depth}",
-                            o.cost.config(depth=depth, opponent_mode="minimax", kinematic_mode=kin)))
+                            o.config(depth=depth, opponent_mode="minimax", kinematic_mode=kin)))
     return arms
 
 
@@ -323,15 +356,15 @@ def _deep_first(arms: list[Arm]) -> list[tuple[str, str]]:
 
 def _fig10_arms(o: StudyOptions) -> list[Arm]:
     return [Arm(f"d{d}", f"depth {d}, human model",
-                o.cost.config(depth=d, opponent_mode="minimax", kinematic_mode="with-repositioning"))
+                o.config(depth=d, opponent_mode="minimax", kinematic_mode="with-repositioning"))
             for d in sorted({0, o.max_depth})]
 
 
 def _greedy_arms(o: StudyOptions) -> list[Arm]:
     """The planner knows the greedy opponent's noise (its own) and discounts nothing."""
-    against_greedy = o.cost.config(depth=o.depth, opponent_mode="rational", kinematic_mode="without-constraints",
+    against_greedy = o.config(depth=o.depth, opponent_mode="rational", kinematic_mode="without-constraints",
                                    human=HumanModel(gamma=1.0, skill=ROBOT_DEFAULT))
-    against_human = o.cost.config(depth=o.depth, opponent_mode="minimax", kinematic_mode="without-constraints")
+    against_human = o.config(depth=o.depth, opponent_mode="minimax", kinematic_mode="without-constraints")
     return [
         Arm("planner-vs-greedy", f"planner (depth {o.depth}) vs greedy", against_greedy, "greedy", symmetric=True),
         Arm("planner-vs-human", f"planner (depth {o.depth}) vs model human", against_human),
@@ -342,7 +375,7 @@ def _greedy_arms(o: StudyOptions) -> list[Arm]:
 def _modes_arms(o: StudyOptions) -> list[Arm]:
     d = o.max_depth
     return [Arm(f"{mode}/d{d}", f"{mode}, depth {d}",
-                o.cost.config(depth=d, opponent_mode=mode, kinematic_mode="without-repositioning"))
+                o.config(depth=d, opponent_mode=mode, kinematic_mode="without-repositioning"))
             for mode in ("minimax", "predictive")]
 
 
@@ -456,10 +489,12 @@ class StateStudy:
 
     def _configs(self, options: StudyOptions, scenario: str) -> tuple[PlanConfig, ...]:
         kin, mode, _ = FIG6_SCENARIOS[scenario]
-        return tuple(options.cost.config(depth=d, opponent_mode=mode, kinematic_mode=KinematicMode(kin))
+        return tuple(options.config(depth=d, opponent_mode=mode, kinematic_mode=KinematicMode(kin))
                      for d in range(options.max_depth + 1))
 
     def tasks(self, options: StudyOptions) -> list[Task]:
+        if options.arms is not None:
+            raise ValueError("arms: fig6 has scenarios, not arms; run it whole")
         n = options.games if options.games is not None else self.default_games
         tasks = []
         for i in range(n):

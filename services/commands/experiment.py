@@ -40,6 +40,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--placements", type=int, default=PlanCost.placements, help="ball-in-hand spots tried")
     p.add_argument("--node-budget", type=int, default=PlanCost.node_budget,
                    help="simulations a node with few actions is raised to (0: never)")
+    p.add_argument("--planner-human", metavar="MODEL",
+                   help="the planner's model of the human: a model.json (or its folder) from `robopool fit`; "
+                        "the simulated opponent stays the default")
+    p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
     p.add_argument("--jobs", type=int, default=1, help="processes playing games in parallel (same results)")
@@ -88,8 +92,14 @@ def provenance(argv: list[str] | None = None) -> dict:
 def run(args: argparse.Namespace) -> int:
     cost = PlanCost(samples=args.samples, candidates=args.candidates, intensities=_intensities(args.intensities),
                     safeties=args.safeties, placements=args.placements, node_budget=args.node_budget)
+    planner_human = None
+    if args.planner_human:
+        from planner.human_fit import load_model  # lazily: it pulls in scipy
+
+        planner_human = load_model(args.planner_human)
+    arms = None if args.arms is None else tuple(a.strip() for a in args.arms.split(",") if a.strip())
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
-                           seed=args.seed, table=args.table, cost=cost)
+                           seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms)
     cost.config()  # validates the knobs (naming the field) before any game starts
     summary = run_study(args.name, options, args.out, partial(make_backend, args.backend, args.threads),
                         jobs=args.jobs, resume=args.resume, stop_after=args.stop_after, plot=not args.no_plot)

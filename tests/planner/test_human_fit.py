@@ -34,6 +34,7 @@ from planner.human_fit import (
     fit_pocket_model,
     gamma_likelihood,
     kappa,
+    load_model,
     pearson_r,
 )
 from planner.human_model import ChoiceTerms, HumanModel
@@ -288,6 +289,24 @@ def test_fit_command_writes_model_and_plots(tmp_path, backend, capsys):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []  # no temporary left
     assert json.loads(capsys.readouterr().out)["player"] == "P1"
+    loaded = load_model(out)  # what `robopool experiment --planner-human` reads back
+    assert loaded.to_dict() == model["model"] and load_model(out / "model.json") == loaded
+
+
+def test_load_model_errors_name_the_file_and_field(tmp_path):
+    with pytest.raises(ValueError, match=r"nothing\.json:0: field '\(file\)': no such file"):
+        load_model(tmp_path / "nothing.json")
+    bad = tmp_path / "model.json"
+    bad.write_text('{"model": {"gamma": 0.5, "fp": {"slope": 0.3, "intercept": 0.2}}}')
+    with pytest.raises(ValueError, match=r"field 'model\.coeffs': missing"):
+        load_model(bad)
+    bad.write_text('{"model": {"gamma": 2, "fp": {"slope": 0.3, "intercept": 0.2}, '
+                   '"coeffs": {"c1": 0.3, "c2": 0.4, "c30": 4, "c31": -2.7}}}')
+    with pytest.raises(ValueError, match=r"field 'model': HumanModel\.gamma must lie in \[0, 1\]"):
+        load_model(bad)
+    bad.write_text('{"gamma": 0.5}')
+    with pytest.raises(ValueError, match="field 'model': missing"):
+        load_model(bad)
 
 
 def test_fit_command_bad_input_writes_nothing(tmp_path, capsys):

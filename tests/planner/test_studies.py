@@ -38,6 +38,8 @@ from planner.experiments.studies import (
     random_state,
     run_study,
 )
+from planner.human_model import HumanModel
+from planner.probability import PocketProbabilityMap
 from workers.local import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -242,6 +244,38 @@ def test_predictive_equals_minimax_below_depth_two(backend, tmp_path):
         assert {k: a[k] for k in ("winner", "strokes", "robot_successful")} == \
                {k: b[k] for k in ("winner", "strokes", "robot_successful")}
     assert summary["comparisons"][0]["paired_a_only"] == summary["comparisons"][0]["paired_b_only"] == 0
+
+
+def test_arms_filter_runs_only_the_named_arms(backend, tmp_path):
+    """--arms: only those arms are played, on the very games of the whole study; the
+    study's stated comparisons stay primary where both arms ran."""
+    picked = ("without-repositioning/minimax", "without-repositioning/rational")
+    part = run_study("fig7", tiny(arms=picked), tmp_path / "part", LocalBackend, progress=False, backend=backend,
+                     plot=False)
+    assert [a["name"] for a in part["arms"]] == list(picked)
+    assert len(part["comparisons"]) == 1 and part["comparisons"][0]["primary"]
+    rows = read_checkpoint(tmp_path / "part" / "fig7" / "checkpoint.jsonl")
+    assert sorted({r["group"] for r in rows.values()}) == sorted(picked)
+    whole = run_study("fig7", tiny(), tmp_path / "whole", LocalBackend, progress=False, backend=backend, plot=False)
+    by_name = {a["name"]: a for a in whole["arms"]}
+    for arm in part["arms"]:
+        assert without_run(arm) == without_run(by_name[arm["name"]])
+    with pytest.raises(ValueError, match="arms: fig7 has no arm 'nonsense'; its arms: without-repositioning/minimax"):
+        GAME_STUDIES["fig7"].tasks(tiny(arms=("nonsense",)))
+
+
+def test_planner_human_reaches_the_model_human_arms_only():
+    fitted = HumanModel(gamma=0.3, fp=PocketProbabilityMap(0.5, 0.4))
+    options = tiny(planner_human=fitted)
+    for name in ("fig7", "fig8", "modes", "fig10"):
+        assert all(a.robot.human == fitted for a in GAME_STUDIES[name].arms(options))
+    greedy = {a.name: a for a in GAME_STUDIES["greedy"].arms(options)}
+    assert greedy["planner-vs-human"].robot.human == fitted
+    assert greedy["planner-vs-greedy"].robot.human != fitted  # the greedy opponent keeps its own model
+    # the model is part of every game's fingerprint: a checkpoint never mixes two models
+    plain = {t.key: t.fingerprint for t in GAME_STUDIES["fig7"].tasks(tiny())}
+    assert all(plain[t.key] != t.fingerprint for t in GAME_STUDIES["fig7"].tasks(options))
+    assert options.to_dict()["planner_human"]["fp"]["slope"] == 0.5
 
 
 # -- checkpoints ---------------------------------------------------------------------------
