@@ -6,7 +6,12 @@ chooses, records the planner's predictions of its success — Ph = fp(κh) (the 
 executed stroke was a legal pot.  Prints JSON: mean predictions, the observed rate, and
 both by Ph bin.  Explains docs/RESULTS.md, Fig. 7.
 
-    python bench/human_calibration.py --games 40
+With ``--log FILE`` it also writes the human's pots as a stroke log (d1, d2, θc of the
+chosen shot on the table before the stroke, and whether it was a legal pot; format of
+docs/human-data.md) for ``robopool fit``; with ``--model MODEL`` (a model.json from
+``robopool fit``) the Ph judged is that model's instead of the shipped default.
+
+    python bench/human_calibration.py --games 40 [--log strokes.jsonl] [--model fit/model.json]
 """
 
 from __future__ import annotations
@@ -27,18 +32,23 @@ from physics import Table
 from planner.actions import Judge, pot_actions
 from planner.agents import ModelHuman, RobotPlanner
 from planner.game import play_game
+from planner.human_data import StrokeLog, StrokeRecord, write_strokes
+from planner.human_fit import load_model
 from planner.human_model import HumanModel
 from planner.rules import place_cue_ball
 from planner.search import PlanConfig
+from planner.shots import candidate_shots
 from workers.local import LocalBackend
 
 
 class RecordingHuman(ModelHuman):
-    """ModelHuman that notes, for each pot it chooses, Ph and the rational Ps."""
+    """ModelHuman that notes, for each pot it chooses, Ph (of ``judged``, default: its own
+    model), the rational Ps and the shot's geometry (d1, d2, θc)."""
 
-    def __init__(self, model: HumanModel, backend) -> None:
+    def __init__(self, model: HumanModel, backend, judged: HumanModel | None = None) -> None:
         super().__init__(model, backend)
-        self.log: list[tuple[int, float, float]] = []  # (game stroke count at decision, Ph, Ps)
+        self.judged = model if judged is None else judged
+        self.log: list[tuple[int, float, float, tuple[float, float, float]]] = []
 
     def act(self, game, seed):
         action = super().act(game, seed)
@@ -46,14 +56,17 @@ class RecordingHuman(ModelHuman):
             return action
         g = place_cue_ball(game, action.placement, self.params) if game.ball_in_hand else game
         rational = Judge("rational", self.model.skill)
-        human = Judge("human", self.model.skill, self.model)
+        human = Judge("human", self.model.skill, self.judged)
         mask = g.target_mask()
         probs = []
         for judge in (human, rational):
             acts = pot_actions(g.board, g.table, mask, judge, 64, (1.0,), self.params)
             hit = np.flatnonzero((acts.ball == action.ball) & (acts.pocket == action.pocket))
             probs.append(float(acts.prob[hit[0]]) if len(hit) else 0.0)
-        self.log.append((game.strokes, probs[0], probs[1]))
+        shots = candidate_shots(g.board, g.table, [action.ball], self.params)
+        row = int(np.flatnonzero(shots.pocket == action.pocket)[0])
+        geometry = (float(shots.d1[row]), float(shots.d2[row]), float(shots.cut_angle[row]))
+        self.log.append((game.strokes, probs[0], probs[1], geometry))
         return action
 
 
@@ -61,21 +74,28 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--games", type=int, default=40)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--log", help="write the human's pots as a stroke log (JSON Lines) for `robopool fit`")
+    ap.add_argument("--model", help="judge Ph with this fitted model.json instead of the default")
     args = ap.parse_args()
+    judged = load_model(args.model) if args.model else None
     backend = LocalBackend()
     table = Table.preset("8ft")
-    ph, ps, pot = [], [], []
+    ph, ps, pot, records = [], [], [], []
     started = time.perf_counter()
     for i in range(args.games):
-        human = RecordingHuman(HumanModel(), backend)
+        human = RecordingHuman(HumanModel(), backend, judged)
         robot = RobotPlanner(PlanConfig(depth=0), backend)
         rec = play_game((robot, human), args.seed + i // 2, table, breaker=i % 2)
         outcome = {s.number: s.verdict.legal_pot for s in rec.strokes if s.player == 1}
         numbers = [s.number for s in rec.strokes if s.player == 1 and s.ball is not None and s.number > 0]
-        for number, (_, h, r) in zip(numbers, human.log, strict=True):
+        for number, (_, h, r, (d1, d2, cut)) in zip(numbers, human.log, strict=True):
             ph.append(h)
             ps.append(r)
             pot.append(outcome[number])
+            records.append(StrokeRecord("model-human", d1, d2, cut, bool(outcome[number]),
+                                        id=f"g{i}s{number}", game=f"g{i}"))
+    if args.log:
+        write_strokes(args.log, StrokeLog(tuple(records)))
     ph, ps, pot = np.array(ph), np.array(ps), np.array(pot, float)
     bins = [0.0, 0.6, 0.8, 0.95, 1.01]
     by_bin = []
@@ -85,7 +105,7 @@ def main() -> None:
             by_bin.append({"ph_range": [lo, min(hi, 1.0)], "pots": int(sel.sum()), "mean_ph": float(ph[sel].mean()),
                            "mean_ps": float(ps[sel].mean()), "observed": float(pot[sel].mean())})
     print(json.dumps({
-        "games": args.games, "human_pots": len(pot), "mean_ph": float(ph.mean()), "mean_ps_rational": float(ps.mean()),
+        "games": args.games, "seed": args.seed, "ph_model": args.model or "default", "human_pots": len(pot), "mean_ph": float(ph.mean()), "mean_ps_rational": float(ps.mean()),
         "observed_rate": float(pot.mean()), "brier_ph": float(np.mean((ph - pot) ** 2)),
         "brier_ps": float(np.mean((ps - pot) ** 2)), "by_ph": by_bin, "seconds": time.perf_counter() - started,
     }, indent=2))
