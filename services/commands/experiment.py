@@ -17,7 +17,7 @@ from functools import partial
 from pathlib import Path
 
 from planner.experiments.studies import STUDIES, PlanCost, StudyOptions, run_study
-from services.commands.plan import add_backend_arguments
+from services.commands.plan import add_backend_arguments, add_human_model_argument, human_model_from
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,9 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--placements", type=int, default=PlanCost.placements, help="ball-in-hand spots tried")
     p.add_argument("--node-budget", type=int, default=PlanCost.node_budget,
                    help="simulations a node with few actions is raised to (0: never)")
-    p.add_argument("--planner-human", metavar="MODEL",
-                   help="the planner's model of the human: a model.json (or its folder) from `robopool fit`; "
-                        "the simulated opponent stays the default")
+    add_human_model_argument(p)  # the planner's model only: the simulated opponent stays the default
     p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
@@ -92,11 +90,7 @@ def provenance(argv: list[str] | None = None) -> dict:
 def run(args: argparse.Namespace) -> int:
     cost = PlanCost(samples=args.samples, candidates=args.candidates, intensities=_intensities(args.intensities),
                     safeties=args.safeties, placements=args.placements, node_budget=args.node_budget)
-    planner_human = None
-    if args.planner_human:
-        from planner.human_fit import load_model  # lazily: it pulls in scipy
-
-        planner_human = load_model(args.planner_human)
+    planner_human = human_model_from(args)
     arms = None if args.arms is None else tuple(a.strip() for a in args.arms.split(",") if a.strip())
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
                            seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms)

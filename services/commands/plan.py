@@ -26,11 +26,28 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=int, default=PlanConfig.samples, help="noisy samples per candidate")
     p.add_argument("--candidates", type=int, default=PlanConfig.candidates, help="pots kept per node")
     p.add_argument("--w", type=float, default=PlanConfig.w, help="weight of the game against balls")
+    add_human_model_argument(p)
+
+
+def add_human_model_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--human-model", metavar="MODEL",
+                   help="the planner's model of the human: a model.json (or its folder) from `robopool fit`")
+
+
+def human_model_from(args: argparse.Namespace):
+    """The HumanModel of --human-model, or None (the default model)."""
+    if not args.human_model:
+        return None
+    from planner.human_fit import load_model  # lazily: it pulls in scipy
+
+    return load_model(args.human_model)
 
 
 def config_from(args: argparse.Namespace, seed: int) -> PlanConfig:
+    human = human_model_from(args)
     return PlanConfig(depth=args.depth, opponent_mode=args.mode, kinematic_mode=args.kinematics, seed=seed,
-                      time_budget=args.budget, samples=args.samples, candidates=args.candidates, w=args.w)
+                      time_budget=args.budget, samples=args.samples, candidates=args.candidates, w=args.w,
+                      **({} if human is None else {"human": human}))
 
 
 def backend_from(args: argparse.Namespace):

@@ -94,6 +94,28 @@ def test_plan_command(tmp_path):
     assert bad.returncode != 0 and "depth" in bad.stderr
 
 
+def test_plan_command_takes_a_fitted_human_model(tmp_path):
+    """--human-model: the planner judges the human by that model — a human who never pots
+    (fp ≡ 0) leaves the robot's strokes worth more than one who always pots (fp ≡ 1)."""
+    state = {"table": "8ft", "balls": {"0": [0.55, 0.55], "1": [0.25, 0.25], "2": [1.3, 0.8], "9": [1.9, 0.3],
+                                        "10": [2.0, 0.9], "8": [1.6, 0.55]}, "groups": ["solids", "stripes"]}
+    path = tmp_path / "state.json"
+    path.write_text(json.dumps(state))
+    q = {}
+    for name, intercept in (("never", 0.0), ("always", 1.0)):
+        model = {"model": {"gamma": 0.55, "fp": {"slope": 0.0, "intercept": intercept},
+                           "coeffs": {"c1": 0.33, "c2": 0.38, "c30": 4.1, "c31": -2.7}}}
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "model.json").write_text(json.dumps(model))
+        out = _cli("plan", str(path), "--depth", "1", "--samples", "3", "--kinematics", "without-constraints",
+                   "--human-model", str(tmp_path / name), "--json")
+        assert out.returncode == 0, out.stderr
+        q[name] = np.array([s["q"] for s in json.loads(out.stdout)["suggestions"]])
+    assert q["never"].max() > q["always"].max()
+    missing = _cli("plan", str(path), "--human-model", str(tmp_path / "nothing.json"))
+    assert missing.returncode == 2 and "nothing.json:0: field '(file)': no such file" in missing.stderr
+
+
 def test_play_command():
     out = _cli("play", "--games", "2", "--depth", "0", "--opponent", "greedy", "--json")
     assert out.returncode == 0, out.stderr
