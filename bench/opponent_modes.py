@@ -37,7 +37,7 @@ from physics import Table, simulate
 from planner.agents import Greedy
 from planner.human_fit import load_model
 from planner.human_model import HumanModel
-from planner.rules import GameState, apply_shot, new_game, place_cue_ball
+from planner.rules import GameState, Group, apply_shot, new_game, place_cue_ball
 from planner.search import PlanConfig, _Planner
 from workers.local import LocalBackend
 
@@ -54,7 +54,7 @@ def positions(table: Table, n: int) -> list[GameState]:
             if action.placement is not None:
                 game = place_cue_ball(game, action.placement)
             game, _ = apply_shot(game, simulate(game.board, game.table, action.stroke))
-        if not game.over and not game.ball_in_hand and game.groups is not None:
+        if not game.over and not game.ball_in_hand and game.groups[0] != Group.OPEN:
             out.append(game)
         if len(out) == n:
             break

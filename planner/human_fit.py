@@ -70,7 +70,7 @@ from planner.human_data import (
     StrokeLog,
     average_ranks,
 )
-from planner.human_model import ChoiceTerms, HumanModel
+from planner.human_model import ChoiceTerms, HumanModel, ModelFieldError
 from planner.probability import PocketProbabilityMap
 from planner.rules import GameState
 
@@ -1008,10 +1008,8 @@ def load_model(path: str | Path) -> HumanModel:
         raise ValueError(f"{p}:1: field 'model': missing; expected the model.json of `robopool fit`")  # noqa: TRY004
     try:
         return HumanModel.from_dict(data["model"])
-    except KeyError as err:
-        raise ValueError(f"{p}:1: field 'model.{err.args[0]}': missing") from None
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{p}:1: field 'model': {err}") from None
+    except ModelFieldError as err:
+        raise ValueError(f"{p}:1: field 'model.{err.field}': {err.problem}") from None
 
 
 def _atomic(path: Path, write: Callable[[Path], Any]) -> Path:

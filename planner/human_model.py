@@ -67,11 +67,47 @@ class HumanModel:
     @classmethod
     def from_dict(cls, data: dict, skill: PlayerSkill = HUMAN_DEFAULT) -> HumanModel:
         """The model of ``to_dict`` (the execution noise is not part of it: ``skill``).
-        Raises KeyError naming a missing key, ValueError/TypeError for a bad value."""
-        c = data["coeffs"]
-        coeffs = HumanDifficultyCoeffs(float(c["c1"]), float(c["c2"]), float(c["c30"]), float(c["c31"]))
-        return cls(gamma=float(data["gamma"]), fp=PocketProbabilityMap.from_dict(data["fp"]), coeffs=coeffs,
-                   skill=skill)
+        Raises ModelFieldError naming the field (e.g. ``fp.slope``) and the problem."""
+        fp, coeffs = _section(data, "fp"), _section(data, "coeffs")
+        gamma = _number(data, "gamma")
+        if not 0.0 <= gamma <= 1.0:
+            raise ModelFieldError("gamma", f"must lie in [0, 1], got {gamma!r}")
+        difficulty = fp.get("difficulty", "kappa_h")
+        if difficulty != "kappa_h":
+            raise ModelFieldError("fp.difficulty", f"the planner feeds fp with κh, so it must be 'kappa_h', "
+                                                   f"got {difficulty!r}")
+        return cls(
+            gamma=gamma,
+            fp=PocketProbabilityMap(_number(fp, "slope", "fp."), _number(fp, "intercept", "fp.")),
+            coeffs=HumanDifficultyCoeffs(*(_number(coeffs, k, "coeffs.") for k in ("c1", "c2", "c30", "c31"))),
+            skill=skill,
+        )
+
+
+class ModelFieldError(ValueError):
+    """A bad field of a human model's dict: ``field`` (dotted path) and ``problem``."""
+
+    def __init__(self, field_: str, problem: str) -> None:
+        super().__init__(f"{field_}: {problem}")
+        self.field = field_
+        self.problem = problem
+
+
+def _section(data: dict, name: str) -> dict:
+    if name not in data:
+        raise ModelFieldError(name, "missing")
+    if not isinstance(data[name], dict):
+        raise ModelFieldError(name, f"expected an object, got {data[name]!r}")
+    return data[name]
+
+
+def _number(obj: dict, key: str, prefix: str = "") -> float:
+    if key not in obj:
+        raise ModelFieldError(prefix + key, "missing")
+    value = obj[key]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ModelFieldError(prefix + key, f"expected a finite number, got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True, eq=False)

@@ -303,7 +303,7 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
         return False
     if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):
         return False
-    near_rail = not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
+    near_rail = not legal[4] or not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
     if near_rail and not _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal):
         return False  # (an object ball 3R inside the cushions has its ghost ball inside them)
     t_aim = math.atan2(vy, vx)

@@ -4,8 +4,9 @@ A study is a list of ``Task``s (one game, or one table state planned at several 
 Every finished task is appended as one JSON line to the checkpoint file and flushed; on a
 restart the finished keys are read back and skipped, so a study killed anywhere continues
 where it stopped (a line cut off by the kill is dropped).  Each row carries the task's
-fingerprint: resuming with a changed configuration under the same key is an error rather
-than a silent mix.  Results depend only on the tasks, never on the order they finished in,
+fingerprint (its configuration) and, when the study gives one, the stamp of the code the
+games run (``code_stamp``: the physics and planner sources): resuming with a changed
+configuration or changed code under the same key is an error rather than a silent mix.  Results depend only on the tasks, never on the order they finished in,
 the number of processes or the restarts: summaries sort rows by key.
 
 A task that raises is recorded as a row with "error" (type and message) and the study goes
@@ -30,6 +31,20 @@ from typing import Any, Protocol
 
 class Payload(Protocol):
     def run(self, backend: Any) -> dict: ...
+
+
+CODE_PACKAGES = ("physics", "planner")  # the code rows depend on (planner/experiments is bookkeeping)
+
+
+def code_stamp(root: Path | None = None) -> str:
+    """Hash of the ``*.py`` sources of physics/ and planner/ (top level): the simulator,
+    rules and planner that play the games.  Any edit there changes it, comments too."""
+    base = Path(__file__).resolve().parents[2] if root is None else Path(root)
+    digest = hashlib.sha1()
+    for package in CODE_PACKAGES:
+        for path in sorted((base / package).glob("*.py")):
+            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -141,12 +156,14 @@ def run_tasks(
     progress: bool = True,
     stop_after: int | None = None,
     backend: Any = None,
+    code: str | None = None,
 ) -> RunReport:
     """Finish every task not yet in ``checkpoint`` (JSON lines) and return all rows.
 
     jobs: 1 runs in this process on ``backend`` (or one from ``backend_factory``); more
     starts that many processes, each with its own backend from the (picklable) factory.
     stop_after: stop after this many new tasks (to split a study; resuming continues it).
+    code: the code stamp written into every new row; finished rows must carry the same.
     The result is the same whatever ``jobs``, ``stop_after`` and the restarts.
     """
     tasks = list(tasks)
@@ -170,6 +187,11 @@ def run_tasks(
                 f"checkpoint {path}: row {t.key!r} was made with another configuration "
                 f"(fingerprint {row.get('fingerprint')} ≠ {t.fingerprint}); use another --out or remove the file"
             )
+        elif code is not None and row.get("code") != code:
+            raise ValueError(
+                f"checkpoint {path}: row {t.key!r} was made with other code (physics/planner sources "
+                f"{row.get('code')} ≠ {code}); use another --out or remove the file"
+            )
     bar = Progress(label, len(tasks), len(tasks) - len(todo), sys.stderr if progress else None)
     todo = todo[: len(todo) if stop_after is None else stop_after]
     bar.draw()
@@ -177,7 +199,8 @@ def run_tasks(
     by_key = {t.key: t for t in todo}
     with path.open("a", encoding="utf-8") as out:
         def record(task: Task, row: dict) -> None:
-            row = {"key": task.key, "group": task.group, "index": task.index, "fingerprint": task.fingerprint, **row}
+            row = {"key": task.key, "group": task.group, "index": task.index, "fingerprint": task.fingerprint,
+                   **({} if code is None else {"code": code}), **row}
             out.write(json.dumps(row, sort_keys=True) + "\n")
             out.flush()
             os.fsync(out.fileno())

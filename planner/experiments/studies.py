@@ -51,7 +51,7 @@ from ..kinematics import KinematicMode
 from ..players import ROBOT_DEFAULT
 from ..rules import Foul, GameState, new_game
 from ..search import PlanConfig, PlanResult, plan
-from .runner import Task, run_tasks
+from .runner import Task, code_stamp, run_tasks
 from .stats import binomial_half, indicators, paired_test, proportion, significance, ttest
 
 # The paper's Fig. 10 (robot hardware): successful strokes at depth 0 and depth 2.
@@ -90,7 +90,9 @@ class StudyOptions:
     fig7 and greedy; max_depth: the deepest search of fig6, fig8, fig10 and modes; seed:
     the first rack seed; table: the table preset; planner_human: the planner's model of
     the human in every arm that plays the model human (None: the default ``HumanModel``,
-    e.g. a fitted one from ``human_fit.load_model``; the simulated opponent is unchanged);
+    e.g. a fitted one from ``human_fit.load_model``; the simulated opponent is unchanged).
+    Its γh discounts the human's turns in every mode, so the ``rational`` ("no human
+    model") arms take a fitted γh too; its fp and κh reach only ``minimax``/``predictive``;
     arms: run only these arms of a game study (None: all)."""
 
     games: int | None = None
@@ -117,7 +119,8 @@ class StudyOptions:
         Table.preset(self.table)
         if self.planner_human is not None and not isinstance(self.planner_human, HumanModel):
             raise ValueError(f"StudyOptions.planner_human must be a HumanModel, got {self.planner_human!r}")
-        if self.arms is not None and not (self.arms and all(isinstance(a, str) for a in self.arms)):
+        if self.arms is not None and not (isinstance(self.arms, tuple) and self.arms
+                                          and all(isinstance(a, str) and a for a in self.arms)):
             raise ValueError(f"StudyOptions.arms must be a non-empty tuple of arm names, got {self.arms!r}")
 
     def config(self, **kwargs) -> PlanConfig:
@@ -302,7 +305,7 @@ class GameStudy:
         out = {"study": self.name, "title": self.title, "paper": self.paper, "options": options.to_dict(),
                "arms": [arm_summary(a, by_arm[a.name]) for a in arms], "comparisons": comparisons}
         if self.name == "fig10":
-            out["strokes"] = _stroke_tests(out["arms"])
+            out["strokes"] = _stroke_tests(out["arms"]) if len(arms) == 2 else None  # depth 0 vs max_depth
         return out
 
 
@@ -585,9 +588,11 @@ def run_study(
     if checkpoint.exists() and not resume:
         raise ValueError(f"{checkpoint} exists: pass --resume to continue that study, or choose another --out")
     tasks = spec.tasks(options)
-    report = run_tasks(tasks, checkpoint, backend_factory, jobs=jobs, label=name, progress=progress,
+    code = code_stamp()
+    report = run_tasks(tasks, checkpoint, backend_factory, jobs=jobs, label=name, progress=progress, code=code,
                        stop_after=stop_after, backend=backend)
     summary = spec.summarise(report.rows, options)
+    summary["code"] = code
     summary["complete"] = report.complete
     summary["tasks"] = {"total": len(tasks), "finished": len(report.rows), "failed": len(report.errors)}
     summary["errors"] = report.errors

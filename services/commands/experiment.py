@@ -17,7 +17,7 @@ from functools import partial
 from pathlib import Path
 
 from planner.experiments.studies import STUDIES, PlanCost, StudyOptions, run_study
-from services.commands.plan import add_backend_arguments, add_human_model_argument, human_model_from
+from services.commands.plan import add_backend_arguments, add_human_model_argument, human_model_arg
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -90,8 +90,10 @@ def provenance(argv: list[str] | None = None) -> dict:
 def run(args: argparse.Namespace) -> int:
     cost = PlanCost(samples=args.samples, candidates=args.candidates, intensities=_intensities(args.intensities),
                     safeties=args.safeties, placements=args.placements, node_budget=args.node_budget)
-    planner_human = human_model_from(args)
+    planner_human = human_model_arg(args)
     arms = None if args.arms is None else tuple(a.strip() for a in args.arms.split(",") if a.strip())
+    if arms == ():
+        raise ValueError(f"--arms must name at least one arm, got {args.arms!r}")
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
                            seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms)
     cost.config()  # validates the knobs (naming the field) before any game starts

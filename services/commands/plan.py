@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 
+from planner.human_model import HumanModel
 from planner.search import OPPONENT_MODES, PlanConfig, PlanResult, plan
 from services.io import game_from, load_json
 
@@ -34,7 +35,7 @@ def add_human_model_argument(p: argparse.ArgumentParser) -> None:
                    help="the planner's model of the human: a model.json (or its folder) from `robopool fit`")
 
 
-def human_model_from(args: argparse.Namespace):
+def human_model_arg(args: argparse.Namespace) -> HumanModel | None:
     """The HumanModel of --human-model, or None (the default model)."""
     if not args.human_model:
         return None
@@ -43,8 +44,9 @@ def human_model_from(args: argparse.Namespace):
     return load_model(args.human_model)
 
 
-def config_from(args: argparse.Namespace, seed: int) -> PlanConfig:
-    human = human_model_from(args)
+def config_from(args: argparse.Namespace, seed: int, human: HumanModel | None = None) -> PlanConfig:
+    """The PlanConfig of the plan arguments; ``human``: the planner's model of the human
+    (None: the default; the commands read --human-model once, with ``human_model_arg``)."""
     return PlanConfig(depth=args.depth, opponent_mode=args.mode, kinematic_mode=args.kinematics, seed=seed,
                       time_budget=args.budget, samples=args.samples, candidates=args.candidates, w=args.w,
                       **({} if human is None else {"human": human}))
@@ -84,9 +86,10 @@ def describe(result: PlanResult) -> str:
 
 def run(args: argparse.Namespace) -> int:
     game = game_from(load_json(args.state))
+    human = human_model_arg(args)
     backend = backend_from(args)
     try:
-        result = plan(game, config_from(args, args.seed), backend)
+        result = plan(game, config_from(args, args.seed, human), backend)
     finally:
         backend.close()
     print(json.dumps(result.to_dict(), indent=2) if args.json else describe(result))

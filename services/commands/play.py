@@ -17,6 +17,7 @@ from services.commands.plan import (
     add_plan_arguments,
     backend_from,
     config_from,
+    human_model_arg,
 )
 
 OPPONENTS = ("model-human", "greedy", "random")
@@ -45,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
     if args.games < 1:
         raise ValueError("--games must be at least 1")
     table = Table.preset(args.table)
+    human = human_model_arg(args)  # read once: every game plans with the same model
     backend = backend_from(args)
     wins = [0, 0]
     draws = strokes = 0
@@ -53,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         for i in range(args.games):
             seed = args.seed + i
-            robot = RobotPlanner(config_from(args, seed), backend)
+            robot = RobotPlanner(config_from(args, seed, human), backend)
             agents = (robot, _opponent(args.opponent, backend, args.gamma_h))
             rec = play_game(agents, seed, table, breaker=i % 2)
             if rec.winner is not None:

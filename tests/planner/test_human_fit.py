@@ -302,7 +302,21 @@ def test_load_model_errors_name_the_file_and_field(tmp_path):
         load_model(bad)
     bad.write_text('{"model": {"gamma": 2, "fp": {"slope": 0.3, "intercept": 0.2}, '
                    '"coeffs": {"c1": 0.3, "c2": 0.4, "c30": 4, "c31": -2.7}}}')
-    with pytest.raises(ValueError, match=r"field 'model': HumanModel\.gamma must lie in \[0, 1\]"):
+    with pytest.raises(ValueError, match=r"field 'model\.gamma': must lie in \[0, 1\], got 2"):
+        load_model(bad)
+    coeffs = '"coeffs": {"c1": 0.3, "c2": 0.4, "c30": 4, "c31": -2.7}'
+    bad.write_text('{"model": {"gamma": 0.5, "fp": {"intercept": 0.2}, ' + coeffs + '}}')
+    with pytest.raises(ValueError, match=r"field 'model\.fp\.slope': missing"):
+        load_model(bad)
+    bad.write_text('{"model": {"gamma": 0.5, "fp": {"slope": NaN, "intercept": 0.2}, ' + coeffs + '}}')
+    with pytest.raises(ValueError, match=r"field 'model\.fp\.slope': expected a finite number, got nan"):
+        load_model(bad)
+    bad.write_text('{"model": {"gamma": 0.5, "fp": {"slope": 0.3, "intercept": 0.2}, "coeffs": [1, 2]}}')
+    with pytest.raises(ValueError, match=r"field 'model\.coeffs': expected an object"):
+        load_model(bad)
+    bad.write_text('{"model": {"gamma": 0.5, "fp": {"slope": 0.3, "intercept": 0.2, "difficulty": "aad"}, '
+                   + coeffs + '}}')
+    with pytest.raises(ValueError, match=r"field 'model\.fp\.difficulty': the planner feeds fp with κh"):
         load_model(bad)
     bad.write_text('{"gamma": 0.5}')
     with pytest.raises(ValueError, match="field 'model': missing"):

@@ -116,13 +116,15 @@ def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
             states.append(TableState.from_positions({0: cue, 3: (frac * L, R), 11: (L - R, frac * W)}))
     pos = np.stack([s.positions for s in states])
     grid = shot_grid(geom, pos, np.full(len(states), ALL, np.int64))
-    illegal = 0
+    mouths = TABLE.geometry(R).mouths[:, :2]
+    far_side = int(np.argmax(mouths[:, 1] - np.abs(mouths[:, 0] - 0.5 * L)))  # the side pocket at y = W
+    along = np.flatnonzero(mouths[:, 1] < 0.5 * W)  # the pockets on ball 3's rail
+    illegal = along_ok = 0
     for n, state in enumerate(states):
-        c = candidate_shots(TABLE, state, [3, 11])
-        np.testing.assert_array_equal(grid.ok[n, c.ball, c.pocket] & ~c.ghost_legal, False)
+        c, _, _, _, ok = _reference(state)
+        np.testing.assert_array_equal(grid.ok[n, c.ball, c.pocket], ok)  # both ways, ghost legality included
         illegal += int((~c.ghost_legal).sum())
-        # ball 3: the pocket straight across (the far side pocket) is never playable
-        far_side = int(np.argmax(TABLE.geometry(R).mouths[:, 1]  # the pockets at y = W …
-                                 - np.abs(TABLE.geometry(R).mouths[:, 0] - 0.5 * L)))  # … nearest mid-length
-        assert not grid.ok[n, 3, far_side]
+        assert not grid.ok[n, 3, far_side]  # straight across, away from the rail: never
+        along_ok += int(grid.ok[n, 3, along].any())
     assert illegal > 0
+    assert along_ok >= len(states) // 2  # along its rail the frozen ball stays playable (window edge)

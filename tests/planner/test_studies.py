@@ -18,7 +18,7 @@ import pytest
 from scipy import stats
 
 from physics import Table
-from planner.experiments.runner import Task, read_checkpoint, run_tasks
+from planner.experiments.runner import Task, code_stamp, read_checkpoint, run_tasks
 from planner.experiments.stats import (
     binomial_half,
     indicators,
@@ -262,6 +262,19 @@ def test_arms_filter_runs_only_the_named_arms(backend, tmp_path):
         assert without_run(arm) == without_run(by_name[arm["name"]])
     with pytest.raises(ValueError, match="arms: fig7 has no arm 'nonsense'; its arms: without-repositioning/minimax"):
         GAME_STUDIES["fig7"].tasks(tiny(arms=("nonsense",)))
+    with pytest.raises(ValueError, match="StudyOptions.arms must be a non-empty tuple"):
+        tiny(arms="without-repositioning/minimax")
+    # the rest of the study resumes onto the subset's rows: only the other arms' games are new
+    rest = run_study("fig7", tiny(), tmp_path / "part", LocalBackend, progress=False, backend=backend, plot=False,
+                     resume=True)
+    assert rest["run"]["new_tasks"] == 2 * (len(rest["arms"]) - len(picked))
+    assert without_run(rest) == without_run(whole) | {"code": rest["code"]}
+
+
+def test_fig10_with_one_arm_has_no_stroke_test(backend, tmp_path):
+    summary = run_study("fig10", tiny(arms=("d0",)), tmp_path, LocalBackend, progress=False, backend=backend,
+                        plot=False)
+    assert [a["name"] for a in summary["arms"]] == ["d0"] and summary["strokes"] is None
 
 
 def test_planner_human_reaches_the_model_human_arms_only():
@@ -350,6 +363,34 @@ def test_cut_off_line_is_dropped_and_changed_config_refused(tmp_path):
     assert len(path.read_text().splitlines()) == 4
     with pytest.raises(ValueError, match="another configuration"):
         run_tasks([Task("t/1", "t", 1, _Square(5))], path, LocalBackend, progress=False)
+
+
+def test_rows_of_other_code_are_refused(tmp_path):
+    """A row carries the stamp of the physics/planner sources it was played with; resuming
+    with other code (or onto rows without a stamp) is an error, not a silent mix."""
+    path = tmp_path / "c.jsonl"
+    tasks = [Task(f"t/{i}", "t", i, _Square(i)) for i in range(3)]
+    run_tasks(tasks[:2], path, LocalBackend, progress=False, code="aaaa")
+    assert {r["code"] for r in read_checkpoint(path).values()} == {"aaaa"}
+    assert run_tasks(tasks, path, LocalBackend, progress=False, code="aaaa").new == 1
+    with pytest.raises(ValueError, match=r"row 't/0' was made with other code \(physics/planner sources aaaa ≠ bbbb\)"):
+        run_tasks(tasks, path, LocalBackend, progress=False, code="bbbb")
+    unstamped = tmp_path / "old.jsonl"
+    run_tasks(tasks[:1], unstamped, LocalBackend, progress=False)
+    with pytest.raises(ValueError, match="other code"):
+        run_tasks(tasks, unstamped, LocalBackend, progress=False, code="aaaa")
+
+
+def test_code_stamp_follows_the_sources(tmp_path):
+    for package in ("physics", "planner"):
+        (tmp_path / package).mkdir()
+        (tmp_path / package / "a.py").write_text("x = 1\n")
+    first = code_stamp(tmp_path)
+    (tmp_path / "planner" / "README.md").write_text("not code")
+    assert code_stamp(tmp_path) == first
+    (tmp_path / "physics" / "a.py").write_text("x = 2\n")
+    assert code_stamp(tmp_path) != first
+    assert code_stamp() == code_stamp(ROOT)
 
 
 @pytest.mark.slow
