@@ -172,6 +172,13 @@ def _stroke_angle(cx, cy, ox, oy, phi, R) -> float:
 
 
 @njit(cache=True, inline="always")
+def _window(a0, a1, dj0, dj1, clear):
+    """The directions between two jaw arcs (centres at angles a0 < a1, distances dj0, dj1)
+    that pass each centre at ``clear`` (as ``shots.jaw_window``); open when hi > lo."""
+    return a0 + math.asin(min(1.0, clear / dj0)), a1 - math.asin(min(1.0, clear / dj1))
+
+
+@njit(cache=True, inline="always")
 def _may_stand(x, y, R, length, width, legal) -> bool:
     """A ball centre may stand at (x, y) (``shots._legal_positions``: inside the rectangle
     shrunk by R and clear of the jaws without asking, else ``outside_depth``)."""
@@ -199,9 +206,7 @@ def _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal
     distances dj0, dj1) when that window is open."""
     if _may_stand(gx, gy, R, length, width, legal):
         return True
-    clear = legal[3]
-    lo = a0 + math.asin(min(1.0, clear / dj0))
-    hi = a1 - math.asin(min(1.0, clear / dj1))
+    lo, hi = _window(a0, a1, dj0, dj1, legal[3])
     if not hi > lo:
         return False
     for edge in (lo, hi):
@@ -295,8 +300,7 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
         dj0, dj1 = dj1, dj0
     if a1 - a0 >= math.pi:
         return False
-    w_lo = a0 + math.asin(min(1.0, jaw_clear / dj0))
-    w_hi = a1 - math.asin(min(1.0, jaw_clear / dj1))
+    w_lo, w_hi = _window(a0, a1, dj0, dj1, jaw_clear)
     if not w_hi > w_lo:
         return False
     if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
