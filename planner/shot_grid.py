@@ -181,21 +181,9 @@ def _window(a0, a1, dj0, dj1, clear):
 @njit(cache=True, inline="always")
 def _may_stand(x, y, R, length, width, legal) -> bool:
     """A ball centre may stand at (x, y) (``shots._legal_positions``: inside the rectangle
-    shrunk by R and clear of the jaws without asking, else ``outside_depth``)."""
-    if R <= x <= length - R and R <= y <= width - R:
-        if legal[4]:  # no jaw reaches into the box (jaw arcs tangent to the nose lines)
-            return True
-        jaws = legal[1]
-        clear = True
-        for k in range(jaws.shape[0]):
-            dx = x - jaws[k, 0]
-            dy = y - jaws[k, 1]
-            r = R + jaws[k, 2]
-            if dx * dx + dy * dy < r * r:
-                clear = False
-                break
-        if clear:
-            return True
+    shrunk by R without asking when no jaw reaches into it, else ``outside_depth``)."""
+    if legal[4] and R <= x <= length - R and R <= y <= width - R:
+        return True  # no jaw reaches into the box (jaw arcs tangent to the nose lines)
     return outside_depth(x, y, R, length, width, legal[0], legal[1], legal[2]) <= OVERLAP_TOL
 
 

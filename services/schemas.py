@@ -33,9 +33,7 @@ from physics import (
 )
 from physics.state import MAX_IMPULSE, validate_stroke_values
 from physics.table import PRESETS
-from planner.difficulty import HumanDifficultyCoeffs
 from planner.human_model import HumanModel
-from planner.probability import PocketProbabilityMap
 
 N_BALLS = 16
 N_POCKETS = 6
@@ -511,7 +509,7 @@ class PocketMapWire(Wire):
 
     slope: float
     intercept: float
-    difficulty: Literal["kappa_h", "kappa", "aad"] = "kappa_h"
+    difficulty: Literal["kappa_h"] = Field("kappa_h", description="the measure fp maps: the planner feeds it κh")
 
 
 class DifficultyCoeffsWire(Wire):
@@ -538,11 +536,7 @@ def human_model_out(model: HumanModel) -> HumanModelWire:
 
 def human_model_from(wire: HumanModelWire) -> HumanModel:
     """The domain model of a wire (or stored) model; the skill is the default human's."""
-    return HumanModel(
-        gamma=wire.gamma,
-        fp=PocketProbabilityMap(wire.fp.slope, wire.fp.intercept, wire.fp.difficulty),
-        coeffs=HumanDifficultyCoeffs(wire.coeffs.c1, wire.coeffs.c2, wire.coeffs.c30, wire.coeffs.c31),
-    )
+    return HumanModel.from_dict(wire.model_dump())
 
 
 class OpponentOut(BaseModel):

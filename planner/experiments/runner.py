@@ -6,8 +6,9 @@ restart the finished keys are read back and skipped, so a study killed anywhere 
 where it stopped (a line cut off by the kill is dropped).  Each row carries the task's
 fingerprint (its configuration) and, when the study gives one, the stamp of the code the
 games run (``code_stamp``: the physics and planner sources): resuming with a changed
-configuration or changed code under the same key is an error rather than a silent mix.  Results depend only on the tasks, never on the order they finished in,
-the number of processes or the restarts: summaries sort rows by key.
+configuration or changed code under the same key is an error rather than a silent mix.
+Results depend only on the tasks, never on the order they finished in, the number of
+processes or the restarts: summaries sort rows by key.
 
 A task that raises is recorded as a row with "error" (type and message) and the study goes
 on; such rows do not count as finished, so the next resume tries them again, and

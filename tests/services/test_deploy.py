@@ -135,8 +135,7 @@ def test_compose_settings_exist_and_parse(monkeypatch: pytest.MonkeyPatch) -> No
 @pytest.mark.parametrize("service", ["api", "bridge"])
 def test_compose_commands_parse(service: str) -> None:
     argv = compose()["services"][service]["command"]
-    if argv[0] not in registered_commands():
-        pytest.skip(f"`robopool {argv[0]}` is not in this tree yet")
+    assert argv[0] in registered_commands(), f"compose runs `robopool {argv[0]}`, which the CLI does not have"
     command_parses(argv)
 
 
