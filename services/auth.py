@@ -1,4 +1,4 @@
-"""Bearer-token authentication (FastAPI dependencies).
+"""Bearer-token authentication of the API, as FastAPI dependencies.
 
 - State-changing endpoints (observations, fits, plans: anything that could command the
   robot) depend on ``require_write``: they need ``Authorization: Bearer <api_token>``.
@@ -16,9 +16,11 @@ Tokens are compared in constant time (``hmac.compare_digest`` on bytes).
 from __future__ import annotations
 
 import hmac
+from typing import Annotated
 
-from fastapi import HTTPException, Request, status
+from fastapi import Depends, HTTPException, Request, status
 
+from services.api.deps import get_settings
 from services.settings import Settings
 
 BEARER = "bearer"
@@ -51,11 +53,10 @@ def check(settings: Settings, header: str | None) -> None:
         )
 
 
-def require_write(request: Request) -> None:
-    check(request.app.state.settings, request.headers.get("authorization"))
+def require_write(request: Request, settings: Annotated[Settings, Depends(get_settings)]) -> None:
+    check(settings, request.headers.get("authorization"))
 
 
-def require_read(request: Request) -> None:
-    settings: Settings = request.app.state.settings
+def require_read(request: Request, settings: Annotated[Settings, Depends(get_settings)]) -> None:
     if settings.read_auth:
         check(settings, request.headers.get("authorization"))

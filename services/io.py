@@ -80,7 +80,7 @@ def game_from(data: dict[str, Any]):
     optional game fields ``groups`` (["open", "open"] or ["solids", "stripes"] per player),
     ``to_move`` (0/1), ``ball_in_hand``, ``strokes``, ``is_break`` (defaults: open table,
     player 0 to move, no ball in hand)."""
-    from planner.rules import GameState
+    from planner.game.state import GameState
 
     merged = {**GAME_DEFAULTS, "table": data.get("table", "8ft"), **data}
     merged.pop("stroke", None)

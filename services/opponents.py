@@ -1,17 +1,18 @@
-"""Fitting an opponent's human model from the observations the service stored (SPEC §7,
-``POST /v1/opponents/{id}/fit``).  The fitting is planner.human_fit's; this module only turns
-observations into its stroke log and its result into the stored model.
+"""Opponents' human models on the service (SPEC §7): the model a plan uses for an opponent,
+and fitting it from the observations the service stored (``POST /v1/opponents/{id}/fit``).
+The fitting is ``planner.human.fit.fit_human_model``'s; this module only turns observations
+into its stroke log and its result into the stored model and report.
 
 An observation of a pot (``target_ball`` and ``pocket`` given) becomes one stroke record:
-the shot's d1, d2 and cut angle θc on the table just before the stroke (planner.shots, the
+the shot's d1, d2 and cut angle θc on the table just before the stroke (planner.shots.candidates, the
 ghost-ball geometry), whether the target went in without a foul, and the decision (the
 table, the player's group, the chosen ball and pocket).  Safeties (no target) carry no
 difficulty and no pot choice: they are counted and skipped.
 
-- fp (16)/(17): ``fit_pocket_model`` on those records (it needs pocketed and missed
-  strokes); otherwise fp stays the default and the report says why.
-- γh (18): ``fit_gamma`` on their decisions, under the fitted fp; otherwise the default.
-The execution noise and κh's coefficients stay the shipped defaults.
+``fit_human_model`` fits fp (16)/(17) and then γh (18) under that fp; when the records
+cannot be fitted (fp needs pocketed and missed strokes) the opponent keeps the default
+model and the report says why.  The execution noise and κh's coefficients stay the
+shipped defaults.
 """
 
 from __future__ import annotations
@@ -19,31 +20,40 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from planner.human_data import Decision, StrokeLog, StrokeRecord
-from planner.human_fit import fit_gamma, fit_pocket_model
-from planner.human_model import HumanModel
-from planner.shots import candidate_shots
+from planner.human.data import Decision, StrokeLog, StrokeRecord
+from planner.human.fit import fit_human_model
+from planner.human.model import HumanModel
+from planner.shots.candidates import candidate_shots
+from planner.simulation import SimulationBackend
 from services import schemas as s
-from services.storage import StoredObservation
-from workers.backend import SimulationBackend
+from services.convert import human_model_from, observation_game
+from services.storage import Storage, StoredObservation
 
 
 class NothingToFit(ValueError):
     """No stored observation of the opponent is a pot."""
 
 
+def opponent_model(storage: Storage, opponent_id: str | None) -> HumanModel:
+    """The human model a plan uses for ``opponent_id``: its fitted model, else the default."""
+    fitted = None if opponent_id is None else storage.get_opponent_model(opponent_id)
+    if fitted is None:
+        return HumanModel()
+    return human_model_from(s.HumanModelWire.model_validate(fitted.model["model"]))
+
+
 def stroke_record(opponent_id: str, obs: s.ObservationIn, default_table: str) -> StrokeRecord | None:
     """The stroke record of a pot observation; None for a safety."""
     if obs.target_ball is None or obs.pocket is None:
         return None
-    game = s.observation_check(obs, default_table)
-    shots = candidate_shots(game.table, game.state, [obs.target_ball])
+    game = observation_game(obs, default_table)
+    shots = candidate_shots(game.table, game.balls, [obs.target_ball])
     (row,) = [k for k in range(len(shots)) if shots.pocket[k] == obs.pocket]
     d1, d2, cut = float(shots.d1[row]), float(shots.d2[row]), float(shots.cut_angle[row])
     if not all(math.isfinite(v) for v in (d1, d2, cut)):
         return None
     decision = Decision(
-        table=game.table.name, balls=game.state.to_dict(), group=obs.state.groups[obs.state.to_move],
+        table=game.table.name, balls=game.balls.to_dict(), group=obs.state.groups[obs.state.to_move],
         ball=obs.target_ball, pocket=obs.pocket,
     )
     pocketed = obs.target_ball in obs.outcome.pocketed and not obs.outcome.foul
@@ -66,20 +76,13 @@ def fit_opponent(
         raise NothingToFit(
             f"opponent {opponent_id!r}: {len(observations)} observations, none of a pot (target_ball and pocket): "
             "nothing to fit")
-    log = StrokeLog(tuple(records), source=f"opponent {opponent_id}")
-    default = HumanModel()
     report: dict[str, Any] = {"n_observations": len(observations), "n_pots": len(records), "n_skipped": skipped}
+    log = StrokeLog(tuple(records), source=f"opponent {opponent_id}")
     try:
-        pocket = fit_pocket_model(log)
+        fit = fit_human_model(strokes=log, backend=backend, player=opponent_id)
     except ValueError as err:
-        fp, report["pocket"] = default.fp, {"default": str(err)}
-    else:
-        fp, report["pocket"] = pocket.fp, pocket.to_dict()
-    model = HumanModel(fp=fp, coeffs=default.coeffs, skill=default.skill)
-    try:
-        gamma = fit_gamma(log, model, backend)
-    except ValueError as err:
-        report["gamma"] = {"default": str(err)}
-        return HumanModel(gamma=default.gamma, fp=fp, coeffs=default.coeffs, skill=default.skill), report
-    report["gamma"] = gamma.to_dict()
-    return HumanModel(gamma=gamma.gamma, fp=fp, coeffs=default.coeffs, skill=default.skill), report
+        report["pocket"] = report["gamma"] = {"default": str(err)}
+        return HumanModel(), report
+    report["pocket"] = fit.pocket.to_dict()
+    report["gamma"] = fit.gamma.to_dict() if fit.gamma is not None else {"default": "; ".join(fit.notes)}
+    return fit.model, report

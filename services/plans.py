@@ -1,4 +1,4 @@
-"""Plans on the service: admission with bounded concurrency, running them off the event loop
+"""Running the service's plans: admission with bounded concurrency, running them off the event loop
 on the configured simulation backend, persisting every accepted plan (GitHub issue 6).
 
 - ``PlanRunner.submit`` admits a plan only while fewer than ``max_concurrent_plans`` run;
@@ -9,8 +9,8 @@ on the configured simulation backend, persisting every accepted plan (GitHub iss
   time budget (the planner deepens iteratively and returns the deepest completed plan,
   planner.search).  Each is recorded as running when admitted and as done (or failed) when
   it ends, so ``GET /v1/plans/{id}`` can answer for it at any moment.
-- ``compute_plan`` is the boundary: wire request → planner.rules.GameState and
-  planner.search.PlanConfig → ``plan`` → wire response.
+- ``compute_plan`` runs one plan: the checked GameState and the options' PlanConfig
+  (``services.convert``) → ``planner.search.plan``; the runner stores its wire form.
 """
 
 from __future__ import annotations
@@ -22,19 +22,18 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor, wait
-from datetime import datetime
-from typing import Any
 
-from planner.human_model import HumanModel
-from planner.rules import GameState, Group
-from planner.search import PlanConfig, PlanResult, plan
+from planner.game.state import GameState
+from planner.human.model import HumanModel
+from planner.search import PlanResult, plan
+from planner.simulation import SimulationBackend
 from services import schemas as s
+from services.convert import plan_config_from, plan_out
 from services.metrics import Metrics
-from services.storage import Storage, StoredPlan, utc_now
-from workers.backend import SimulationBackend
+from services.storage import Storage, StoredPlan
 
 log = logging.getLogger("robopool.plans")
-Compute = Callable[[s.GameInput, s.PlanOptions, HumanModel, SimulationBackend], PlanResult]
+Compute = Callable[[GameState, s.PlanOptions, HumanModel, SimulationBackend], PlanResult]
 
 
 class PlanBusy(Exception):
@@ -45,25 +44,9 @@ class PlanBusy(Exception):
         self.retry_after = retry_after
 
 
-def game_state_from(game: s.GameInput) -> GameState:
-    """The planner's game state of a checked wire state."""
-    return GameState(
-        table=game.state, groups=(Group(game.groups[0]), Group(game.groups[1])), to_move=game.to_move,
-        ball_in_hand=game.ball_in_hand, strokes=game.strokes, is_break=game.is_break,
-        winner=None, draw=False, board=game.table,
-    )
-
-
-def plan_config_from(options: s.PlanOptions, human: HumanModel) -> PlanConfig:
-    return PlanConfig(
-        depth=options.depth, opponent_mode=options.opponent_mode, kinematic_mode=options.kinematic_mode,
-        seed=options.seed, time_budget=options.time_budget_s, human=human,
-    )
-
-
-def compute_plan(game: s.GameInput, options: s.PlanOptions, human: HumanModel, backend: SimulationBackend) -> PlanResult:
+def compute_plan(game: GameState, options: s.PlanOptions, human: HumanModel, backend: SimulationBackend) -> PlanResult:
     """Plan for the player to move (the robot), SPEC §8."""
-    return plan(game_state_from(game), plan_config_from(options, human), backend)
+    return plan(game, plan_config_from(options, human), backend)
 
 
 class PlanRunner:
@@ -81,7 +64,7 @@ class PlanRunner:
         self._lock = threading.Lock()
         self._running: dict[str, tuple[float, Future]] = {}  # plan id -> (deadline, future)
 
-    def submit(self, plan_id: str, request: s.PlanRequest, game: s.GameInput, human: HumanModel) -> Future[StoredPlan]:
+    def submit(self, plan_id: str, request: s.PlanRequest, game: GameState, human: HumanModel) -> Future[StoredPlan]:
         """Admit and start a plan (``game``: its checked state); raises PlanBusy when no
         slot is free."""
         budget = request.options.time_budget_s
@@ -106,7 +89,7 @@ class PlanRunner:
         soonest = min(deadline for deadline, _ in self._running.values())
         return max(1, math.ceil(soonest - now))
 
-    def _run(self, plan_id: str, request: s.PlanRequest, game: s.GameInput, human: HumanModel, future: Future) -> None:
+    def _run(self, plan_id: str, request: s.PlanRequest, game: GameState, human: HumanModel, future: Future) -> None:
         started = time.perf_counter()
         try:
             result = self._compute(game, request.options, human, self._backend)
@@ -140,35 +123,3 @@ class PlanRunner:
             futures = [f for _, f in self._running.values()]
         wait(futures, timeout=grace_s)
         self._pool.shutdown(wait=False, cancel_futures=True)
-
-
-# ---------------------------------------------------------------- wire forms
-
-
-def suggestion_out(sg: Any) -> s.Suggestion:
-    return s.Suggestion(
-        stroke=s.stroke_out(sg.stroke), q=sg.q, ps=sg.ps, target_ball=sg.ball, pocket=sg.pocket, kind=sg.kind,
-        cue_ball=None if sg.placement is None else list(sg.placement),
-    )
-
-
-def plan_out(plan_id: str, request: s.PlanRequest, table: str, result: PlanResult, created_at: datetime) -> s.PlanResponse:
-    """The wire form of a finished plan (``table``: the preset it was planned on)."""
-    best = suggestion_out(result.best)
-    st = result.stats
-    return s.PlanResponse(
-        **best.model_dump(), plan_id=plan_id, table_id=request.table_id, status="done",
-        created_at=created_at, finished_at=utc_now(), state=request.state.model_copy(update={"table": table}),
-        options=request.options,
-        foul=result.foul, repositioned=None if result.repositioned is None else list(result.repositioned),
-        suggestions=[suggestion_out(sg) for sg in result.suggestions],
-        stats=s.PlanStats(nodes=st.nodes, simulations=st.simulations, batches=st.batches, seconds=st.seconds,
-                          depth=st.depth),
-    )
-
-
-def plan_status_out(stored: StoredPlan) -> s.PlanStatusOut:
-    return s.PlanStatusOut(
-        plan_id=stored.plan_id, table_id=stored.table_id, status=stored.status, error=stored.error,
-        created_at=stored.created_at, finished_at=stored.finished_at,
-    )

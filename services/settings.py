@@ -1,19 +1,34 @@
-"""The service's configuration: one object, read once from the environment at the edge
-(``robopool serve``, the container entry point) and passed down to ``create_app``.
+"""Every configuration object of the services, read once from the environment (prefix
+``ROBOPOOL_``) at the edge and passed down: the REST service's ``Settings``, the Zenoh
+bridge's ``BridgeSettings`` (with its in-process ``PlanTuning``) and ``ZenohSettings``.
 
-Every field can be set with an environment variable ``ROBOPOOL_<FIELD>`` (case-insensitive),
-e.g. ``ROBOPOOL_API_TOKEN``, ``ROBOPOOL_DATA_DIR``.  Nothing here is read at import time.
+- ``Settings``: ``ROBOPOOL_<FIELD>`` (case-insensitive), e.g. ``ROBOPOOL_API_TOKEN``,
+  ``ROBOPOOL_DATA_DIR``; read by ``robopool serve`` and the container entry point.
+- ``BridgeSettings``: ``ROBOPOOL_BRIDGE_<FIELD>`` (``_OPTIONS`` and ``_TUNING`` as JSON
+  objects) and ``ROBOPOOL_API_TOKEN``; read by ``robopool bridge``.
+- ``ZenohSettings``: ``ROBOPOOL_ZENOH_<FIELD>``; read by every process that joins Zenoh.
+
+The enumerations (backends, backend policies, presets) are the ones ``workers`` and
+``physics`` define.  Nothing here is read at import time.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, Field, SecretStr, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from physics.table import DEFAULT_PRESET, PRESETS
+from physics import DEFAULT_PRESET, PRESETS
+from services.schemas import ID_PATTERN, PlanOptions
+from workers import BACKENDS
+from workers.ray_backend import POLICIES
+
+IN_PROCESS = "in-process"  # BridgeSettings.planner: plan in the bridge's own process
+BackendName = Literal[tuple(BACKENDS)]  # type: ignore[valid-type]
+BackendPolicy = Literal[tuple(POLICIES)]  # type: ignore[valid-type]
 
 
 def known_preset(value: str) -> str:
@@ -26,6 +41,12 @@ def known_preset(value: str) -> str:
 PresetName = Annotated[str, AfterValidator(known_preset)]  # a settings field holding a preset name
 
 
+def _unset_if_empty(value: SecretStr | None) -> SecretStr | None:
+    if value is not None and not value.get_secret_value():
+        return None  # ROBOPOOL_API_TOKEN="" means unset, never "the empty token"
+    return value
+
+
 class Settings(BaseSettings):
     """Service settings.  Production has no default token: with ``api_token`` unset, the
     state-changing endpoints answer 503 unless ``allow_unauthenticated_writes`` is set
@@ -36,7 +57,7 @@ class Settings(BaseSettings):
     host: str = "127.0.0.1"
     port: int = Field(8000, ge=0, le=65535)
     data_dir: Path = Path("./data")
-    api_token: SecretStr | None = None
+    api_token: Annotated[SecretStr | None, AfterValidator(_unset_if_empty)] = None
     allow_unauthenticated_writes: bool = False
     read_auth: bool = Field(False, description="require the token on read-only /v1 endpoints too")
     max_concurrent_plans: int = Field(2, ge=1, description="plans computed at once; more get 429 with Retry-After")
@@ -46,24 +67,104 @@ class Settings(BaseSettings):
     plan_grace_s: float = Field(5.0, ge=0, description="how long past its budget a synchronous request waits before 202")
     shutdown_grace_s: float = Field(10.0, ge=0, description="how long shutdown waits for running plans")
     max_body_bytes: int = Field(262_144, ge=1024, description="request bodies above this get 413")
-    backend: Literal["local", "ray", "auto"] = Field(
+    backend: BackendName = Field(
         "auto", description="where simulations run; auto: Ray when an address is configured (or RAY_ADDRESS), else in-process"
     )
     ray_address: str | None = Field(None, description="Ray cluster address host:port; none with backend=ray: a private local cluster")
     ray_num_cpus: int | None = Field(None, ge=1, description="Ray workers to start (default: the cluster's CPUs)")
-    backend_policy: Literal["fail", "fallback-local"] = Field(
+    backend_policy: BackendPolicy = Field(
         "fail", description="an unreachable Ray cluster: fail (start-up error, /readyz 503 later) or simulate in-process"
     )
     table: PresetName = Field(DEFAULT_PRESET, description="table preset used when a request names none")
-
-    @field_validator("api_token")
-    @classmethod
-    def _non_empty_token(cls, value: SecretStr | None) -> SecretStr | None:
-        if value is not None and not value.get_secret_value():
-            return None  # ROBOPOOL_API_TOKEN="" means unset, never "the empty token"
-        return value
 
     @property
     def database_path(self) -> Path:
         """The SQLite file holding plans, observations and opponent models."""
         return self.data_dir / "robopool.sqlite3"
+
+
+class PlanTuning(BaseModel):
+    """In-process only: planner knobs beyond the API's PlanOptions (planner.search.PlanConfig
+    fields; unset = the planner's defaults).  Small values make plans fast and shallow."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    samples: int | None = Field(None, ge=1, description="noisy executions per candidate")
+    candidates: int | None = Field(None, ge=1, description="pots kept per node")
+    intensities: tuple[float, ...] | None = Field(None, min_length=1, description="factors of the default impulse")
+    safeties: int | None = Field(None, ge=0)
+    placements: int | None = Field(None, ge=1)
+    w: float | None = Field(None, ge=0, description="weight of the game against balls")
+
+    def overrides(self) -> dict[str, Any]:
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
+class BridgeSettings(BaseSettings):
+    """The bridge's configuration, from ``ROBOPOOL_BRIDGE_*`` (``ROBOPOOL_BRIDGE_OPTIONS`` and
+    ``_TUNING`` as JSON objects) and ``ROBOPOOL_API_TOKEN``; the command line overrides."""
+
+    model_config = SettingsConfigDict(env_prefix="ROBOPOOL_BRIDGE_", frozen=True, populate_by_name=True)
+
+    table: str = Field("default", pattern=ID_PATTERN, description="the physical table: the {table} of the keys")
+    planner: str = Field(IN_PROCESS, description=f"'{IN_PROCESS}', or the REST service's base URL (http://host:port)")
+    robot_player: Literal[0, 1] = Field(0, description="which player of the game state the robot is")
+    options: PlanOptions = Field(default_factory=PlanOptions, description="options of the plans for the robot's turns")
+    tuning: PlanTuning = Field(default_factory=PlanTuning)
+    preset: PresetName = Field(DEFAULT_PRESET, description="table preset of states that name none")
+    backend: BackendName = "local"
+    threads: int = Field(1, ge=1, description="numba threads of the in-process backend")
+    max_queries: int = Field(2, ge=1, description="plan queries computed or waiting at once; more get 'busy'")
+    http_timeout_s: float = Field(30.0, gt=0, description="REST: how long past the time budget to wait for a plan")
+    api_token: Annotated[SecretStr | None, AfterValidator(_unset_if_empty)] = Field(
+        None, validation_alias="ROBOPOOL_API_TOKEN")
+
+    @field_validator("planner")
+    @classmethod
+    def _planner(cls, value: str) -> str:
+        if value != IN_PROCESS and not value.startswith(("http://", "https://")):
+            raise ValueError(f"planner must be '{IN_PROCESS}' or an http(s):// URL of the REST service, got {value!r}")
+        return value.rstrip("/")
+
+
+class ZenohSettings(BaseSettings):
+    """How a process joins the Zenoh network: ``ROBOPOOL_ZENOH_MODE``, ``_CONNECT`` and
+    ``_LISTEN`` (comma-separated endpoints such as ``tcp/127.0.0.1:7447``),
+    ``_MULTICAST_SCOUTING``.  In compose and Kubernetes every process connects to the
+    ``eclipse/zenoh`` router; on one machine a peer that listens and peers that connect
+    to it suffice."""
+
+    model_config = SettingsConfigDict(env_prefix="ROBOPOOL_ZENOH_", frozen=True)
+
+    mode: Literal["peer", "client"] = "peer"
+    connect: str = ""
+    listen: str = ""
+    multicast_scouting: bool = True
+
+    def config(self):
+        """The zenoh.Config of these settings."""
+        import zenoh
+
+        cfg = zenoh.Config()
+        cfg.insert_json5("mode", json.dumps(self.mode))
+        cfg.insert_json5("connect/endpoints", json.dumps(_endpoints(self.connect)))
+        if self.mode == "peer":
+            cfg.insert_json5("listen/endpoints", json.dumps(_endpoints(self.listen)))
+        cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
+        return cfg
+
+    def open(self):
+        """A new zenoh.Session; the caller closes it (``close()``) — a process holding a
+        callback subscriber otherwise hangs at exit."""
+        import zenoh
+
+        try:
+            return zenoh.open(self.config())
+        except zenoh.ZError as err:
+            raise ValueError(
+                f"cannot open a Zenoh session ({self.mode}, connect {self.connect!r}, listen {self.listen!r}): {err}"
+            ) from None
+
+
+def _endpoints(text: str) -> list[str]:
+    return [e.strip() for e in text.split(",") if e.strip()]

@@ -1,11 +1,11 @@
 """A simulated table and robot on Zenoh (``robopool sim-robot``, GitHub issue 6): the whole
 loop — camera, bridge, planner, robot — without hardware.
 
-The game is ``planner.game.play_game`` between two agents that live at the table:
+The game is ``planner.game.runner.play_game`` between two agents that live at the table:
 
 - ``RemoteRobot`` shows the table to the camera and waits for the bridge's StrokeCommand
   that answers exactly that picture (``state_seq``); the game runner then executes it as the
-  world does (``planner.game.execute``: placement, the robot's reach in its kinematic mode,
+  world does (``planner.game.runner.execute``: placement, the robot's reach in its kinematic mode,
   its execution noise, physics, rules);
 - ``WatchedHuman`` shows the table to the camera and plays the human's turn with the model
   human (``planner.agents.ModelHuman``, SPEC §7) and the human's noise.
@@ -24,13 +24,13 @@ from typing import Any
 
 from physics import Table
 from planner.agents import Action, ModelHuman
-from planner.game import GameRecord, play_game
-from planner.human_model import HumanModel
-from planner.kinematics import KinematicMode
-from planner.players import ROBOT_DEFAULT, PlayerSkill
-from planner.rules import GameState, RulesConfig
-from services import schemas as s
-from services.bridge_wire import (
+from planner.game.runner import GameRecord, play_game
+from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
+from planner.game.state import GameState, RulesConfig
+from planner.human.model import HumanModel
+from planner.robot.reach import KinematicMode
+from planner.simulation import SimulationBackend
+from services.bridge.wire import (
     GameOver,
     Keys,
     MessageError,
@@ -39,7 +39,7 @@ from services.bridge_wire import (
     decode,
     encode,
 )
-from workers.backend import SimulationBackend
+from services.convert import game_to_wire, stroke_from
 
 log = logging.getLogger("robopool.sim_robot")
 
@@ -70,12 +70,7 @@ class SimRobotConfig:
                 raise ValueError(f"SimRobotConfig.{name} must be > 0 s, got {getattr(self, name)!r}")
 
 
-def wire_state(game: GameState) -> s.GameStateIn:
-    """The REST API's form of a game in progress."""
-    return s.game_state_out(
-        game.board, game.table, groups=[g.name.lower() for g in game.groups], to_move=game.to_move,
-        ball_in_hand=game.ball_in_hand, is_break=game.is_break, strokes=game.strokes,
-    )
+wire_state = game_to_wire  # the camera's picture of a game: the REST API's form (services.convert)
 
 
 class Camera:
@@ -151,7 +146,7 @@ def action_from(command: StrokeCommand) -> Action:
     if p.foul:
         return Action(None)
     return Action(
-        s.stroke_from(p.stroke, ("plan", "stroke")),
+        stroke_from(p.stroke, ("plan", "stroke")),
         placement=None if p.cue_ball is None else (p.cue_ball[0], p.cue_ball[1]),
         ball=p.target_ball, pocket=p.pocket,
         reposition=None if p.repositioned is None else (p.repositioned[0], p.repositioned[1]),

@@ -1,5 +1,5 @@
 """``robopool bridge``: the Zenoh bridge between the robot's perception and actuation and the
-planner (services/bridge.py).  Settings come from ROBOPOOL_BRIDGE_*, ROBOPOOL_ZENOH_* and
+planner (services/bridge/).  Settings come from ROBOPOOL_BRIDGE_*, ROBOPOOL_ZENOH_* and
 ROBOPOOL_API_TOKEN; the flags override them.  Runs until SIGTERM or SIGINT, then closes the
 Zenoh session."""
 
@@ -10,14 +10,18 @@ import logging
 import signal
 import threading
 
-from planner.search import OPPONENT_MODES
-from services.bridge import IN_PROCESS, BridgeSettings, make_planner, serve_bridge
-from services.bridge_wire import Keys, ZenohSettings
-from services.commands.plan import KINEMATIC_MODES
+from services.bridge import Keys, make_planner, serve_bridge
+from services.commands.plan import (
+    add_kinematic_mode_argument,
+    add_opponent_mode_argument,
+    add_time_budget_argument,
+)
 from services.schemas import PlanOptions
+from services.settings import IN_PROCESS, BridgeSettings, ZenohSettings
+from workers import BACKENDS
 
-OPTION_FLAGS = {"depth": "depth", "opponent_mode": "opponent_mode", "kinematics": "kinematic_mode",
-                "budget": "time_budget_s", "seed": "seed", "opponent_id": "opponent_id"}
+OPTION_FLAGS = {"depth": "depth", "opponent_mode": "opponent_mode", "kinematic_mode": "kinematic_mode",
+                "time_budget": "time_budget_s", "seed": "seed", "opponent_id": "opponent_id"}
 TUNING_FLAGS = ("samples", "candidates", "intensities", "safeties", "placements", "w")
 
 
@@ -51,9 +55,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", help="table preset of states that name none (default 8ft)")
     g = p.add_argument_group("plan options of the robot's turns (default: ROBOPOOL_BRIDGE_OPTIONS)")
     g.add_argument("--depth", type=int)
-    g.add_argument("--opponent-mode", choices=OPPONENT_MODES)
-    g.add_argument("--kinematics", choices=KINEMATIC_MODES)
-    g.add_argument("--budget", type=float, help="time budget of a plan, s")
+    add_opponent_mode_argument(g, None)
+    add_kinematic_mode_argument(g, None)
+    add_time_budget_argument(g)
     g.add_argument("--seed", type=int, help="plan seed")
     g.add_argument("--opponent-id", help="whose fitted human model the REST service uses")
     t = p.add_argument_group("in-process planner tuning (default: the planner's)")
@@ -64,7 +68,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--safeties", type=int)
     t.add_argument("--placements", type=int)
     t.add_argument("--w", type=float)
-    p.add_argument("--backend", choices=("local", "ray", "auto"), help="where in-process plans simulate")
+    p.add_argument("--backend", choices=BACKENDS, help="where in-process plans simulate")
     p.add_argument("--threads", type=int, help="numba threads of the in-process backend")
     p.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     add_zenoh_arguments(p)
@@ -85,7 +89,7 @@ def settings_from(args: argparse.Namespace) -> BridgeSettings:
 
 
 def run(args: argparse.Namespace) -> int:
-    from workers.select import make_backend
+    from workers import make_backend
 
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(levelname)s %(message)s")
     settings = settings_from(args)

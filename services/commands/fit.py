@@ -26,9 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # imported here, not at module level: every CLI start builds every parser, and these pull in scipy
-    from planner.human_data import load_experiments, load_strokes
-    from planner.human_fit import fit_human_model, write_fit
-    from workers.local import LocalBackend
+    from planner.human.data import load_experiments, load_strokes
+    from planner.human.fit import fit_human_model, write_fit
+    from workers import LocalBackend
 
     if not (args.strokes or args.experiments):
         raise ValueError("give --strokes FILE, --experiments DIR or both")

@@ -6,24 +6,45 @@ import argparse
 import json
 import math
 
-from planner.human_model import HumanModel
+from planner.human.model import HumanModel
+from planner.robot.reach import KinematicMode
 from planner.search import OPPONENT_MODES, PlanConfig, PlanResult, plan
 from services.io import game_from, load_json
+from workers import BACKENDS
 
-KINEMATIC_MODES = ("without-repositioning", "with-repositioning", "without-constraints", "deceived")
+KINEMATIC_MODES = tuple(m.value for m in KinematicMode)
+
+
+def add_opponent_mode_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup, default: str | None) -> None:
+    """``--opponent-mode`` (the REST field ``opponent_mode``; ``--mode`` still accepted)."""
+    p.add_argument("--opponent-mode", "--mode", dest="opponent_mode", default=default, choices=OPPONENT_MODES,
+                   help="how the human's nodes choose (opponent model)")
+
+
+def add_kinematic_mode_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup, default: str | None,
+                                help: str = "how the robot's reach is handled") -> None:
+    """``--kinematic-mode`` (the REST field ``kinematic_mode``; ``--kinematics`` still accepted)."""
+    p.add_argument("--kinematic-mode", "--kinematics", dest="kinematic_mode", default=default,
+                   choices=KINEMATIC_MODES, help=help)
+
+
+def add_time_budget_argument(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--time-budget`` (the REST field ``time_budget_s``; ``--budget`` still accepted)."""
+    p.add_argument("--time-budget", "--budget", dest="time_budget", type=float, default=None,
+                   help="time budget of a plan, s (anytime)")
 
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", default="local", choices=("local", "ray", "auto"),
+    p.add_argument("--backend", default="local", choices=BACKENDS,
                    help="where simulations run (auto: Ray when RAY_ADDRESS is set)")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the in-process backend")
 
 
 def add_plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth", type=int, default=1, help="simulated levels (0, 1, 2, ...)")
-    p.add_argument("--mode", default="minimax", choices=OPPONENT_MODES, help="opponent model")
-    p.add_argument("--kinematics", default="without-repositioning", choices=KINEMATIC_MODES)
-    p.add_argument("--budget", type=float, default=None, help="time budget, seconds (anytime)")
+    add_opponent_mode_argument(p, "minimax")
+    add_kinematic_mode_argument(p, "without-repositioning")
+    add_time_budget_argument(p)
     p.add_argument("--samples", type=int, default=PlanConfig.samples, help="noisy samples per candidate")
     p.add_argument("--candidates", type=int, default=PlanConfig.candidates, help="pots kept per node")
     p.add_argument("--w", type=float, default=PlanConfig.w, help="weight of the game against balls")
@@ -39,7 +60,7 @@ def human_model_arg(args: argparse.Namespace) -> HumanModel | None:
     """The HumanModel of --human-model, or None (the default model)."""
     if not args.human_model:
         return None
-    from planner.human_fit import load_model  # lazily: it pulls in scipy
+    from planner.human.fit import load_model  # lazily: it pulls in scipy
 
     return load_model(args.human_model)
 
@@ -47,8 +68,8 @@ def human_model_arg(args: argparse.Namespace) -> HumanModel | None:
 def config_from(args: argparse.Namespace, seed: int, human: HumanModel | None = None) -> PlanConfig:
     """The PlanConfig of the plan arguments; ``human``: the planner's model of the human
     (None: the default; the commands read --human-model once, with ``human_model_arg``)."""
-    return PlanConfig(depth=args.depth, opponent_mode=args.mode, kinematic_mode=args.kinematics, seed=seed,
-                      time_budget=args.budget, samples=args.samples, candidates=args.candidates, w=args.w,
+    return PlanConfig(depth=args.depth, opponent_mode=args.opponent_mode, kinematic_mode=args.kinematic_mode,
+                      seed=seed, time_budget=args.time_budget, samples=args.samples, candidates=args.candidates, w=args.w,
                       **({} if human is None else {"human": human}))
 
 

@@ -10,8 +10,8 @@ import time
 from physics import Table
 from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
 from planner.experiments.stats import wilson
-from planner.game import play_game
-from planner.human_model import HumanModel
+from planner.game.runner import play_game
+from planner.human.model import HumanModel
 from services.commands.plan import (
     add_backend_arguments,
     add_plan_arguments,
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         "robot_successful_share": success[0][0] / max(1, success[0][1]),
         "opponent_successful_share": success[1][0] / max(1, success[1][1]),
         "seconds": time.perf_counter() - started, "opponent": args.opponent, "depth": args.depth,
-        "mode": args.mode, "kinematics": args.kinematics,
+        "opponent_mode": args.opponent_mode, "kinematic_mode": args.kinematic_mode,
     }
     if args.json:
         print(json.dumps(summary, indent=2))

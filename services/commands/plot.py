@@ -7,8 +7,8 @@ import argparse
 from collections.abc import Callable
 
 from physics import Table
-from planner.kinematics import DEFAULT_PROFILE, RobotProfile
-from planner.reach_plot import plot_reach
+from planner.robot.reach import DEFAULT_PROFILE, RobotProfile
+from planner.robot.reach_plot import plot_reach
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -16,12 +16,13 @@ import math
 import numpy as np
 
 from physics import DEFAULT_PARAMS
-from planner.aad import pot_set_probability, simulated_aad
-from planner.difficulty import expert_difficulty, human_difficulty
-from planner.human_model import HumanModel
-from planner.kinematics import DEFAULT_PROFILE, admissible_intervals, intersect, reach_measure
-from planner.players import HUMAN_DEFAULT, ROBOT_DEFAULT
-from planner.shots import candidate_shots
+from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
+from planner.human.model import HumanModel
+from planner.robot.reach import DEFAULT_PROFILE, admissible_intervals, intersect, reach_measure
+from planner.shots.candidates import candidate_shots
+from planner.shots.difficulty import expert_difficulty, human_difficulty
+from planner.shots.pot_set import pot_set_probability
+from planner.shots.simulated_aad import simulated_aad
 from services.io import game_from, load_json
 
 
@@ -40,7 +41,7 @@ def shot_table(data: dict, *, everything: bool = False, combinations: bool = Fal
                threads: int = 1) -> dict:
     """The command's result as a JSON-ready dict (radians, metres, N·s)."""
     game = game_from(data)
-    table, state, params = game.board, game.table, DEFAULT_PARAMS
+    table, state, params = game.table, game.balls, DEFAULT_PARAMS
     if not state.has(0):
         raise ValueError("state.balls: the cue ball (ball 0) must be on the table to list shots")
     targets = game.targets()

@@ -9,11 +9,11 @@ import logging
 import signal
 import sys
 
-from physics.table import PRESETS
-from planner.human_model import HumanModel
-from planner.rules import RulesConfig
+from physics import PRESETS
+from planner.game.state import RulesConfig
+from planner.human.model import HumanModel
 from services.commands.bridge import add_zenoh_arguments, zenoh_settings_from
-from services.commands.plan import KINEMATIC_MODES
+from services.commands.plan import add_kinematic_mode_argument
 from services.sim_robot import SimRobotConfig, run_game, summary
 
 
@@ -25,8 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--breaker", type=int, default=0, choices=(0, 1), help="which player breaks")
     p.add_argument("--table", default="8ft", choices=sorted(PRESETS), help="table preset")
     p.add_argument("--stroke-cap", type=int, default=RulesConfig.stroke_cap, help="strokes before a draw")
-    p.add_argument("--kinematics", default="without-repositioning", choices=KINEMATIC_MODES,
-                   help="how the robot's reach is enforced when it executes")
+    add_kinematic_mode_argument(p, "without-repositioning", help="how the robot's reach is enforced when it executes")
     p.add_argument("--gamma-h", type=float, help="the model human's γh")
     p.add_argument("--stroke-timeout", type=float, default=120.0, help="s to wait for each of the bridge's strokes")
     p.add_argument("--connect-timeout", type=float, default=30.0, help="s to wait for the bridge to subscribe")
@@ -37,12 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from workers.local import LocalBackend
+    from workers import LocalBackend
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     config = SimRobotConfig(
         table_id=args.table_id, seed=args.seed, robot_player=args.robot_player, breaker=args.breaker,
-        preset=args.table, stroke_cap=args.stroke_cap, kinematic_mode=args.kinematics,
+        preset=args.table, stroke_cap=args.stroke_cap, kinematic_mode=args.kinematic_mode,
         human=HumanModel() if args.gamma_h is None else HumanModel(gamma=args.gamma_h),
         stroke_timeout_s=args.stroke_timeout, connect_timeout_s=args.connect_timeout,
     )

@@ -13,7 +13,7 @@ from typing import Any, Generic, TypeVar
 
 from pydantic import BaseModel
 
-from services.bridge_wire import MessageError, ZenohSettings, decode
+from services.bridge import MessageError, ZenohSettings, decode
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -104,11 +104,11 @@ def warm_kernels() -> None:
     share NUMBA_CACHE_DIR — never compile inside a timeout."""
     from physics import Table
     from planner.agents import ModelHuman, RobotPlanner
-    from planner.game import play_game
-    from planner.human_model import HumanModel
-    from planner.rules import RulesConfig
+    from planner.game.runner import play_game
+    from planner.game.state import RulesConfig
+    from planner.human.model import HumanModel
     from planner.search import PlanConfig
-    from workers.local import LocalBackend
+    from workers import LocalBackend
 
     backend = LocalBackend()
     robot = RobotPlanner(PlanConfig(depth=1, **TINY_TUNING), backend)

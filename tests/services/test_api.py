@@ -356,7 +356,7 @@ def test_observations_persist_in_sqlite_wal(tmp_path: Path) -> None:
 def test_an_unreachable_ray_cluster_is_a_clear_start_up_error_or_a_local_fallback(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from workers.local import LocalBackend
+    from workers import LocalBackend
     from workers.ray_backend import RayBackendError
 
     dead = {"backend": "ray", "ray_address": f"127.0.0.1:{free_port()}"}  # nothing listens there

@@ -11,16 +11,18 @@ from fastapi.testclient import TestClient
 
 from physics import Stroke, Table, break_stroke, simulate
 from planner.agents import ModelHuman
-from planner.difficulty import HumanDifficultyCoeffs
-from planner.human_model import HumanModel
-from planner.players import PlayerSkill, noisy_strokes
-from planner.probability import PocketProbabilityMap
-from planner.rules import Foul, apply_shot, new_game, place_cue_ball
+from planner.game.rules import Foul, apply_shot
+from planner.game.skill import PlayerSkill, noisy_strokes
+from planner.game.state import new_game, place_cue_ball
+from planner.human.model import HumanModel
+from planner.shots.difficulty import HumanDifficultyCoeffs
+from planner.shots.probability import PocketProbabilityMap
 from services import schemas as s
 from services.app import create_app
+from services.convert import game_from_wire, human_model_from, human_model_out
 from services.plans import compute_plan
 from services.settings import Settings
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 # A synchronous request waits this long past its budget: the first plans of a test run
 # compile the planner's kernels (numba), slowly on a loaded machine.
@@ -33,13 +35,13 @@ CAREFUL = HumanModel(gamma=0.9, fp=PocketProbabilityMap(0.2, 0.05), coeffs=Human
 
 def after_break_game(seed: int):
     game = new_game(TABLE, seed=seed, breaker=0)
-    game, _ = apply_shot(game, simulate(game.board, game.table, break_stroke(game.board, game.table)))
+    game, _ = apply_shot(game, simulate(game.table, game.balls, break_stroke(game.table, game.balls)))
     return game
 
 
 def after_break(seed: int) -> dict:
     game = after_break_game(seed)
-    return {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.table.to_dict().items()],
+    return {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.balls.to_dict().items()],
             "groups": [g.name.lower() for g in game.groups], "to_move": game.to_move, "ball_in_hand": game.ball_in_hand}
 
 
@@ -54,16 +56,16 @@ def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
 def test_default_model_round_trips(client: TestClient) -> None:
     body = client.get("/v1/opponents/nobody").json()
     assert body["source"] == "default" and body["fitted_at"] is None and body["n_observations"] == 0
-    model = s.human_model_from(s.HumanModelWire.model_validate(body["model"]))
+    model = human_model_from(s.HumanModelWire.model_validate(body["model"]))
     assert model == HumanModel()
-    assert s.human_model_from(s.human_model_out(CAREFUL)) == CAREFUL
+    assert human_model_from(human_model_out(CAREFUL)) == CAREFUL
 
 
 def test_plans_use_the_opponents_fitted_model(client: TestClient) -> None:
     client.app.state.storage.save_opponent_model(
-        "bob", {"model": s.human_model_out(CAREFUL).model_dump(), "fit": {"n_observations": 0}})
+        "bob", {"model": human_model_out(CAREFUL).model_dump(), "fit": {"n_observations": 0}})
     shown = client.get("/v1/opponents/bob").json()
-    assert shown["source"] == "fitted" and shown["model"] == s.human_model_out(CAREFUL).model_dump()
+    assert shown["source"] == "fitted" and shown["model"] == human_model_out(CAREFUL).model_dump()
 
     state = after_break(seed=5)
     options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "seed": 2, "time_budget_s": 300}
@@ -73,7 +75,7 @@ def test_plans_use_the_opponents_fitted_model(client: TestClient) -> None:
         assert resp.status_code == 200, resp.text
         plans[who] = resp.json()
     request = s.PlanRequest.model_validate({"state": state, "options": options}, strict=False)
-    game = s.game_input_from(request.state, "8ft")
+    game = game_from_wire(request.state, "8ft")
     for who, model in (("bob", CAREFUL), ("carol", HumanModel())):
         direct = compute_plan(game, request.options, model, LocalBackend())
         assert [sg["q"] for sg in plans[who]["suggestions"]] == [sg.q for sg in direct.suggestions], who
@@ -109,9 +111,9 @@ def observe(seed: int) -> dict | None:
         game = place_cue_ball(game, action.placement)
     planned = np.array([[action.stroke.angle, action.stroke.impulse, action.stroke.side, action.stroke.top]])
     executed = Stroke(*noisy_strokes(planned, SHAKY, np.random.default_rng(seed).standard_normal((1, 4)))[0])
-    result = simulate(game.board, game.table, executed)
+    result = simulate(game.table, game.balls, executed)
     _, verdict = apply_shot(game, result)
-    state = {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.table.to_dict().items()],
+    state = {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.balls.to_dict().items()],
              "groups": [g.name.lower() for g in game.groups], "to_move": game.to_move}
     return {
         "observation_id": f"seed-{seed}", "state": state, "target_ball": action.ball, "pocket": action.pocket,
@@ -144,11 +146,11 @@ def test_fit_from_observations(client: TestClient) -> None:
     assert gamma["share"][0] == 1.0 and gamma["interval"][0] == 0.0
     assert body["model"]["gamma"] == gamma["gamma"]
     assert client.get("/v1/opponents/dora").json() == {k: v for k, v in body.items()}
-    fitted = s.human_model_from(s.HumanModelWire.model_validate(body["model"]))
+    fitted = human_model_from(s.HumanModelWire.model_validate(body["model"]))
     state = after_break(seed=5)
     options = {"kinematic_mode": "without-constraints", "opponent_mode": "predictive", "opponent_id": "dora",
                "time_budget_s": 300}  # never cut by the clock: compared with the planner's own plan
     plan = client.post("/v1/plans", json={"state": state, "options": options}, headers=AUTH).json()
     request = s.PlanRequest.model_validate({"state": state, "options": options}, strict=False)
-    direct = compute_plan(s.game_input_from(request.state, "8ft"), request.options, fitted, LocalBackend())
+    direct = compute_plan(game_from_wire(request.state, "8ft"), request.options, fitted, LocalBackend())
     assert [sg["q"] for sg in plan["suggestions"]] == [sg.q for sg in direct.suggestions]

@@ -15,13 +15,15 @@ from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
 from physics import Table, break_stroke, rack, simulate
-from planner.human_model import HumanModel
-from planner.rules import apply_shot, new_game
+from planner.game.rules import apply_shot
+from planner.game.state import new_game
+from planner.human.model import HumanModel
 from services import schemas as s
 from services.app import create_app
+from services.convert import game_from_wire
 from services.plans import PlanRunner, compute_plan
 from services.settings import Settings
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 # A synchronous request waits this long past its budget: the first plans of a test run
 # compile the planner's kernels (numba), slowly on a loaded machine.
@@ -38,9 +40,9 @@ UNHURRIED = {"time_budget_s": 300}
 def after_break(seed: int = 4) -> dict:
     """The wire state after a real break (the next player to move)."""
     game = new_game(TABLE, seed=seed, breaker=0)
-    game, _ = apply_shot(game, simulate(game.board, game.table, break_stroke(game.board, game.table)))
+    game, _ = apply_shot(game, simulate(game.table, game.balls, break_stroke(game.table, game.balls)))
     return {
-        "table": "8ft", "balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.table.to_dict().items()],
+        "table": "8ft", "balls": [{"id": b, "x": x, "y": y} for b, (x, y) in game.balls.to_dict().items()],
         "groups": [g.name.lower() for g in game.groups], "to_move": game.to_move, "ball_in_hand": game.ball_in_hand,
     }
 
@@ -89,7 +91,7 @@ def test_quick_plan_is_the_planners_own_answer(client: TestClient) -> None:
     assert resp.status_code == 200, resp.text
     body = resp.json()
     request = s.PlanRequest.model_validate(plan_body(seed=3, **UNHURRIED), strict=False)
-    direct = compute_plan(s.game_input_from(request.state, "8ft"), request.options, HumanModel(), LocalBackend())
+    direct = compute_plan(game_from_wire(request.state, "8ft"), request.options, HumanModel(), LocalBackend())
     assert body["status"] == "done" and body["table_id"] == "t1" and len(body["plan_id"]) == 32
     assert body["stroke"] == {"angle": direct.stroke.angle, "impulse": direct.stroke.impulse,
                               "side": direct.stroke.side, "top": direct.stroke.top}

@@ -32,11 +32,20 @@ from bridge_peers import (
 from planner.search import PlanConfig, PlanResult, plan
 from services import schemas as s
 from services.app import create_app
-from services.bridge import Bridge, BridgeSettings, InProcessPlanner, PlanFailed, RestPlanner
-from services.bridge_wire import BridgeEvent, ErrorOut, Keys, StrokeCommand
+from services.bridge import (
+    Bridge,
+    BridgeEvent,
+    BridgeSettings,
+    ErrorOut,
+    InProcessPlanner,
+    Keys,
+    PlanFailed,
+    RestPlanner,
+    StrokeCommand,
+)
 from services.io import game_from
 from services.settings import Settings
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_ID = "t1"
@@ -64,7 +73,7 @@ def expected(options: s.PlanOptions, to_move: int = 0, tuning: dict = TINY_TUNIN
     return plan(game, config, LocalBackend())
 
 
-def assert_same_plan(got: s.PlanResponse, want: PlanResult) -> None:
+def assert_same_plan(got: s.PlanOut, want: PlanResult) -> None:
     assert not want.foul and len(want.suggestions) >= 3  # the robot reaches: a real choice to compare
     assert got.foul == want.foul
     assert len(got.suggestions) == len(want.suggestions)
@@ -134,7 +143,7 @@ def test_queryable_plan_equals_the_planners_plan(local: Rig) -> None:
     request = {"state": state(), "options": OPTIONS.model_dump()}
     ok, err = local.query(json.dumps(request).encode())
     assert err is None, err
-    got = s.PlanResponse.model_validate_json(ok)
+    got = s.PlanOut.model_validate_json(ok)
     assert got.table_id == TABLE_ID  # the bridge's table when the request names none
     assert_same_plan(got, expected(OPTIONS))
     event = local.events.wait_for(lambda e: e.kind == "query_answered")
@@ -193,7 +202,7 @@ def test_malformed_invalid_and_stale_messages_are_reported_and_the_bridge_keeps_
     assert local.send(perception(1, now + 3)).kind == "state_accepted"
     assert local.strokes.wait_for(lambda c: c.state_seq == 1).plan.stroke is not None
     ok, err = local.query(json.dumps({"state": state(), "options": OPTIONS.model_dump()}).encode())
-    assert err is None and s.PlanResponse.model_validate_json(ok).stats.depth == 1
+    assert err is None and s.PlanOut.model_validate_json(ok).stats.depth == 1
 
 
 def test_bad_plan_queries_get_error_replies_naming_the_field(local: Rig) -> None:
@@ -212,7 +221,7 @@ def test_bad_plan_queries_get_error_replies_naming_the_field(local: Rig) -> None
     rejected = local.events.wait_for(lambda e: e.kind == "query_rejected", nth=len(cases) - 1)
     assert rejected.errors[0].loc == ["state", "balls", 2]
     ok, err = local.query(json.dumps({"table_id": TABLE_ID, "state": state()}).encode())
-    assert err is None and s.PlanResponse.model_validate_json(ok).plan_id
+    assert err is None and s.PlanOut.model_validate_json(ok).plan_id
 
 
 @pytest.fixture(scope="module")

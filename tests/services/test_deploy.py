@@ -98,7 +98,7 @@ def test_compose_services_share_the_image_and_the_ray_token() -> None:
 def settings_classes() -> dict[str, type]:
     """Which settings class reads the ROBOPOOL_* variables of each prefix."""
     from services.bridge import BridgeSettings
-    from services.bridge_wire import ZenohSettings
+    from services.settings import ZenohSettings
 
     return {"ROBOPOOL_BRIDGE_": BridgeSettings, "ROBOPOOL_ZENOH_": ZenohSettings, "ROBOPOOL_": Settings}
 

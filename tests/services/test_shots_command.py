@@ -8,7 +8,7 @@ import math
 import pytest
 
 from physics import DEFAULT_PARAMS, Table
-from planner.difficulty import expert_difficulty, human_difficulty
+from planner.shots.difficulty import expert_difficulty, human_difficulty
 from services.cli import main as cli_main
 
 TABLE = Table.preset("8ft")

@@ -31,15 +31,21 @@ from bridge_peers import (
 )
 
 from physics import CUE
-from planner.kinematics import admissible
-from planner.rules import place_cue_ball
+from planner.game.state import place_cue_ball
+from planner.robot.reach import admissible
 from planner.search import PlanConfig, plan
 from services import schemas as s
-from services.bridge import Bridge, InProcessPlanner
-from services.bridge_wire import BridgeEvent, Keys, PerceptionState, StrokeCommand
-from services.plans import game_state_from
+from services.bridge import (
+    Bridge,
+    BridgeEvent,
+    InProcessPlanner,
+    Keys,
+    PerceptionState,
+    StrokeCommand,
+)
+from services.convert import game_from_wire, stroke_from
 from services.sim_robot import SimRobotConfig, action_from, run_game, summary
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_ID = "sim-1"
@@ -57,7 +63,7 @@ class ZenohGame:
     events: list[BridgeEvent]
     bridge_rc: int
     bridge_log: str
-    query_plan: s.PlanResponse  # the bridge process's answer to a plan query
+    query_plan: s.PlanOut  # the bridge process's answer to a plan query
     query_seconds: float
 
 
@@ -94,7 +100,7 @@ def game(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ZenohGame]:
                 time.sleep(0.05)
             query_seconds = time.perf_counter() - started
             assert replies and replies[0].ok is not None, (tmp / "bridge.log").read_text()
-            query_plan = s.PlanResponse.model_validate_json(replies[0].ok.payload.to_bytes())
+            query_plan = s.PlanOut.model_validate_json(replies[0].ok.payload.to_bytes())
 
             sim = _proc(["sim-robot", "--table-id", TABLE_ID, "--seed", str(SEED), "--stroke-cap", str(CAP),
                          "--connect", endpoint(port), "--connect", endpoint(observer_port),
@@ -150,21 +156,21 @@ def test_the_game_ends_and_every_published_stroke_was_legal_for_the_robot_turn_i
     for command, record in zip(commands, robot_log, strict=True):
         seen = states[command.state_seq].state
         assert command.plan.state == seen and command.table_id == TABLE_ID
-        g = game_state_from(s.game_input_from(seen, "8ft"))
+        g = game_from_wire(seen, "8ft")
         want = plan(g, _planner_config(), backend)  # the planner's own stroke for that state
         assert _stroke(command.plan.stroke) == want.stroke.as_array().tolist()
         assert command.plan.foul == want.foul
         assert record["planned"] == (None if command.plan.foul else _stroke(command.plan.stroke))
         if command.plan.foul:
             continue
-        s.stroke_from(command.plan.stroke)  # physics' own stroke checks
+        stroke_from(command.plan.stroke)  # physics' own stroke checks
         assert (command.plan.kind == "break") == g.is_break
         assert (command.plan.cue_ball is not None) == g.ball_in_hand
         if g.ball_in_hand:
             g = place_cue_ball(g, tuple(command.plan.cue_ball))  # a legal spot
         if not g.is_break:
-            assert g.table.has(CUE)
-            assert bool(admissible(g.board, g.table, command.plan.stroke.angle)), "the robot cannot reach that stroke"
+            assert g.balls.has(CUE)
+            assert bool(admissible(g.table, g.balls, command.plan.stroke.angle)), "the robot cannot reach that stroke"
     kinds = {e.kind for e in game.events}
     assert {"state_accepted", "stroke_published", "game_over", "stopped"} <= kinds
     assert not kinds & {"state_rejected", "plan_failed", "plan_superseded"}, [e for e in game.events if e.errors]
@@ -172,7 +178,7 @@ def test_the_game_ends_and_every_published_stroke_was_legal_for_the_robot_turn_i
 
 @pytest.mark.slow
 def test_the_bridge_process_answers_queries_and_stops_cleanly_on_sigterm(game: ZenohGame) -> None:
-    want = plan(game_state_from(s.game_input_from(s.GameStateIn.model_validate(_first_robot_state()), "8ft")),
+    want = plan(game_from_wire(s.GameStateIn.model_validate(_first_robot_state()), "8ft"),
                 _planner_config(), LocalBackend())
     assert _stroke(game.query_plan.stroke) == want.stroke.as_array().tolist()
     assert [sg.q for sg in game.query_plan.suggestions] == [sg.q for sg in want.suggestions]

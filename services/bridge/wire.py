@@ -1,5 +1,6 @@
 """What travels over Zenoh between the robot's processes and the planner (GitHub issue 6):
-the key expressions, the JSON messages, and the session configuration.
+the key expressions and the JSON messages, with their codec.  How a process joins the
+network is ``services.settings.ZenohSettings``.
 
 Keys, one set per physical table (``table_id`` follows ``services.schemas.ID_PATTERN``, so it
 never holds ``/``, ``*`` or ``$``):
@@ -8,9 +9,9 @@ never holds ``/``, ``*`` or ``$``):
   game state it sees (``services.schemas.GameStateIn``, the REST API's schema), or the end
   of the game (``GameOver``), numbered by ``seq`` and stamped with ``stamp``.
 - ``robopool/{table}/actuation/stroke`` — the bridge publishes ``StrokeCommand`` when the
-  robot is to move: the plan (``services.schemas.PlanResponse``) for the state ``state_seq``.
+  robot is to move: the plan (``services.schemas.PlanOut``) for the state ``state_seq``.
 - ``robopool/{table}/planner/plan`` — the bridge's queryable: a ``services.schemas.PlanRequest``
-  in the query payload, a ``PlanResponse`` in the reply, or an ``ErrorOut`` as the error reply.
+  in the query payload, a ``PlanOut`` in the reply, or an ``ErrorOut`` as the error reply.
 - ``robopool/{table}/events`` — the bridge publishes ``BridgeEvent``: what it did, errors
   included.
 
@@ -24,16 +25,14 @@ fields, wrong types, NaN and infinities are refused with errors naming the field
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from typing import Literal, TypeVar
 
 from pydantic import BaseModel, Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
-from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from services.schemas import ID_PATTERN, GameStateIn, ObjectId, PlanResponse, Wire
+from services.schemas import ID_PATTERN, GameStateIn, ObjectId, PlanOut, Wire
 
 STATE_KEY = "robopool/{table}/perception/state"
 STROKE_KEY = "robopool/{table}/actuation/stroke"
@@ -101,7 +100,7 @@ class StrokeCommand(Wire):
     stamp: float = Field(gt=0, description="s since the Unix epoch at which the command was sent")
     table_id: ObjectId
     state_seq: int = Field(ge=0, description="the perception message this answers")
-    plan: PlanResponse
+    plan: PlanOut
 
 
 class ErrorItem(BaseModel):
@@ -168,49 +167,3 @@ def validation_items(err: ValidationError) -> list[ErrorItem]:
 
 def encode(message: BaseModel) -> bytes:
     return message.model_dump_json().encode()
-
-
-# ---------------------------------------------------------------- sessions
-
-
-class ZenohSettings(BaseSettings):
-    """How a process joins the Zenoh network: ``ROBOPOOL_ZENOH_MODE``, ``_CONNECT`` and
-    ``_LISTEN`` (comma-separated endpoints such as ``tcp/127.0.0.1:7447``),
-    ``_MULTICAST_SCOUTING``.  In compose and Kubernetes every process connects to the
-    ``eclipse/zenoh`` router; on one machine a peer that listens and peers that connect
-    to it suffice."""
-
-    model_config = SettingsConfigDict(env_prefix="ROBOPOOL_ZENOH_", frozen=True)
-
-    mode: Literal["peer", "client"] = "peer"
-    connect: str = ""
-    listen: str = ""
-    multicast_scouting: bool = True
-
-    def config(self):
-        """The zenoh.Config of these settings."""
-        import zenoh
-
-        cfg = zenoh.Config()
-        cfg.insert_json5("mode", json.dumps(self.mode))
-        cfg.insert_json5("connect/endpoints", json.dumps(_endpoints(self.connect)))
-        if self.mode == "peer":
-            cfg.insert_json5("listen/endpoints", json.dumps(_endpoints(self.listen)))
-        cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
-        return cfg
-
-    def open(self):
-        """A new zenoh.Session; the caller closes it (``close()``) — a process holding a
-        callback subscriber otherwise hangs at exit."""
-        import zenoh
-
-        try:
-            return zenoh.open(self.config())
-        except zenoh.ZError as err:
-            raise ValueError(
-                f"cannot open a Zenoh session ({self.mode}, connect {self.connect!r}, listen {self.listen!r}): {err}"
-            ) from None
-
-
-def _endpoints(text: str) -> list[str]:
-    return [e.strip() for e in text.split(",") if e.strip()]

@@ -1,0 +1,94 @@
+"""Routes of opponents (SPEC §7): record an observed human stroke, read it back, read an
+opponent's human model and fit it from the stored observations."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, HTTPException, status
+from fastapi import Path as PathParam
+from fastapi.encoders import jsonable_encoder
+from fastapi.responses import JSONResponse
+
+from planner.human.model import HumanModel
+from services import schemas as s
+from services.api.deps import V1, BackendDep, SettingsDep, StorageDep
+from services.auth import require_read, require_write
+from services.convert import human_model_out, observation_game, observation_out
+from services.opponents import NothingToFit, fit_opponent
+from services.storage import ObservationConflict
+
+router = APIRouter(prefix=V1, tags=["opponents"])
+OpponentId = Annotated[str, PathParam(pattern=s.ID_PATTERN, description="the human player's id")]
+
+
+@router.post(
+    "/opponents/{opponent_id}/observations",
+    response_model=s.ObservationOut,
+    status_code=status.HTTP_201_CREATED,
+    dependencies=[Depends(require_write)],
+    responses={200: {"model": s.ObservationOut, "description": "already stored (same id, same body)"},
+               409: {"description": "the observation id already holds a different body"}},
+)
+def add_observation(
+    opponent_id: OpponentId, body: s.ObservationIn, storage: StorageDep, settings: SettingsDep
+) -> JSONResponse:
+    """Record a human stroke seen at the table.  Idempotent by ``observation_id``: the
+    same id with the same body answers 200 with the stored record; with a different
+    body, 409.  Acknowledged means committed to disk."""
+    observation_game(body, settings.table)
+    try:
+        stored, created = storage.put_observation(opponent_id, body.observation_id, body.model_dump(mode="json"))
+    except ObservationConflict as err:
+        raise HTTPException(
+            status.HTTP_409_CONFLICT,
+            f"observation {body.observation_id!r} of opponent {opponent_id!r} already exists with a different body",
+        ) from err
+    code = status.HTTP_201_CREATED if created else status.HTTP_200_OK
+    return JSONResponse(jsonable_encoder(observation_out(stored)), status_code=code)
+
+
+@router.get("/opponents/{opponent_id}/observations/{observation_id}", response_model=s.ObservationOut,
+            dependencies=[Depends(require_read)])
+def get_observation(opponent_id: OpponentId, observation_id: str, storage: StorageDep) -> s.ObservationOut:
+    """One stored observation."""
+    stored = storage.get_observation(opponent_id, observation_id)
+    if stored is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no observation {observation_id!r} for opponent {opponent_id!r}")
+    return observation_out(stored)
+
+
+@router.get("/opponents/{opponent_id}", response_model=s.OpponentOut, dependencies=[Depends(require_read)])
+def get_opponent(opponent_id: OpponentId, storage: StorageDep) -> s.OpponentOut:
+    """The opponent's fitted human model, or the shipped default model (SPEC §7) while
+    none is fitted; with the number of observations stored for the opponent."""
+    n = storage.count_observations(opponent_id)
+    fitted = storage.get_opponent_model(opponent_id)
+    if fitted is None:
+        return s.OpponentOut(opponent_id=opponent_id, source="default", fitted_at=None, n_observations=n,
+                             model=human_model_out(HumanModel()))
+    return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=fitted.fitted_at, n_observations=n,
+                         model=fitted.model["model"], fit=fitted.model.get("fit"))
+
+
+@router.post(
+    "/opponents/{opponent_id}/fit",
+    response_model=s.OpponentOut,
+    dependencies=[Depends(require_write)],
+    responses={422: {"description": "no stored observation of the opponent is a pot"}},
+)
+def fit_opponent_model(
+    opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, backend: BackendDep
+) -> s.OpponentOut:
+    """Fit the opponent's human model (fp and γh, SPEC §7) from every observation stored
+    for them, store it, and use it in the plans that name this opponent from now on.
+    The answer carries the fit's report: strokes used, Pearson's r per difficulty
+    measure, the γh likelihood curve."""
+    observations = storage.list_observations(opponent_id)
+    try:
+        model, report = fit_opponent(opponent_id, observations, backend, settings.table)
+    except NothingToFit as err:
+        raise s.FieldError(("path", "opponent_id"), str(err)) from None
+    stored = storage.save_opponent_model(opponent_id, {"model": human_model_out(model).model_dump(), "fit": report})
+    return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=stored.fitted_at,
+                         n_observations=len(observations), model=stored.model["model"], fit=report)

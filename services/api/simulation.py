@@ -1,0 +1,53 @@
+"""Routes of the simulation resources: ``POST /v1/simulate`` (one stroke),
+``GET /v1/rack`` (a random rack) and ``GET /v1/geometry`` (a table for drawing)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Query
+
+from physics import Table, rack, simulate
+from services import schemas as s
+from services.api.deps import V1, MetricsDep, SettingsDep
+from services.auth import require_read
+from services.convert import balls_out, geometry_out, simulate_out, stroke_from, table_state_from
+
+router = APIRouter(prefix=V1, tags=["simulation"], dependencies=[Depends(require_read)])
+TableQuery = Annotated[str | None, Query(description="table preset; default: the service's")]
+
+
+@router.post("/simulate", response_model=s.SimulateResponse)
+def simulate_stroke(body: s.SimulateRequest, settings: SettingsDep, metrics: MetricsDep) -> s.SimulateResponse:
+    """Simulate one stroke on a table state: what it pocketed, what it hit, where the
+    balls stop, the events, and the balls' sampled paths for drawing."""
+    table, balls = table_state_from(body.state, settings.table)
+    stroke = stroke_from(body.stroke)
+    result = simulate(table, balls, stroke, record=True)
+    metrics.simulations.inc()
+    return simulate_out(table, balls, result, body.trajectory_dt)
+
+
+@router.get("/rack", response_model=s.GameStateIn)
+def random_rack(
+    settings: SettingsDep,
+    seed: Annotated[int, Query(ge=0, le=2**32 - 1, description="rack seed: same seed, same rack")] = 0,
+    table: TableQuery = None,
+) -> s.GameStateIn:
+    """A legal random eight-ball rack, the cue ball behind the head string, ready to break."""
+    t = _preset(table or settings.table)
+    return s.GameStateIn(table=t.name, balls=balls_out(rack(t, seed=seed)), groups=["open", "open"], to_move=0,
+                         is_break=True)
+
+
+@router.get("/geometry", response_model=s.GeometryResponse)
+def table_geometry(settings: SettingsDep, table: TableQuery = None) -> s.GeometryResponse:
+    """Cushions, jaws and pockets of a table preset (what the dashboard draws)."""
+    return geometry_out(_preset(table or settings.table))
+
+
+def _preset(name: str) -> Table:
+    try:
+        return Table.preset(name)
+    except ValueError as err:
+        raise s.FieldError(("query", "table"), str(err)) from None

@@ -1,0 +1,90 @@
+"""Wire forms of opponents (SPEC §7): an observed human stroke, and the human model a plan
+uses for an opponent (fitted, or the shipped default)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+from physics import N_BALLS
+from services.schemas.common import N_POCKETS, Wire
+from services.schemas.state import GameStateIn, StrokeIn
+
+
+class Outcome(Wire):
+    pocketed: list[int] = Field(default_factory=list, description="balls pocketed by the stroke, in order")
+    foul: bool
+
+    @field_validator("pocketed")
+    @classmethod
+    def _pocketed_ids(cls, ids: list[int]) -> list[int]:
+        for i, b in enumerate(ids):
+            if not 0 <= b < N_BALLS:
+                raise PydanticCustomError("ball_id", "unknown ball id {id} at entry {i}: ids are 0 (cue) to 15", {"id": b, "i": i})
+        if len(set(ids)) != len(ids):
+            raise PydanticCustomError("duplicate_ball", "a ball is listed twice", {})
+        return ids
+
+
+class ObservationIn(Wire):
+    """A human stroke seen at the table (SPEC §7 fitting data)."""
+
+    observation_id: str = Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.:-]{0,127}$", description="idempotency key")
+    state: GameStateIn = Field(description="the table before the stroke; the human is state.to_move")
+    target_ball: int | None = Field(None, ge=1, le=15, description="the ball the human played; none: a safety")
+    pocket: int | None = Field(None, ge=0, le=N_POCKETS - 1, description="the pocket the human played at")
+    stroke: StrokeIn = Field(description="the executed stroke")
+    outcome: Outcome
+
+    @model_validator(mode="after")
+    def _target_and_pocket(self) -> ObservationIn:
+        if (self.target_ball is None) != (self.pocket is None):
+            raise PydanticCustomError("target_pocket", "target_ball and pocket go together: give both or neither", {})
+        return self
+
+
+class ObservationOut(BaseModel):
+    opponent_id: str
+    observation_id: str
+    received_at: datetime
+    observation: ObservationIn
+
+
+class PocketMapWire(Wire):
+    """fp of (16)/(17): Ph = clip(slope · difficulty + intercept, 0, 1)."""
+
+    slope: float
+    intercept: float
+    difficulty: Literal["kappa_h"] = Field("kappa_h", description="the measure fp maps: the planner feeds it κh")
+
+
+class DifficultyCoeffsWire(Wire):
+    """κh of (15): cos(θc)^(c30 + c31 θc) / (d1^c1 · d2^c2)."""
+
+    c1: float
+    c2: float
+    c30: float
+    c31: float
+
+
+class HumanModelWire(Wire):
+    """The human model a plan uses for an opponent (SPEC §7): γh, fp and κh's coefficients
+    (the execution noise stays the shipped default)."""
+
+    gamma: float = Field(ge=0, le=1, description="γh (18): the human's discount, how far ahead they look")
+    fp: PocketMapWire
+    coeffs: DifficultyCoeffsWire
+
+
+class OpponentOut(BaseModel):
+    """An opponent's human model (SPEC §7): fitted, or the shipped defaults."""
+
+    opponent_id: str
+    source: Literal["default", "fitted"]
+    fitted_at: datetime | None
+    n_observations: int
+    model: HumanModelWire
+    fit: dict[str, Any] | None = Field(None, description="what the fit reported (data used, likelihoods, ...)")
