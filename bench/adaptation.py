@@ -29,12 +29,12 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from planner.adaptation import play_session
+from planner.experiments.adaptation import play_session
 from planner.experiments.runner import Task, run_tasks
 from planner.experiments.stats import paired_test, proportion
-from planner.human_model import HumanModel
+from planner.human.model import HumanModel
 from planner.search import PlanConfig
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 ARMS = {"default": "none", "adapt-gamma": "gamma", "adapt-gamma-fp": "gamma+fp", "oracle-gamma": "none"}
 

@@ -25,14 +25,16 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
+from services.bridge_wire import Keys, PerceptionState, StrokeCommand, ZenohSettings, decode, encode
+
 from physics import Table, break_stroke, simulate
-from planner.rules import apply_shot, new_game
+from planner.game.rules import apply_shot
+from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from services import schemas as s
 from services.bridge import Bridge, InProcessPlanner
-from services.bridge_wire import Keys, PerceptionState, StrokeCommand, ZenohSettings, decode, encode
 from services.sim_robot import wire_state
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 TINY = {"samples": 2, "candidates": 2, "intensities": (1.0,), "safeties": 1, "placements": 1}
 
@@ -43,7 +45,7 @@ def post_break_states(n: int):
     while len(out) < n:
         seed += 1
         game = new_game(table, seed)
-        game, _ = apply_shot(game, simulate(table, game.table, break_stroke(table, game.table)))
+        game, _ = apply_shot(game, simulate(table, game.balls, break_stroke(table, game.balls)))
         if not game.over and not game.ball_in_hand:
             out.append(game.replace(to_move=0))
     return out

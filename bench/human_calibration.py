@@ -29,16 +29,17 @@ import numpy as np
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from physics import Table
-from planner.actions import Judge, pot_actions
 from planner.agents import ModelHuman, RobotPlanner
-from planner.game import play_game
-from planner.human_data import StrokeLog, StrokeRecord, write_strokes
-from planner.human_fit import load_model
-from planner.human_model import HumanModel
-from planner.rules import place_cue_ball
+from planner.game.runner import play_game
+from planner.game.state import place_cue_ball
+from planner.human.data import StrokeLog, StrokeRecord, write_strokes
+from planner.human.fit import load_model
+from planner.human.model import HumanModel
 from planner.search import PlanConfig
-from planner.shots import candidate_shots
-from workers.local import LocalBackend
+from planner.shots.actions import pot_actions
+from planner.shots.candidates import candidate_shots
+from planner.shots.judge import Judge, JudgeKind
+from workers import LocalBackend
 
 
 class RecordingHuman(ModelHuman):
@@ -55,15 +56,15 @@ class RecordingHuman(ModelHuman):
         if action.ball is None or game.is_break:
             return action
         g = place_cue_ball(game, action.placement, self.params) if game.ball_in_hand else game
-        rational = Judge("rational", self.model.skill)
-        human = Judge("human", self.model.skill, self.judged)
+        rational = Judge(JudgeKind.RATIONAL, self.model.skill)
+        human = Judge(JudgeKind.HUMAN, self.model.skill, self.judged)
         mask = g.target_mask()
         probs = []
         for judge in (human, rational):
-            acts = pot_actions(g.board, g.table, mask, judge, 64, (1.0,), self.params)
+            acts = pot_actions(g.table, g.balls, mask, judge, 64, (1.0,), self.params)
             hit = np.flatnonzero((acts.ball == action.ball) & (acts.pocket == action.pocket))
             probs.append(float(acts.prob[hit[0]]) if len(hit) else 0.0)
-        shots = candidate_shots(g.board, g.table, [action.ball], self.params)
+        shots = candidate_shots(g.table, g.balls, [action.ball], self.params)
         row = int(np.flatnonzero(shots.pocket == action.pocket)[0])
         geometry = (float(shots.d1[row]), float(shots.d2[row]), float(shots.cut_angle[row]))
         self.log.append((game.strokes, probs[0], probs[1], geometry))

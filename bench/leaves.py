@@ -1,4 +1,4 @@
-"""Benchmark: the search tree's leaf evaluator (planner.shot_grid.best_shot, SPEC (24)/(25)).
+"""Benchmark: the search tree's leaf evaluator (planner.shots.grid.best_shot, SPEC (24)/(25)).
 
 A depth-2 tree has ~90 000 leaves, each valued by its best pot probability over every
 target × pocket.  Positions: racks after a simulated break, then one random stroke
@@ -29,10 +29,11 @@ import numpy as np
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from physics import CUE, SOLIDS, Stroke, Table, break_stroke, rack, simulate
-from planner.actions import Judge, best_probability
-from planner.human_model import HumanModel
-from planner.players import HUMAN_DEFAULT, ROBOT_DEFAULT
-from planner.shot_grid import GridGeometry, shot_grid
+from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
+from planner.human.model import HumanModel
+from planner.shots.actions import best_probability
+from planner.shots.grid import GridGeometry, shot_grid
+from planner.shots.judge import Judge, JudgeKind
 
 
 def positions(table: Table, n_states: int, seed: int) -> np.ndarray:
@@ -73,8 +74,8 @@ def main() -> None:
     pos = np.ascontiguousarray(np.tile(base, (-(-args.leaves // len(base)), 1, 1))[: args.leaves])
     masks = np.full(len(pos), sum(1 << b for b in SOLIDS), np.int64)
     geom = GridGeometry.build(table)
-    robot = Judge("robot", ROBOT_DEFAULT)
-    human = Judge("human", HUMAN_DEFAULT, HumanModel())
+    robot = Judge(JudgeKind.ROBOT, ROBOT_DEFAULT)
+    human = Judge(JudgeKind.HUMAN, HUMAN_DEFAULT, HumanModel())
     robot_s = timed(lambda: best_probability(robot, geom, pos, masks), args.repeat)
     human_s = timed(lambda: best_probability(human, geom, pos, masks), args.repeat)
     grid = shot_grid(geom, base, masks[: len(base)])

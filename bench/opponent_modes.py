@@ -35,11 +35,14 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from physics import Table, simulate
 from planner.agents import Greedy
-from planner.human_fit import load_model
-from planner.human_model import HumanModel
-from planner.rules import GameState, Group, apply_shot, new_game, place_cue_ball
-from planner.search import PlanConfig, _Planner
-from workers.local import LocalBackend
+from planner.game.rules import apply_shot
+from planner.game.state import GameState, Group, new_game, place_cue_ball
+from planner.human.fit import load_model
+from planner.human.model import HumanModel
+from planner.search import PlanConfig
+from planner.search.deepening import search
+from planner.search.tree import SearchContext
+from workers import LocalBackend
 
 
 def positions(table: Table, n: int) -> list[GameState]:
@@ -53,7 +56,7 @@ def positions(table: Table, n: int) -> list[GameState]:
             action = greedy.act(game, seed * 10 + k)
             if action.placement is not None:
                 game = place_cue_ball(game, action.placement)
-            game, _ = apply_shot(game, simulate(game.board, game.table, action.stroke))
+            game, _ = apply_shot(game, simulate(game.table, game.balls, action.stroke))
         if not game.over and not game.ball_in_hand and game.groups[0] != Group.OPEN:
             out.append(game)
         if len(out) == n:
@@ -88,14 +91,11 @@ def main() -> None:
         roots = []
         for mode, human in models:
             cfg = PlanConfig(depth=args.depth, opponent_mode=mode, human=human, seed=args.seed)
-            planner = _Planner(game, cfg, backend, None)
-            root = planner.search(args.depth)
+            root = search(SearchContext(game, cfg, backend, None), args.depth)  # backed up when depth ≥ 1
             if root.forced is not None:  # the robot cannot reach a stroke: nothing to compare
                 break
             if args.depth == 0:
                 root.value = float(root.q.max())
-            else:
-                planner._backup_tree(root)
             roots.append(root)
         if len(roots) < 2:
             continue

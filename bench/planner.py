@@ -23,9 +23,10 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import numpy as np
 
 from physics import Table, break_stroke, simulate
-from planner.rules import apply_shot, new_game, place_cue_ball
+from planner.game.rules import apply_shot
+from planner.game.state import new_game, place_cue_ball
 from planner.search import PlanConfig, plan
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 
 class TimedBackend:
@@ -58,7 +59,7 @@ def states(n: int):
     while len(out) < n:
         seed += 1
         game = new_game(table, seed)
-        game, _ = apply_shot(game, simulate(table, game.table, break_stroke(table, game.table)))
+        game, _ = apply_shot(game, simulate(table, game.balls, break_stroke(table, game.balls)))
         if game.over:
             continue
         if game.ball_in_hand:
@@ -71,7 +72,7 @@ def scattered(n: int):
     """Mid-game tables: cue ball, 8 and five balls of each group scattered uniformly
     (non-overlapping, off the cushions), solids to move — many pots, ~300 strokes a node."""
     from physics import DEFAULT_PARAMS, TableState, validate_state
-    from planner.rules import GameState, Group
+    from planner.game.state import GameState, Group
 
     table = Table.preset("8ft")
     rng = np.random.default_rng(11)
@@ -87,8 +88,8 @@ def scattered(n: int):
                     break
         state = TableState.from_positions(balls)
         validate_state(table, state)
-        out.append(GameState(table=state, groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False,
-                             strokes=6, is_break=False, winner=None, draw=False, board=table))
+        out.append(GameState(balls=state, groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False,
+                             strokes=6, is_break=False, winner=None, draw=False, table=table))
     return out
 
 

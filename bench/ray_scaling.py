@@ -44,7 +44,8 @@ from dataclasses import replace
 import numpy as np
 
 from physics import DEFAULT_PARAMS, Table, break_stroke, rack, simulate
-from planner.rules import apply_shot, new_game
+from planner.game.rules import apply_shot
+from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from workers import LocalBackend, RayBackend
 from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
@@ -105,7 +106,7 @@ class TimedBackend:
 def plan_game():
     """A post-break table whose depth-2 tree (robot reaching everywhere) is paper-sized."""
     game = new_game(TABLE, 3)
-    return apply_shot(game, simulate(TABLE, game.table, break_stroke(TABLE, game.table)))[0]
+    return apply_shot(game, simulate(TABLE, game.balls, break_stroke(TABLE, game.balls)))[0]
 
 
 def measure_plan(backend, game, cfg) -> tuple[dict, object]:

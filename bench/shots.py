@@ -51,9 +51,11 @@ from physics import (
     simulate_batch,
     validate_state,
 )
-from planner.aad import AAD_TOL, geometric_aad, pot_mask, pot_set_probability, simulated_aad
-from planner.players import ROBOT_DEFAULT, noisy_strokes
-from planner.shots import candidate_shots
+from planner.game.skill import ROBOT_DEFAULT, noisy_strokes
+from planner.shots.candidates import candidate_shots
+from planner.shots.geometric_aad import AAD_TOL, geometric_aad
+from planner.shots.pot_set import pot_set_probability
+from planner.shots.simulated_aad import pot_mask, simulated_aad
 
 
 def after_break(table: Table, seed: int) -> TableState:

@@ -3,16 +3,35 @@
     from physics import Table, TableState, Stroke, simulate, simulate_batch, rack
 """
 
+from .engine import N_BALLS, outside_depth
 from .params import DEFAULT_PARAMS, BallBallModel, CushionModel, Params
 from .rack import break_stroke, rack
 from .simulate import BatchResult, ShotResult, simulate, simulate_batch
-from .state import CUE, EIGHT, SOLIDS, STRIPES, Stroke, TableState, validate_state
-from .table import Table
+from .state import (
+    CUE,
+    EIGHT,
+    MAX_IMPULSE,
+    MAX_OFFSET,
+    OVERLAP_TOL,
+    SOLIDS,
+    STRIPES,
+    Stroke,
+    TableState,
+    validate_state,
+    validate_stroke_values,
+)
+from .table import DEFAULT_PRESET, PRESETS, Table
 
 __all__ = [
     "CUE",
     "DEFAULT_PARAMS",
+    "DEFAULT_PRESET",
     "EIGHT",
+    "MAX_IMPULSE",
+    "MAX_OFFSET",
+    "N_BALLS",
+    "OVERLAP_TOL",
+    "PRESETS",
     "SOLIDS",
     "STRIPES",
     "BallBallModel",
@@ -24,8 +43,10 @@ __all__ = [
     "Table",
     "TableState",
     "break_stroke",
+    "outside_depth",
     "rack",
     "simulate",
     "simulate_batch",
     "validate_state",
+    "validate_stroke_values",
 ]

@@ -13,48 +13,26 @@ execution; None for a human).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Protocol
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from physics import DEFAULT_PARAMS, Params, Stroke, break_stroke
-
-from .actions import Actions, Judge, best_placements, pot_actions, safety_actions
-from .human_model import ChoiceTerms, HumanModel, choice_terms
-from .kinematics import KinematicMode
-from .players import ROBOT_DEFAULT, PlayerSkill
-from .rules import GameState, free_spot, place_cue_ball
-from .search import PlanConfig, PlanResult, plan
-from .shot_grid import GridGeometry
-
-HUMAN_CANDIDATES = 8  # pots a model human weighs
-
-
-@dataclass(frozen=True)
-class Action:
-    """A decision: ``stroke`` None = no stroke (the robot cannot reach; the turn is lost);
-    ``placement`` the cue-ball spot with ball in hand; ``ball``/``pocket`` the intent;
-    ``plan`` the planner's result for robot decisions."""
-
-    stroke: Stroke | None
-    placement: tuple[float, float] | None = None
-    ball: int | None = None
-    pocket: int | None = None
-    plan: PlanResult | None = None
-    reposition: tuple[float, float] | None = None
-
-
-class Agent(Protocol):
-    name: str
-    skill: PlayerSkill
-    reach: KinematicMode | None
-
-    def act(self, game: GameState, seed: int) -> Action: ...
+from planner.game.agent import Action
+from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
+from planner.game.state import GameState, free_spot, place_cue_ball
+from planner.human.choice import HUMAN_CANDIDATES, HumanChooser
+from planner.human.model import HumanModel
+from planner.robot.reach import KinematicMode
+from planner.search import PlanConfig, plan
+from planner.shots.actions import Actions, best_placements, pot_actions, safety_actions
+from planner.shots.grid import GridGeometry
+from planner.shots.judge import Judge, JudgeKind
+from planner.simulation import SimulationBackend
 
 
 def _break(game: GameState, params: Params) -> Action:
-    return Action(break_stroke(game.board, game.table, params))
+    return Action(break_stroke(game.table, game.balls, params))
 
 
 def _stroke(row: np.ndarray) -> Stroke:
@@ -66,7 +44,7 @@ class RobotPlanner:
     """The robot: plans with ``config`` (its seed replaced per decision) on ``backend``."""
 
     config: PlanConfig
-    backend: object
+    backend: SimulationBackend
     name: str = "robot"
 
     @property
@@ -87,50 +65,38 @@ class RobotPlanner:
 
 @dataclass
 class ModelHuman:
-    """A simulated human: Q̃h choice (SPEC §7) over its best ``candidates`` pots; a safety
-    when nothing can be potted.  Deterministic given the game state."""
+    """A simulated human: Q̃h choice (SPEC §7, ``planner.human.choice``) over its best
+    ``candidates`` pots; a safety when nothing can be potted.  Deterministic given the
+    game state."""
 
     model: HumanModel
-    backend: object
+    backend: SimulationBackend
     params: Params = DEFAULT_PARAMS
     candidates: int = HUMAN_CANDIDATES
     name: str = "model-human"
     reach: None = None
-    _geom: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self.chooser = HumanChooser(self.model, self.backend, self.params, self.candidates)
 
     @property
     def skill(self) -> PlayerSkill:
         return self.model.skill
 
-    def _geometry(self, game: GameState) -> GridGeometry:
-        key = id(game.board)
-        if key not in self._geom:
-            self._geom[key] = GridGeometry.build(game.board, self.params)
-        return self._geom[key]
-
     def act(self, game: GameState, seed: int) -> Action:
         if game.is_break:
             return _break(game, self.params)
-        judge = Judge("human", self.model.skill, self.model)
-        geom = self._geometry(game)
-        game, placement = _take_ball_in_hand(game, judge, geom, self.params)
-        pots, terms = self.options(game)
+        judge = self.chooser.judge
+        game, placement = _take_ball_in_hand(game, judge, self.chooser.geometry(game), self.params)
+        pots, terms = self.chooser.options(game)
         if len(pots):
             k = terms.choose(self.model.gamma)
             return Action(_stroke(pots.strokes[k]), placement, int(pots.ball[k]), int(pots.pocket[k]))
         return _safety(game, judge, placement, self.params)
 
-    def options(self, game: GameState) -> tuple[Actions, ChoiceTerms]:
-        """The pots this human weighs at ``game`` (cue ball on the table) and their Q̃h
-        terms; the γh fit (``planner.human_fit``) predicts recorded choices with it."""
-        judge = Judge("human", self.model.skill, self.model)
-        pots = pot_actions(game.board, game.table, game.target_mask(), judge, self.candidates, (1.0,), self.params)
-        terms = choice_terms(game, pots.strokes, pots.prob, self.model, self.backend, self._geometry(game), self.params)
-        return pots, terms
-
 
 def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:
-    safe = safety_actions(game.board, game.table, game.target_mask(), judge, 1, params)
+    safe = safety_actions(game.table, game.balls, game.target_mask(), judge, 1, params)
     if len(safe) == 0:
         return Action(None, placement)
     return Action(_stroke(safe.strokes[0]), placement)
@@ -143,15 +109,15 @@ def _take_ball_in_hand(
     spot's nearest legal spot when there is none); otherwise the game unchanged."""
     if not game.ball_in_hand:
         return game, None
-    spots = best_placements(game.board, game.table, game.target_mask(), judge, geom, 1, params)
+    spots = best_placements(game.table, game.balls, game.target_mask(), judge, geom, 1, params)
     xy = tuple(float(v) for v in spots[0]) if len(spots) else _centre_spot(game, params)
     return place_cue_ball(game, xy, params), xy
 
 
 def _centre_spot(game: GameState, params: Params) -> tuple[float, float]:
     """The legal spot nearest the head spot."""
-    table = game.board
-    return free_spot(table, game.table, (table.length / 4.0, table.width / 2.0), params)
+    table = game.table
+    return free_spot(table, game.balls, (table.length / 4.0, table.width / 2.0), params)
 
 
 @dataclass
@@ -167,9 +133,9 @@ class Greedy:
     def act(self, game: GameState, seed: int) -> Action:
         if game.is_break:
             return _break(game, self.params)
-        judge = Judge("robot", self.skill)
-        game, placement = _take_ball_in_hand(game, judge, GridGeometry.build(game.board, self.params), self.params)
-        pots = pot_actions(game.board, game.table, game.target_mask(), judge, 1, (1.0,), self.params)
+        judge = Judge(JudgeKind.ROBOT, self.skill)
+        game, placement = _take_ball_in_hand(game, judge, GridGeometry.build(game.table, self.params), self.params)
+        pots = pot_actions(game.table, game.balls, game.target_mask(), judge, 1, (1.0,), self.params)
         if len(pots):
             return Action(_stroke(pots.strokes[0]), placement, int(pots.ball[0]), int(pots.pocket[0]))
         return _safety(game, judge, placement, self.params)
@@ -188,7 +154,7 @@ class RandomLegal:
         if game.is_break:
             return _break(game, self.params)
         rng = np.random.default_rng(seed)
-        judge = Judge("robot", self.skill)
+        judge = Judge(JudgeKind.ROBOT, self.skill)
         placement = None
         if game.ball_in_hand:
             xy = _centre_spot(game, self.params)
@@ -196,8 +162,8 @@ class RandomLegal:
             placement = xy
         mask = game.target_mask()
         acts = Actions.concat([
-            pot_actions(game.board, game.table, mask, judge, 15, (1.0,), self.params),
-            safety_actions(game.board, game.table, mask, judge, 15, self.params),
+            pot_actions(game.table, game.balls, mask, judge, 15, (1.0,), self.params),
+            safety_actions(game.table, game.balls, mask, judge, 15, self.params),
         ])
         if len(acts) == 0:
             return Action(None, placement)

@@ -1,10 +1,11 @@
-"""Where simulations run: the SimulationBackend protocol and its implementations.
+"""Where simulations run: the Ray backend and the choice of backend; the protocol and the
+in-process backend are ``planner.simulation``'s (re-exported here).
 
 Importing this package never imports Ray; ``RayBackend`` imports it when constructed.
 """
 
-from .backend import SimulationBackend
-from .local import LocalBackend
+from planner.simulation import LocalBackend, SimulationBackend
+
 from .ray_backend import RayBackend, RayBackendError
 from .select import BACKENDS, make_backend, resolve_backend
 

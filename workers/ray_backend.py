@@ -63,8 +63,7 @@ from typing import Self
 import numpy as np
 
 from physics import BatchResult, Params, Table, break_stroke, rack, simulate_batch
-
-from .local import LocalBackend
+from planner.simulation import LocalBackend
 
 log = logging.getLogger(__name__)
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 
-from .backend import SimulationBackend
-from .local import LocalBackend
+from planner.simulation import LocalBackend, SimulationBackend
+
 from .ray_backend import RayBackend
 
 BACKENDS = ("local", "ray", "auto")

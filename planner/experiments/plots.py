@@ -9,30 +9,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .stats import significance
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, plt, out: str | Path) -> Path:
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, bbox_inches="tight")
-    plt.close(fig)
-    return path
+from planner.experiments.stats import significance
+from planner.figures import pyplot, save
 
 
 def plot_games(summary: dict, out: str | Path) -> Path:
     """Left: robot wins per arm (bars) with 95 % Wilson intervals; right: the two-sample
     t-test p of every pair of arms, starred as the paper's right-hand panels."""
-    plt = _pyplot()
+    plt = pyplot()
     arms = summary["arms"]
     names = [a["name"] for a in arms]
     n = len(arms)
@@ -66,13 +50,13 @@ def plot_games(summary: dict, out: str | Path) -> Path:
     axp.set_xticks(range(n), ticks)
     axp.set_yticks(range(n), ticks)
     axp.set_title("two-sample t-test: *** p<0.001, ** <0.01, * <0.05", fontsize=8)
-    return _save(fig, plt, out)
+    return save(fig, out, bbox_inches="tight")
 
 
 def plot_strokes(summary: dict, out: str | Path) -> Path:
     """Fig. 10: share of successful robot strokes per arm with Wilson intervals, and the
     paper's robot-hardware counts beside them."""
-    plt = _pyplot()
+    plt = pyplot()
     ours = [(a["label"], a["successful_strokes"]) for a in summary["arms"]]
     paper = [(f"paper, {k}", v) for k, v in summary["strokes"]["paper"].items() if k.startswith("depth")]
     bars = ours + paper
@@ -90,7 +74,7 @@ def plot_strokes(summary: dict, out: str | Path) -> Path:
     t_ours, t_paper = summary["strokes"]["ours"], summary["strokes"]["paper"]
     ax.set_title(f"{summary['title']}\nours: p = {_p(t_ours['p'])} ({significance(t_ours['p'])}); "
                  f"paper: p = {_p(t_paper['p'])} ({significance(t_paper['p'])})", fontsize=9)
-    return _save(fig, plt, out)
+    return save(fig, out, bbox_inches="tight")
 
 
 def _p(p: float | None) -> str:
@@ -99,7 +83,7 @@ def _p(p: float | None) -> str:
 
 def plot_venn(summary: dict, out: str | Path) -> Path:
     """Fig. 6: one three-set Venn diagram per scenario of which depths chose the same shot."""
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib_venn import venn3
     from matplotlib_venn.layout.venn3 import DefaultLayoutAlgorithm
 
@@ -119,7 +103,7 @@ def plot_venn(summary: dict, out: str | Path) -> Path:
         ax.set_title(f"({'ab'[list(scenarios).index(name)]}) {s['label']}\n{s['states']} states: all agree "
                      f"{pat['all']}, all differ {pat['none']}", fontsize=9)
     fig.suptitle(summary["title"] + " (chosen shot: ball, pocket, ball-in-hand spot)", fontsize=10)
-    return _save(fig, plt, out)
+    return save(fig, out, bbox_inches="tight")
 
 
 def plot_summary(summary: dict, out: str | Path) -> Path:

@@ -43,16 +43,23 @@ from pathlib import Path
 import numpy as np
 
 from physics import Table
-
-from ..agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
-from ..game import decision_seed, execute, play_game
-from ..human_model import HumanModel
-from ..kinematics import KinematicMode
-from ..players import ROBOT_DEFAULT
-from ..rules import Foul, GameState, new_game
-from ..search import PlanConfig, PlanResult, plan
-from .runner import Task, code_stamp, run_tasks
-from .stats import binomial_half, indicators, paired_test, proportion, significance, ttest
+from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.experiments.runner import Task, code_stamp, run_tasks
+from planner.experiments.stats import (
+    binomial_half,
+    indicators,
+    paired_test,
+    proportion,
+    significance,
+    ttest,
+)
+from planner.game.rules import Foul
+from planner.game.runner import decision_seed, execute, play_game
+from planner.game.skill import ROBOT_DEFAULT
+from planner.game.state import GameState, new_game
+from planner.human.model import HumanModel
+from planner.robot.reach import KinematicMode
+from planner.search import PlanConfig, PlanResult, plan
 
 # The paper's Fig. 10 (robot hardware): successful strokes at depth 0 and depth 2.
 PAPER_FIG10 = {"depth 0": (25, 89), "depth 2": (34, 67)}
@@ -445,7 +452,7 @@ class StateTask:
             d["depth"], d["seconds"] = cfg.depth, time.perf_counter() - started
             out.append(d)
         return {"seed": self.seed, "ball_in_hand": game.ball_in_hand, "open_table": game.groups[0] == 0,
-                "balls": int(np.sum(~np.isnan(game.table.positions[:, 0]))), "decisions": out}
+                "balls": int(np.sum(~np.isnan(game.balls.positions[:, 0]))), "decisions": out}
 
 
 FIG6_SCENARIOS = {
@@ -598,7 +605,7 @@ def run_study(
     summary["errors"] = report.errors
     summary["run"] = {"new_tasks": report.new, "wall_seconds": report.seconds, "jobs": jobs, **timing(report.rows)}
     if plot:
-        from .plots import plot_summary
+        from planner.experiments.plots import plot_summary
 
         summary["figure"] = plot_summary(summary, folder / f"{name}.png").name
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

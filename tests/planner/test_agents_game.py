@@ -12,11 +12,12 @@ import pytest
 
 from physics import Table
 from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
-from planner.game import play_game
-from planner.human_model import HumanModel
-from planner.rules import Foul, RulesConfig
+from planner.game.rules import Foul
+from planner.game.runner import play_game
+from planner.game.state import RulesConfig
+from planner.human.model import HumanModel
 from planner.search import PlanConfig
-from workers.local import LocalBackend
+from workers import LocalBackend
 
 TABLE = Table.preset("8ft")
 CHEAP = PlanConfig(depth=1, samples=3, candidates=3, intensities=(1.0,), safeties=1,

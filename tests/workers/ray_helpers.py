@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from physics import Table, TableState, break_stroke, rack, simulate
-from planner.rules import GameState, Group, apply_shot, new_game
+from planner.game.rules import apply_shot
+from planner.game.state import GameState, Group, new_game
 
 TABLE = Table.preset("8ft")
 ROOT = str(Path(__file__).resolve().parents[2])
@@ -122,15 +123,15 @@ def assert_same_batch(a, b) -> None:
 
 def after_break(seed: int) -> GameState:
     game = new_game(TABLE, seed)
-    return apply_shot(game, simulate(TABLE, game.table, break_stroke(TABLE, game.table)))[0]
+    return apply_shot(game, simulate(TABLE, game.balls, break_stroke(TABLE, game.balls)))[0]
 
 
 # Groups fixed, two own balls each, the 8 in the middle: a position with real choices.
 OPEN_PLAY = GameState(
-    table=TableState.from_positions({0: (0.55, 0.55), 1: (0.25, 0.25), 2: (1.3, 0.8), 9: (1.9, 0.3),
+    balls=TableState.from_positions({0: (0.55, 0.55), 1: (0.25, 0.25), 2: (1.3, 0.8), 9: (1.9, 0.3),
                                      10: (2.0, 0.9), 8: (1.6, 0.55)}),
     groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False, strokes=10, is_break=False,
-    winner=None, draw=False, board=TABLE,
+    winner=None, draw=False, table=TABLE,
 )
 
 

@@ -1,0 +1,95 @@
+"""Games against one opponent with online adaptation (beyond the paper; its §VII names it
+as future work): ``AdaptiveRobot`` plans with ``planner.human.online.OnlineHumanModel``'s
+current model; ``ObservedHuman`` wraps the opponent agent so that model sees each of its
+pot decisions and, at the next decision of either player, the outcome; ``play_session``
+plays a series of games with the model carried across them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from planner.agents import ModelHuman, RobotPlanner
+from planner.game.agent import Action, Agent
+from planner.game.runner import play_game
+from planner.game.state import GameState
+from planner.human.model import HumanModel
+from planner.human.online import OnlineHumanModel
+from planner.search import PlanConfig
+from planner.simulation import SimulationBackend
+
+
+@dataclass
+class ObservedHuman:
+    """An opponent agent whose pot decisions ``online`` sees (same decisions, same play)."""
+
+    agent: Agent
+    online: OnlineHumanModel
+    name: str = "observed-human"
+
+    @property
+    def skill(self):
+        return self.agent.skill
+
+    @property
+    def reach(self):
+        return self.agent.reach
+
+    def act(self, game: GameState, seed: int) -> Action:
+        self.online.settle(game)
+        action = self.agent.act(game, seed)
+        self.online.watch(game, action)
+        return action
+
+
+@dataclass
+class AdaptiveRobot:
+    """The robot planning with ``online.model()`` as its human model."""
+
+    config: PlanConfig
+    backend: SimulationBackend
+    online: OnlineHumanModel
+    name: str = "adaptive-robot"
+
+    @property
+    def skill(self):
+        return self.config.robot
+
+    @property
+    def reach(self):
+        return self.config.kinematic_mode
+
+    def act(self, game: GameState, seed: int) -> Action:
+        self.online.settle(game)
+        return RobotPlanner(replace(self.config, human=self.online.model()), self.backend, self.name).act(game, seed)
+
+
+def play_session(robot_config: PlanConfig, human: HumanModel, backend, seeds: list[tuple[int, int]], *,
+                 adapt: str = "none", prior: HumanModel | None = None, table=None) -> dict:
+    """Games ``seeds`` ((rack seed, breaker) each) of the robot against one simulated human
+    (``ModelHuman`` with ``human``), the robot's model of the human carried across them.
+
+    adapt: "none" (plan with ``prior``, default ``HumanModel()``), "gamma" (posterior
+    over γh), "gamma+fp" (and fp).  Returns per game the winner and draw flags and, for
+    adaptive robots, the model after each game.
+    """
+    if adapt not in ("none", "gamma", "gamma+fp"):
+        raise ValueError(f"adapt must be 'none', 'gamma' or 'gamma+fp', got {adapt!r}")
+    prior = prior or HumanModel()
+    opponent = ModelHuman(human, backend)
+    if adapt == "none":
+        online = None
+        robot: Agent = RobotPlanner(replace(robot_config, human=prior), backend)
+    else:
+        online = OnlineHumanModel(prior, backend, adapt_fp=adapt == "gamma+fp")
+        robot = AdaptiveRobot(robot_config, backend, online)
+        opponent = ObservedHuman(opponent, online)
+    games = []
+    for seed, breaker in seeds:
+        rec = play_game((robot, opponent), seed, table=table, breaker=breaker)
+        row = {"seed": seed, "breaker": breaker, "winner": rec.winner, "draw": rec.draw, "strokes": len(rec.strokes)}
+        if online is not None:
+            m = online.model()
+            row |= {"gamma": m.gamma, "fp": m.fp.to_dict(), "decisions": online.decisions}
+        games.append(row)
+    return {"games": games}

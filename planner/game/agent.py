@@ -1,0 +1,38 @@
+"""What a player is to the game runner: an ``Agent`` that turns a game state into an
+``Action`` (SPEC §8, §10).  The runner executes the action with the agent's noise
+(``skill``) and, for a robot, its reach (``reach``: the kinematic mode enforced at
+execution; None for a human).  Players themselves live in ``planner.agents``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from physics import Stroke
+from planner.game.skill import PlayerSkill
+from planner.game.state import GameState
+from planner.robot.reach import KinematicMode
+
+
+@dataclass(frozen=True)
+class Action:
+    """A decision: ``stroke`` None = no stroke (the robot cannot reach; the turn is lost);
+    ``placement`` the cue-ball spot with ball in hand; ``ball``/``pocket`` the intent;
+    ``plan`` the planner's result (a ``planner.search.PlanResult``) for robot decisions,
+    kept opaque here so the game never depends on the search; ``reposition`` where a
+    robot moved the cue ball to reach its stroke."""
+
+    stroke: Stroke | None
+    placement: tuple[float, float] | None = None
+    ball: int | None = None
+    pocket: int | None = None
+    plan: object | None = None
+    reposition: tuple[float, float] | None = None
+
+
+class Agent(Protocol):
+    name: str
+    skill: PlayerSkill
+    reach: KinematicMode | None
+
+    def act(self, game: GameState, seed: int) -> Action: ...

@@ -1,0 +1,159 @@
+"""Whole games between two agents (SPEC §3, §10): break, fouls, ball in hand, win, loss
+or a draw at the stroke cap.
+
+Execution: the agent's planned stroke plus its Gaussian noise (9), drawn from a Philox
+stream keyed by (game seed, stroke number); a robot's reach is enforced on the planned
+angle — ``with-repositioning`` moves the cue ball the smallest distance to where the angle
+is admissible, every other constrained mode fouls (the turn is lost, ball in hand to the
+opponent); ``without-constraints`` reaches everywhere.  The same seed replays the same game.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from physics import CUE, DEFAULT_PARAMS, Params, Stroke, Table, simulate
+from planner.game.agent import Action, Agent
+from planner.game.rules import Foul, Verdict, apply_shot, foul_without_shot
+from planner.game.skill import noisy_strokes
+from planner.game.state import GameState, RulesConfig, new_game, place_cue_ball
+from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile, admissible, reposition
+
+
+@dataclass(frozen=True)
+class StrokeRecord:
+    """One turn: who, the decision and what came of it."""
+
+    number: int
+    player: int
+    agent: str
+    placement: tuple[float, float] | None
+    planned: tuple[float, float, float, float] | None
+    executed: tuple[float, float, float, float] | None
+    ball: int | None
+    pocket: int | None
+    verdict: Verdict
+    state_before: dict[int, tuple[float, float]]
+    groups_before: tuple[int, int]
+
+    @property
+    def successful(self) -> bool:
+        """A pot without a foul (the paper's successful stroke, Fig. 10)."""
+        return self.verdict.legal_pot
+
+    def to_dict(self) -> dict:
+        v = self.verdict
+        return {
+            "number": self.number, "player": self.player, "agent": self.agent,
+            "placement": None if self.placement is None else list(self.placement),
+            "planned": None if self.planned is None else list(self.planned),
+            "executed": None if self.executed is None else list(self.executed),
+            "ball": self.ball, "pocket": self.pocket, "foul": v.foul.name.lower(), "legal_pot": v.legal_pot,
+            "keeps_turn": v.keeps_turn, "describe": v.describe(),
+            "state_before": {str(k): list(xy) for k, xy in self.state_before.items()},
+            "groups_before": list(self.groups_before),
+        }
+
+
+@dataclass(frozen=True)
+class GameRecord:
+    seed: int
+    breaker: int
+    winner: int | None
+    draw: bool
+    strokes: tuple[StrokeRecord, ...]
+    agents: tuple[str, str]
+    final: GameState = field(repr=False)
+
+    def successful_share(self, player: int) -> tuple[int, int]:
+        """(successful strokes, strokes) of ``player``, the break excluded."""
+        mine = [s for s in self.strokes if s.player == player and s.number > 0]
+        return sum(s.successful for s in mine), len(mine)
+
+    def to_dict(self) -> dict:
+        return {"seed": self.seed, "breaker": self.breaker, "winner": self.winner, "draw": self.draw,
+                "agents": list(self.agents), "strokes": [s.to_dict() for s in self.strokes]}
+
+
+def _stream(seed: int, *key: int) -> np.random.Generator:
+    return np.random.Generator(np.random.Philox(np.random.SeedSequence(seed, spawn_key=key)))
+
+
+def decision_seed(seed: int, number: int) -> int:
+    """The seed an agent gets for its decision at stroke ``number`` of game ``seed``."""
+    return int(np.random.SeedSequence(seed, spawn_key=(2, number)).generate_state(1)[0])
+
+
+def execute(
+    game: GameState, action: Action, agent: Agent, seed: int, number: int,
+    profile: RobotProfile = DEFAULT_PROFILE, params: Params = DEFAULT_PARAMS,
+) -> tuple[GameState, Verdict, np.ndarray | None]:
+    """Play ``action`` on ``game`` as the world does: placement, reach, noise, physics,
+    rules.  Returns the new game, the verdict and the executed stroke (None: no stroke)."""
+    if game.ball_in_hand:
+        xy = action.placement
+        if xy is None:
+            raise ValueError(f"{agent.name}: ball in hand but no placement given")
+        game = place_cue_ball(game, xy, params)
+    if action.stroke is None:
+        after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
+        return after, verdict, None
+    planned = action.stroke
+    mode = agent.reach
+    if mode is not None and mode != KinematicMode.WITHOUT_CONSTRAINTS and not game.is_break:
+        if action.reposition is not None:
+            game = game.replace(balls=game.balls.with_ball(CUE, action.reposition))
+        if not admissible(game.table, game.balls, planned.angle, profile, params):
+            if mode == KinematicMode.WITH_REPOSITIONING:
+                try:
+                    xy = reposition(game.table, game.balls, planned.angle, profile, params)
+                except ValueError:
+                    xy = None
+                if xy is not None:
+                    game = game.replace(balls=game.balls.with_ball(CUE, xy))
+            if not admissible(game.table, game.balls, planned.angle, profile, params):
+                after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
+                return after, verdict, None
+    normals = _stream(seed, 1, number).standard_normal((1, 4))
+    executed = noisy_strokes(planned.as_array()[None], agent.skill, normals)[0]
+    shot = simulate(game.table, game.balls, Stroke(*map(float, executed)), params)
+    after, verdict = apply_shot(game, shot, params)
+    return after, verdict, executed
+
+
+def play_game(
+    agents: tuple[Agent, Agent],
+    seed: int,
+    table: Table | None = None,
+    breaker: int = 0,
+    rules: RulesConfig | None = None,
+    profile: RobotProfile = DEFAULT_PROFILE,
+    params: Params = DEFAULT_PARAMS,
+) -> GameRecord:
+    """Play one game from the rack of ``seed``; agents[i] plays as player i."""
+    table = table if table is not None else Table.preset("8ft")
+    game = new_game(table, seed, breaker, rules, params)
+    records = []
+    number = 0
+    while not game.over:
+        me = game.to_move
+        agent = agents[me]
+        before = game
+        action = agent.act(game, decision_seed(seed, number))
+        game, verdict, executed = execute(game, action, agent, seed, number, profile, params)
+        records.append(StrokeRecord(
+            number=number, player=me, agent=agent.name, placement=action.placement,
+            planned=None if action.stroke is None else tuple(action.stroke.as_array().tolist()),
+            executed=None if executed is None else tuple(float(v) for v in executed),
+            ball=action.ball, pocket=action.pocket, verdict=verdict,
+            state_before=_on_table(before), groups_before=tuple(int(g) for g in before.groups),
+        ))
+        number += 1
+    return GameRecord(seed, breaker, game.winner, game.draw, tuple(records), (agents[0].name, agents[1].name), game)
+
+
+def _on_table(game: GameState) -> dict[int, tuple[float, float]]:
+    pos = game.balls.positions
+    return {b: (float(pos[b, 0]), float(pos[b, 1])) for b in range(16) if not np.isnan(pos[b, 0])}

@@ -1,0 +1,160 @@
+"""Online adaptation to one opponent (beyond the paper; its §VII names it as future
+work): after every observed human stroke the robot's human model is updated, and the
+next plan uses it.
+
+- γh: a posterior over a grid.  A decision's likelihood under γh is that of a player who
+  makes the model's choice (argmax Q̃h, SPEC §7) but lapses with probability ε to a pot
+  drawn uniformly from the n on offer: P(chosen | γh) = (1 − ε) [chosen = predicted(γh)]
+  + ε / n.  One noise-free batch per decision gives the prediction for the whole grid
+  (``HumanChooser.options``, as the offline fit (18) uses); the choice is judged with the
+  model's current fp and κh.
+- fp: refitted after every observed stroke by maximum likelihood on the strokes seen so
+  far plus ``prior_strokes`` pseudo-strokes that follow the prior fp (fractional
+  outcomes on a κh grid): a MAP estimate that starts at the prior and moves as evidence
+  comes in (``human_fit.fit_capped_line_mle``).
+
+``OnlineHumanModel.model()`` is the HumanModel to plan with: γh the posterior mean.  The
+agents that use it in games are in ``planner.experiments.adaptation``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from physics import DEFAULT_PARAMS, Params
+from planner.game.agent import Action
+from planner.game.state import GameState, place_cue_ball
+from planner.human.choice import HumanChooser
+from planner.human.gamma_fit import DecisionOptions, options_at
+from planner.human.model import HumanModel
+from planner.human.pocket_fit import fit_capped_line_mle
+from planner.shots.candidates import candidate_shots
+from planner.shots.difficulty import human_difficulty
+from planner.shots.probability import PocketProbabilityMap
+from planner.simulation import SimulationBackend
+
+GAMMA_GRID = np.linspace(0.0, 1.0, 21)
+LAPSE = 0.2
+PRIOR_STROKES = 20.0
+_PRIOR_KAPPA = np.linspace(0.3, 3.0, 10)  # where the prior fp's pseudo-strokes lie
+
+
+def choice_likelihood(option: DecisionOptions, gammas: np.ndarray, lapse: float) -> np.ndarray:
+    """(G,) P(the recorded choice | γh) of a player who lapses with probability ``lapse``
+    to a uniform pick among the n pots on offer; a choice not on offer counts as one
+    more option, the same at every γh."""
+    n = len(option.ball)
+    if option.chosen < 0:
+        return np.full(len(gammas), lapse / (n + 1))
+    return (1.0 - lapse) * (option.predicted(gammas) == option.chosen) + lapse / n
+
+
+@dataclass
+class OnlineHumanModel:
+    """The robot's running model of one opponent, starting from ``prior``.
+
+    adapt_gamma / adapt_fp switch the two updates; ``gammas`` the γh grid (uniform prior);
+    ``lapse`` ε of the choice likelihood; ``prior_strokes`` the weight of the prior fp.
+    """
+
+    prior: HumanModel = field(default_factory=HumanModel)
+    backend: SimulationBackend | None = None
+    adapt_gamma: bool = True
+    adapt_fp: bool = True
+    gammas: np.ndarray = field(default_factory=lambda: GAMMA_GRID.copy())
+    lapse: float = LAPSE
+    prior_strokes: float = PRIOR_STROKES
+    params: Params = DEFAULT_PARAMS
+
+    def __post_init__(self) -> None:
+        g = np.asarray(self.gammas, dtype=np.float64)
+        if g.ndim != 1 or g.size == 0 or g.min() < 0 or g.max() > 1:
+            raise ValueError("gammas must be a non-empty grid in [0, 1]")
+        if not 0.0 < self.lapse <= 1.0:
+            raise ValueError(f"lapse must lie in (0, 1], got {self.lapse!r}")
+        if not self.prior_strokes > 0:
+            raise ValueError(f"prior_strokes must be > 0, got {self.prior_strokes!r}")
+        if self.adapt_gamma and self.backend is None:
+            raise ValueError("adapting γh needs a simulation backend (the decisions' next-turn terms)")
+        self.gammas = g
+        self.log_posterior = np.zeros(g.size)
+        self.kappa_seen: list[float] = []
+        self.pocketed_seen: list[bool] = []
+        self.decisions = 0
+        self._fp = self.prior.fp
+        self._pending: int | None = None  # the ball of the last human pot attempt not yet settled
+        self._pending_kappa = 0.0
+
+    # ------------------------------------------------------------------ the model to plan with
+
+    @property
+    def posterior(self) -> np.ndarray:
+        """The normalised posterior over ``gammas``."""
+        p = np.exp(self.log_posterior - self.log_posterior.max())
+        return p / p.sum()
+
+    @property
+    def gamma(self) -> float:
+        """The posterior mean of γh (the prior's γh until a decision is seen, or when not
+        adapting it)."""
+        if not self.adapt_gamma or self.decisions == 0:
+            return self.prior.gamma
+        return float(self.posterior @ self.gammas)
+
+    def model(self) -> HumanModel:
+        return replace(self.prior, gamma=self.gamma, fp=self._fp)
+
+    # ------------------------------------------------------------------ updates
+
+    def observe_decision(self, game: GameState, ball: int, pocket: int) -> None:
+        """A pot chosen by the human at ``game`` (to move, cue ball on the table)."""
+        self.decisions += 1
+        if not self.adapt_gamma:
+            return
+        option = options_at(HumanChooser(self.model(), self.backend, self.params), game, ball, pocket)
+        if option is not None:
+            self.log_posterior += np.log(choice_likelihood(option, self.gammas, self.lapse))
+
+    def observe_outcome(self, kappa_h: float, pocketed: bool) -> None:
+        """A human stroke of difficulty κh (15) and whether it potted: refit fp."""
+        self.kappa_seen.append(float(kappa_h))
+        self.pocketed_seen.append(bool(pocketed))
+        if not self.adapt_fp:
+            return
+        prior = self.prior.fp
+        reps = self.prior_strokes / _PRIOR_KAPPA.size
+        x = np.concatenate([_PRIOR_KAPPA, np.array(self.kappa_seen)])
+        y = np.concatenate([prior(_PRIOR_KAPPA), np.array(self.pocketed_seen, dtype=np.float64)])
+        w = np.concatenate([np.full(_PRIOR_KAPPA.size, reps), np.ones(len(self.kappa_seen))])
+        slope, intercept = fit_capped_line_mle(x, y, (self._fp.slope, self._fp.intercept), weights=w)
+        self._fp = PocketProbabilityMap(slope, intercept, prior.difficulty)
+
+    # ------------------------------------------------------------------ wiring into games
+
+    def settle(self, game: GameState) -> None:
+        """Resolve the last human pot attempt from the state that followed it: potted when
+        its ball left the table and the next player has no ball in hand (no foul)."""
+        if self._pending is None:
+            return
+        ball, self._pending = self._pending, None
+        if game.strokes == 0:  # a new game began: the outcome was the end of the last one
+            return
+        potted = not game.balls.has(ball) and not game.ball_in_hand
+        self.observe_outcome(self._pending_kappa, potted)
+
+    def watch(self, game: GameState, action: Action) -> None:
+        """The human is about to play ``action`` at ``game``."""
+        if action.ball is None or action.pocket is None or action.stroke is None or game.is_break:
+            return
+        if game.ball_in_hand:
+            game = place_cue_ball(game, action.placement, self.params)
+        self.observe_decision(game, action.ball, action.pocket)
+        shots = candidate_shots(game.table, game.balls, [action.ball], self.params)
+        row = np.flatnonzero((shots.pocket == action.pocket) & (shots.via < 0))
+        if len(row):
+            r = row[0]
+            coeffs = self.prior.coeffs
+            self._pending_kappa = float(human_difficulty(shots.d1[r], shots.d2[r], shots.cut_angle[r], coeffs))
+            self._pending = action.ball

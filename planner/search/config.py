@@ -1,0 +1,91 @@
+"""What a plan depends on (SPEC §8, §9 defaults): ``PlanConfig`` and the opponent modes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+from physics import DEFAULT_PARAMS, Params
+from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
+from planner.human.model import HumanModel
+from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile
+
+MAX_BATCH = 1 << 18  # strokes per backend call (results do not depend on it)
+
+
+class OpponentMode(str, Enum):
+    """How the search treats the human's turns (see ``planner.search``'s docstring)."""
+
+    MINIMAX = "minimax"
+    PREDICTIVE = "predictive"
+    RATIONAL = "rational"
+
+
+OPPONENT_MODES = tuple(m.value for m in OpponentMode)
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """Everything a plan depends on (SPEC §8, §9 defaults).
+
+    depth: simulated levels (0 = judge the root's shots by Ps alone).
+    candidates: pots kept per node; intensities: factors of each pot's default impulse;
+    samples: K noisy executions per (candidate, intensity), raised at a node with few
+    candidates to about ``node_budget`` // candidates (0: never raised); safeties: own balls offered
+    as legal-contact strokes (two impulses each); placements: ball-in-hand spots tried.
+    With the defaults a node costs (8 × 3 + 2 × 2) × 11 ≈ 300 simulations.
+    root_simulated_aad: the root's pots aimed and judged by the simulated AAD.
+    """
+
+    depth: int = 1
+    opponent_mode: OpponentMode = OpponentMode.MINIMAX
+    kinematic_mode: KinematicMode = KinematicMode.WITHOUT_REPOSITIONING
+    seed: int = 0
+    time_budget: float | None = None
+    w: float = 4.0
+    candidates: int = 8
+    intensities: tuple[float, ...] = (0.8, 1.0, 1.3)
+    samples: int = 11
+    node_budget: int = 300
+    safeties: int = 2
+    placements: int = 3
+    suggestions: int = 8
+    root_simulated_aad: bool = True
+    robot: PlayerSkill = ROBOT_DEFAULT
+    human: HumanModel = field(default_factory=HumanModel)
+    profile: RobotProfile = DEFAULT_PROFILE
+    params: Params = DEFAULT_PARAMS
+    max_batch: int = MAX_BATCH
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.depth, int) and 0 <= self.depth <= 4):
+            raise ValueError(f"PlanConfig.depth must be an integer in 0..4, got {self.depth!r}")
+        try:
+            object.__setattr__(self, "opponent_mode", OpponentMode(self.opponent_mode))
+        except ValueError:
+            raise ValueError(f"PlanConfig.opponent_mode must be one of {OPPONENT_MODES}, "
+                             f"got {self.opponent_mode!r}") from None
+        try:
+            object.__setattr__(self, "kinematic_mode", KinematicMode(self.kinematic_mode))
+        except ValueError:
+            modes = [m.value for m in KinematicMode]
+            raise ValueError(f"PlanConfig.kinematic_mode must be one of {modes}, got {self.kinematic_mode!r}") from None
+        if self.time_budget is not None and not (math.isfinite(self.time_budget) and self.time_budget > 0):
+            raise ValueError(f"PlanConfig.time_budget must be a positive number of seconds, got {self.time_budget!r}")
+        if not (math.isfinite(self.w) and self.w >= 0):
+            raise ValueError(f"PlanConfig.w must be a finite number ≥ 0, got {self.w!r}")
+        for name, low in (("candidates", 1), ("samples", 1), ("node_budget", 0), ("safeties", 0), ("placements", 1),
+                          ("suggestions", 1), ("max_batch", 1)):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= low):
+                raise ValueError(f"PlanConfig.{name} must be an integer ≥ {low}, got {value!r}")
+        if not self.intensities or not all(math.isfinite(f) and f > 0 for f in self.intensities):
+            raise ValueError(f"PlanConfig.intensities must be positive factors, got {self.intensities!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"PlanConfig.seed must be an integer ≥ 0, got {self.seed!r}")
+
+    @property
+    def constrained(self) -> bool:
+        """The planner restricts the robot to the angles it can reach."""
+        return self.kinematic_mode in (KinematicMode.WITHOUT_REPOSITIONING, KinematicMode.WITH_REPOSITIONING)

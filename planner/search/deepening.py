@@ -1,0 +1,100 @@
+"""The plan (SPEC §8): a search to a fixed depth, or iterative deepening within a time
+budget.
+
+``search`` builds the tree level by level (``expand``) and backs it up (``backup``).  With
+``time_budget`` the planner deepens (depth 0, 1, … up to ``depth``), does not start a depth
+when less time is left than the previous depth took (a deeper tree costs more), abandons
+one that overruns the budget, and returns the deepest completed plan.  Depth 0 always
+completes.  The break is not planned: the break stroke of ``physics.break_stroke``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from physics import Stroke, break_stroke
+from planner.game.state import GameState
+from planner.search.backup import backup_tree, depth0
+from planner.search.config import PlanConfig
+from planner.search.expand import expand, prepare
+from planner.search.result import PlanResult, Suggestion, TreeStats
+from planner.search.tree import Deadline, Node, SearchContext
+from planner.shots.actions import KIND_POT
+from planner.simulation import SimulationBackend
+
+
+def search(ctx: SearchContext, depth: int) -> Node:
+    root = Node(ctx.root_game, (), True)
+    prepare(ctx, root, root=True)
+    if root.forced is not None or depth == 0:
+        if root.forced is None:
+            depth0(ctx, root)
+        return root
+    level = [root]
+    for d in range(depth):
+        last = d == depth - 1
+        children = expand(ctx, level, last)
+        if last:
+            break
+        level = []
+        for kid in children:
+            if not kid.game.over:
+                ctx.check_time()
+                prepare(ctx, kid, root=False)
+                level.append(kid)
+        if not level:
+            break
+    backup_tree(ctx, root)
+    return root
+
+
+def _result(ctx: SearchContext, root: Node, depth: int, started: float) -> PlanResult:
+    cfg = ctx.cfg
+    stats = TreeStats(ctx.nodes, ctx.simulations, ctx.batches, time.perf_counter() - started, depth)
+    if root.forced is not None:
+        foul = Suggestion(Stroke(0.0, cfg.robot.p_min), root.forced, 0.0, None, None, "foul")
+        return PlanResult((foul,), stats, ctx.robot, foul=True)
+    acts = root.actions
+    order = np.argsort(-root.q, kind="stable")[: cfg.suggestions]
+    out = []
+    for a in order:
+        s = acts.strokes[a]
+        pot = acts.kind[a] == KIND_POT
+        out.append(Suggestion(
+            stroke=Stroke(float(s[0]), float(s[1]), float(s[2]), float(s[3])),
+            q=float(root.q[a]), ps=float(acts.prob[a]),
+            ball=int(acts.ball[a]) if pot else None, pocket=int(acts.pocket[a]) if pot else None,
+            kind="pot" if pot else "safety", placement=root.placements[int(acts.stance[a])],
+        ))
+    return PlanResult(tuple(out), stats, ctx.robot, repositioned=root.repositioned)
+
+
+def plan(game: GameState, config: PlanConfig, backend: SimulationBackend) -> PlanResult:
+    """The stroke for the player to move (the robot), SPEC §8."""
+    if game.over:
+        raise ValueError("plan: the game is over")
+    started = time.perf_counter()
+    if game.is_break:
+        stroke = break_stroke(game.table, game.balls, config.params)
+        best = Suggestion(stroke, 0.0, 0.0, None, None, "break")
+        return PlanResult((best,), TreeStats(0, 0, 0, time.perf_counter() - started, 0), game.to_move)
+    if config.time_budget is None:
+        ctx = SearchContext(game, config, backend, None)
+        return _result(ctx, search(ctx, config.depth), config.depth, started)
+    deadline = started + config.time_budget
+    done: PlanResult | None = None
+    last = 0.0  # seconds the previous depth took
+    for depth in range(config.depth + 1):
+        began = time.perf_counter()
+        if done is not None and began + last > deadline:
+            break  # a deeper search costs more than the last one: it cannot fit
+        ctx = SearchContext(game, config, backend, deadline if done is not None else None)
+        try:
+            root = search(ctx, depth)
+        except Deadline:
+            break
+        done = _result(ctx, root, depth, started)
+        last = time.perf_counter() - began
+    return done

@@ -1,0 +1,166 @@
+"""Expanding the tree (SPEC §8): a node's candidate strokes, and a whole level simulated in
+one backend call.
+
+Every node of a level proposes its candidate strokes (``planner.shots.actions``); each
+candidate is executed K times with the mover's Gaussian noise (9), the noise of candidate
+a at the node reached by ``path`` coming from a Philox stream keyed by (seed, path) read in
+(candidate, sample) order, so the plan does not depend on batching or the backend.  The
+level's strokes go to the ``SimulationBackend`` together; the rules judge every sample,
+giving its reward R = Rη + Rυ (21)–(23) and the next state (or, on the last level, the
+leaf value).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from physics import CUE, BatchResult
+from planner.game.rules import judge_batch, next_state
+from planner.game.skill import noisy_strokes
+from planner.game.state import GameState, place_cue_ball
+from planner.human.choice import choice_terms
+from planner.robot.reach import KinematicMode, reposition
+from planner.search.config import OpponentMode, PlanConfig
+from planner.search.leaves import foul_value, leaf_values
+from planner.search.tree import Node, SearchContext
+from planner.shots.actions import KIND_POT, Actions, best_placements, pot_actions, safety_actions
+from planner.shots.judge import Judge
+
+
+def prepare(ctx: SearchContext, node: Node, root: bool) -> None:
+    """Fill the node's stances and candidate actions."""
+    ctx.nodes += 1
+    game = node.game
+    judge = ctx.judge(node.robot_turn)
+    cfg = ctx.cfg
+    if game.ball_in_hand:
+        spots = best_placements(ctx.table, game.balls, game.target_mask(), judge, ctx.geom, cfg.placements, cfg.params)
+        if len(spots) == 0:
+            spots = np.array([fallback_spot(game, judge, cfg)])
+        stances = [place_cue_ball(game, (float(x), float(y)), cfg.params) for x, y in spots]
+        placements = [(float(x), float(y)) for x, y in spots]
+    else:
+        stances, placements = [game], [None]
+    actions = _node_actions(ctx, stances, judge, root)
+    if (not len(actions) and judge.constrained and not game.ball_in_hand
+            and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
+        xy = reposition(ctx.table, game.balls, None, cfg.profile, cfg.params)
+        node.repositioned = (float(xy[0]), float(xy[1]))
+        stances = [game.replace(balls=game.balls.with_ball(CUE, xy))]
+        actions = _node_actions(ctx, stances, judge, root)
+    node.stances, node.placements, node.actions = stances, placements, actions
+    ctx.simulations += actions.simulations
+    if len(actions) == 0:
+        node.forced = foul_value(ctx, game)
+
+
+def _node_actions(ctx: SearchContext, stances: list[GameState], judge: Judge, root: bool) -> Actions:
+    return Actions.concat([_stance_actions(ctx, g, judge, root).with_stance(i) for i, g in enumerate(stances)])
+
+
+def _stance_actions(ctx: SearchContext, game: GameState, judge: Judge, root: bool) -> Actions:
+    cfg = ctx.cfg
+    mask = game.target_mask()
+    pots = pot_actions(
+        ctx.table, game.balls, mask, judge, cfg.candidates, cfg.intensities, cfg.params,
+        simulated=root and cfg.root_simulated_aad,
+    )
+    safe = safety_actions(ctx.table, game.balls, mask, judge, cfg.safeties, cfg.params)
+    return Actions.concat([pots, safe])
+
+
+def fallback_spot(game: GameState, judge: Judge, cfg: PlanConfig) -> tuple[float, float]:
+    """A legal ball-in-hand spot when no straight-in spot is free: the nearest to the head
+    spot the player can play from."""
+    table = game.table
+    head = (table.length / 4.0, table.width / 2.0)
+    state = game.balls.with_ball(CUE, head)
+    return reposition(table, state, None, cfg.profile, cfg.params)
+
+
+def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
+    """Simulate every candidate of ``nodes``; fill their rewards and, on the last level,
+    their leaf values; return the child nodes otherwise."""
+    starts, index, strokes = [], [], []
+    n_start = 0
+    live = [n for n in nodes if n.forced is None and len(n.actions)]
+    for node in live:
+        ctx.check_time()
+        skill = ctx.skill(node.robot_turn)
+        acts = node.actions
+        K = ctx.samples(len(acts))
+        planned = np.repeat(acts.strokes, K, axis=0)
+        executed = noisy_strokes(planned, skill, ctx.noise(node.path, len(acts) * K))
+        base = sum(len(i) for i in index)
+        node.rows = (base + np.arange(len(acts) * K)).reshape(len(acts), K)
+        starts.extend(g.balls.positions for g in node.stances)
+        index.append(n_start + np.repeat(acts.stance, K))
+        strokes.append(executed)
+        n_start += len(node.stances)
+    if not live:
+        return []
+    batch = ctx.run(np.stack(starts), np.concatenate(index), np.concatenate(strokes))
+    n_rows = len(batch)
+    reward = np.zeros(n_rows)
+    over = np.zeros(n_rows, bool)
+    mover = np.zeros(n_rows, np.int64)
+    groups = np.zeros((n_rows, 2), np.int8)
+    bih = np.zeros(n_rows, bool)
+    children: list[Node] = []
+    r = ctx.robot
+    w = ctx.cfg.w
+    for node in live:
+        K = node.rows.shape[1]
+        kids: list[Node | None] = [None] * node.rows.size
+        for s, stance in enumerate(node.stances):
+            acts_s = np.flatnonzero(node.actions.stance == s)
+            rows = node.rows[acts_s].ravel()
+            sub = batch.take(rows)
+            j = judge_batch(stance, sub)
+            pbg = j.pocketed_by_group.astype(np.float64)
+            reward[rows] = pbg[:, r] - pbg[:, 1 - r] + w * ((j.winner == r).astype(float) - (j.winner == 1 - r))
+            over[rows] = j.over
+            me = stance.to_move
+            mover[rows] = np.where(j.keeps_turn, me, 1 - me)
+            groups[rows] = j.groups
+            bih[rows] = j.ball_in_hand_next
+            if not last:
+                for k in range(len(rows)):
+                    a, sample = int(acts_s[k // K]), k % K
+                    child = next_state(stance, sub, j, k, ctx.cfg.params)
+                    kids[a * K + sample] = Node(child, (*node.path, a, sample), child.to_move == r)
+        node.reward = reward[node.rows]
+        if not last:
+            node.children = kids
+            children.extend(kids)
+    if last:
+        values = np.zeros(n_rows)
+        live_rows = ~over
+        values[live_rows] = leaf_values(ctx, 
+            batch.final_positions[live_rows], groups[live_rows], mover[live_rows], bih[live_rows],
+            np.zeros(int(live_rows.sum()), bool),
+        )
+        for node in live:
+            node.child_values = values[node.rows]
+    _predict_human(ctx, live, batch)
+    return children
+
+
+def _predict_human(ctx: SearchContext, live: list[Node], batch: BatchResult) -> None:
+    """Predictive mode: the human's predicted stroke at each human node (SPEC §7)."""
+    if ctx.cfg.opponent_mode != OpponentMode.PREDICTIVE:
+        return
+    mid = min(range(len(ctx.cfg.intensities)), key=lambda i: abs(ctx.cfg.intensities[i] - 1.0))
+    m = len(ctx.cfg.intensities)
+    for node in live:
+        if node.robot_turn:
+            continue
+        acts = node.actions
+        pots = np.flatnonzero((acts.kind == KIND_POT) & (acts.stance == 0))
+        pots = pots[(np.arange(len(pots)) % m) == mid]
+        if len(pots) == 0:
+            continue
+        terms = choice_terms(node.stances[0], acts.strokes[pots], acts.prob[pots], ctx.cfg.human,
+                             ctx.backend, ctx.geom, ctx.cfg.params)
+        ctx.simulations += len(pots)
+        node.predicted = int(pots[terms.choose(ctx.cfg.human.gamma)])

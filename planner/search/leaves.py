@@ -1,0 +1,58 @@
+"""Leaf values (24)/(25) and the value of a lost turn (SPEC §8).
+
+A leaf state is valued without simulation by the mover's best direct shot over the
+compiled shot grid: V = max Ps · Rn on the robot's turn, −max Ph · Rn on the human's, with
+Rn = w when the only target left is the 8 (its pot wins), else 1.  With ball in hand the
+cue ball is tried at ``LEAF_BACKOFF`` behind each target, in line with its nearest pocket.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from physics import CUE, EIGHT
+from planner.game.rules import foul_without_shot
+from planner.game.state import GameState, target_masks
+from planner.search.tree import SearchContext
+from planner.shots.actions import best_probability, placement_spots
+
+LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
+
+
+def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) -> np.ndarray:
+    """V of non-terminal leaf states: ±(best pot probability) · Rn."""
+    n = len(positions)
+    out = np.zeros(n)
+    if n == 0:
+        return out
+    masks = target_masks(positions, groups.astype(np.int64), mover)
+    rn = np.where(masks == np.int64(1 << EIGHT), ctx.cfg.w, 1.0)
+    robot_turn = mover == ctx.robot
+    hand = bih | force_bih | np.isnan(positions[:, CUE, 0])
+    best = np.zeros(n)
+    for turn in (True, False):
+        judge = ctx.judge(turn)
+        sel = np.flatnonzero((robot_turn == turn) & ~hand)
+        best[sel] = best_probability(judge, ctx.geom, positions[sel], masks[sel])
+        sel = np.flatnonzero((robot_turn == turn) & hand)
+        if len(sel):
+            owner, spots = placement_spots(ctx.table, positions[sel], masks[sel], ctx.cfg.params,
+                                           LEAF_BACKOFF, nearest_pocket=True)
+            trial = positions[sel][owner].copy()
+            trial[:, CUE] = spots
+            p = best_probability(judge, ctx.geom, trial, masks[sel][owner])
+            np.maximum.at(best, sel[owner], p)
+    sign = np.where(robot_turn, 1.0, -1.0)
+    return sign * best * rn
+
+
+def foul_value(ctx: SearchContext, game: GameState) -> float:
+    """γ V of the turn lost without a stroke, the next state valued as a leaf."""
+    after, _ = foul_without_shot(game)
+    if after.over:
+        return 0.0
+    v = leaf_values(ctx, 
+        after.balls.positions[None], np.array([after.groups], np.int8), np.array([after.to_move]),
+        np.array([False]), np.array([True]),
+    )
+    return ctx.gamma(ctx.robot_to_move(game)) * float(v[0])

@@ -1,0 +1,108 @@
+"""The search tree's nodes and the context every step of a search shares (SPEC §8).
+
+``SearchContext`` holds what one search of one root needs: its config, the simulation
+backend, the judges of both players' pot chances, the leaf-shot geometry, the counters and
+the deadline; ``Node`` one decision state of the tree.  The steps are functions over them:
+``expand`` (a whole level per backend call), ``leaves``, ``backup``, ``deepening``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from physics import BatchResult
+from planner.game.skill import PlayerSkill
+from planner.game.state import GameState
+from planner.search.config import OpponentMode, PlanConfig
+from planner.shots.actions import Actions
+from planner.shots.grid import GridGeometry
+from planner.shots.judge import Judge, JudgeKind
+from planner.simulation import SimulationBackend
+
+
+class Deadline(Exception):
+    """The time budget ran out inside a level (raised between backend calls)."""
+
+
+@dataclass(eq=False)
+class Node:
+    game: GameState
+    path: tuple[int, ...]
+    robot_turn: bool
+    stances: list[GameState] = field(default_factory=list)
+    placements: list[tuple[float, float] | None] = field(default_factory=list)
+    actions: Actions = field(default_factory=Actions.empty)
+    rows: np.ndarray | None = None  # level rows, (n_actions, K)
+    predicted: int | None = None  # predictive mode: the human's predicted action
+    forced: float | None = None  # value of a node without a stroke (robot cannot reach)
+    repositioned: tuple[float, float] | None = None
+    value: float = 0.0
+    q: np.ndarray | None = None
+    reward: np.ndarray | None = None  # (n_actions, K) R of each sample
+    child_values: np.ndarray | None = None  # (n_actions, K) V of each sample's state
+    children: list[Node] | None = None  # row order: action-major, sample-minor
+
+
+
+class SearchContext:
+    """One search's shared state; the tree's steps read it and count into it."""
+
+    def __init__(self, game: GameState, config: PlanConfig, backend: SimulationBackend,
+                 deadline: float | None) -> None:
+        self.root_game = game
+        self.cfg = config
+        self.backend = backend
+        self.deadline = deadline
+        self.robot = game.to_move
+        p = config.params
+        self.table = game.table
+        self.geom = GridGeometry.build(self.table, p, config.profile)
+        self.robot_judge = Judge(JudgeKind.ROBOT, config.robot, constrained=config.constrained, profile=config.profile)
+        if config.opponent_mode == OpponentMode.RATIONAL:
+            self.human_judge = Judge(JudgeKind.RATIONAL, config.human.skill)
+        else:
+            self.human_judge = Judge(JudgeKind.HUMAN, config.human.skill, config.human)
+        self.simulations = 0
+        self.batches = 0
+        self.nodes = 0
+
+    def check_time(self) -> None:
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise Deadline
+
+    def judge(self, robot_turn: bool) -> Judge:
+        return self.robot_judge if robot_turn else self.human_judge
+
+    def skill(self, robot_turn: bool) -> PlayerSkill:
+        return self.cfg.robot if robot_turn else self.cfg.human.skill
+
+    def robot_to_move(self, game: GameState) -> bool:
+        return game.to_move == self.robot
+
+    def gamma(self, robot_turn: bool) -> float:
+        return self.cfg.robot.gamma if robot_turn else self.cfg.human.gamma
+
+    def samples(self, n_actions: int) -> int:
+        """K at a node of n_actions: ``samples``, raised so the node gets about
+        ``node_budget`` simulations when it has few actions."""
+        return max(self.cfg.samples, self.cfg.node_budget // max(n_actions, 1))
+
+    def noise(self, path: tuple[int, ...], rows: int) -> np.ndarray:
+        """Standard normals (rows, 4) of the node at ``path``: a Philox stream keyed by
+        (seed, path), read in (candidate, sample) order."""
+        ss = np.random.SeedSequence(self.cfg.seed, spawn_key=path)
+        return np.random.Generator(np.random.Philox(ss)).standard_normal((rows, 4))
+
+    def run(self, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray) -> BatchResult:
+        parts = []
+        step = self.cfg.max_batch
+        for lo in range(0, len(strokes), step):
+            self.check_time()
+            parts.append(self.backend.run(self.table, self.cfg.params, starts, start_index[lo:lo + step],
+                                          strokes[lo:lo + step]))
+            self.batches += 1
+        self.simulations += len(strokes)
+        return BatchResult.concat(parts)

@@ -1,0 +1,382 @@
+"""Direct shots of many table states at once: the search tree's fast path (SPEC §4, §8).
+
+A depth-2 tree has ~90 000 leaves, each valued by its best shot (24)/(25).  Building
+``shots.candidate_shots`` and ``aad.geometric_aad`` per leaf would cost milliseconds of
+Python each; ``shot_grid`` computes the same frictionless geometry for N states in one
+compiled call:
+
+- ghost-ball aim at the jaw-gap midpoint, cut angle θc, d1 (cue–object), d2 (object–aim);
+- feasible: the table side of the mouth, θc < max_cut, a non-empty jaw window, a ghost ball
+  where a ball may stand (``shots`` ghost legality: at the aim point or, for a ball frozen
+  on a rail, at an edge of the jaw window), and no other ball centre within 2R of the cue
+  ball's path to the ghost ball or of the object ball's path to the aim point (as
+  ``ShotCandidates.feasible``);
+- the geometric AAD: the jaw window seen from the object ball (``shots.jaw_window`` with the
+  overlap of ``aad.JAW_OVERLAP``) mapped to stroke angles through the ghost ball, and the
+  stroke angle θaim that sends the object ball along the window's centre line (as
+  ``aad.geometric_aad`` without impulse: no throw);
+- reach (optional, per state): whether the robot can play θaim (the rule of
+  ``kinematics.admissible``).
+
+tests/planner/shots/test_shot_grid.py holds it to those reference implementations.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from physics import DEFAULT_PARAMS, N_BALLS, OVERLAP_TOL, Params, Table, outside_depth
+from planner.robot.reach import DEFAULT_PROFILE, RobotProfile
+from planner.shots.candidates import MAX_CUT_DEFAULT, pocket_jaws, pocket_outward
+from planner.shots.geometric_aad import JAW_OVERLAP
+
+N_POCKETS = 6
+
+# A judge's kernel code: the pot measure ``best_shot`` maximises, as a flat float array
+# (numba takes it as one argument).  Built by ``ps_code`` / ``ph_code``, read by ``_best``.
+MEASURE_PS = 0.0  # code[CODE_MEASURE]: eq. (11) with σθ = code[CODE_SIGMA]
+MEASURE_PH = 1.0  # code[CODE_MEASURE]: fp(κh) (16), κh of (15) with the coefficients below
+CODE_MEASURE, CODE_SIGMA = 0, 1
+CODE_C1, CODE_C2, CODE_C30, CODE_C31, CODE_SLOPE, CODE_INTERCEPT = 1, 2, 3, 4, 5, 6
+
+
+def ps_code(sigma_theta: float) -> np.ndarray:
+    """The kernel code of Ps (11) with angle noise ``sigma_theta`` (rad)."""
+    return np.array([MEASURE_PS, sigma_theta])
+
+
+def ph_code(c1: float, c2: float, c30: float, c31: float, slope: float, intercept: float) -> np.ndarray:
+    """The kernel code of Ph = fp(κh) (16): κh's coefficients of (15), fp's slope and intercept."""
+    return np.array([MEASURE_PH, c1, c2, c30, c31, slope, intercept])
+
+
+@dataclass(frozen=True)
+class GridGeometry:
+    """Table constants the kernel needs, built once per (table, params, profile)."""
+
+    mouths: np.ndarray  # (6, 2) jaw-gap midpoints (aim points)
+    outward: np.ndarray  # (6, 2) unit vectors from the mouth into the pocket
+    jaws: np.ndarray  # (6, 2, 2) the two jaw-arc centres of each pocket
+    jaw_clear: float  # R + jaw radius − JAW_OVERLAP
+    legal: tuple  # (cushions, jaws (J, 3), mouths (6, 3), R + jaw radius, box clear of jaws): where a ball may stand
+    jaw_tip: float  # jaw radius + cue tip radius (reach check)
+    radius: float
+    length: float
+    width: float
+    max_cut: float
+    reach: np.ndarray  # (4,) l_min, l_max, cue_length, tip_radius
+
+    @classmethod
+    def build(
+        cls,
+        table: Table,
+        params: Params = DEFAULT_PARAMS,
+        profile: RobotProfile = DEFAULT_PROFILE,
+        max_cut: float = MAX_CUT_DEFAULT,
+    ) -> GridGeometry:
+        R = params.radius
+        geo = table.geometry(R)
+        jaw_r = float(geo.jaws[0, 2])
+        return cls(
+            mouths=np.ascontiguousarray(geo.mouths[:, :2]),
+            outward=np.ascontiguousarray(pocket_outward(table, R)),
+            jaws=np.ascontiguousarray(pocket_jaws(table, R)),
+            jaw_clear=R + jaw_r - JAW_OVERLAP,
+            legal=(np.ascontiguousarray(geo.cushions), np.ascontiguousarray(geo.jaws),
+                   np.ascontiguousarray(geo.mouths), R + jaw_r, _box_clear_of_jaws(table, R, geo.jaws)),
+            jaw_tip=jaw_r + profile.tip_radius,
+            radius=R,
+            length=table.length,
+            width=table.width,
+            max_cut=max_cut,
+            reach=np.array([profile.l_min, profile.l_max, profile.cue_length, profile.tip_radius]),
+        )
+
+
+def _box_clear_of_jaws(table: Table, R: float, jaws: np.ndarray) -> bool:
+    """Every point of the rectangle shrunk by R keeps R + ρ from every jaw centre."""
+    near = np.stack([np.clip(jaws[:, 0], R, table.length - R), np.clip(jaws[:, 1], R, table.width - R)], axis=1)
+    return bool((np.hypot(*(jaws[:, :2] - near).T) >= R + jaws[:, 2] - OVERLAP_TOL).all())
+
+
+@dataclass(frozen=True, eq=False)
+class ShotGrid:
+    """Per state n, ball b, pocket p (N, 16, 6): the shot of ball b into pocket p.
+
+    ok: feasible (and reachable at θaim where reach was asked); aim, lo, hi: θaim and the
+    geometric AAD [θl, θu] (rad, lo/hi unwrapped around aim); cut: θc; d1, d2: metres.
+    Rows of balls that are not targets are not ok.
+    """
+
+    ok: np.ndarray
+    aim: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    cut: np.ndarray
+    d1: np.ndarray
+    d2: np.ndarray
+
+
+def shot_grid(
+    geom: GridGeometry, positions: np.ndarray, target_masks: np.ndarray, check_reach: np.ndarray | None = None
+) -> ShotGrid:
+    """Evaluate every target × pocket of N states (positions (N, 16, 2), NaN = off the
+    table; target_masks (N,) int64 bit b = ball b may be played; check_reach (N,) bool)."""
+    pos = np.ascontiguousarray(positions, dtype=np.float64)
+    masks = np.ascontiguousarray(target_masks, dtype=np.int64)
+    n = pos.shape[0]
+    reach = np.zeros(n, np.bool_) if check_reach is None else np.ascontiguousarray(check_reach, dtype=np.bool_)
+    out = np.zeros((7, n, N_BALLS, N_POCKETS))
+    _grid(
+        pos, masks, reach, geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip,
+        geom.radius, geom.length, geom.width, geom.max_cut, geom.reach, geom.legal, out,
+    )
+    return ShotGrid(out[0] > 0.5, out[1], out[2], out[3], out[4], out[5], out[6])
+
+
+def best_shot(
+    geom: GridGeometry, positions: np.ndarray, target_masks: np.ndarray, check_reach: np.ndarray, judge: np.ndarray
+) -> np.ndarray:
+    """(N,) the best pot probability of each state's shots, computed in the kernel
+    without materialising the grid; ``judge`` encodes the measure (see ``_best``)."""
+    pos = np.ascontiguousarray(positions, dtype=np.float64)
+    out = np.empty(pos.shape[0])
+    _best(
+        pos, np.ascontiguousarray(target_masks, dtype=np.int64), np.ascontiguousarray(check_reach, dtype=np.bool_),
+        geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
+        geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out,
+    )
+    return out
+
+
+@njit(cache=True, inline="always")
+def _seg_clear(pos, ax, ay, bx, by, skip1, skip2, clearance) -> bool:
+    """No ball centre (other than skip1, skip2) closer than clearance to segment a→b."""
+    sx = bx - ax
+    sy = by - ay
+    L2 = sx * sx + sy * sy
+    for k in range(N_BALLS):
+        if k == skip1 or k == skip2:
+            continue
+        px = pos[k, 0]
+        if math.isnan(px):
+            continue
+        rx = px - ax
+        ry = pos[k, 1] - ay
+        t = (rx * sx + ry * sy) / L2 if L2 > 0.0 else 0.0
+        t = min(1.0, max(0.0, t))
+        dx = rx - t * sx
+        dy = ry - t * sy
+        if dx * dx + dy * dy < clearance * clearance - 1e-18:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _stroke_angle(cx, cy, ox, oy, phi, R) -> float:
+    """Stroke angle that sends the object ball at (ox, oy) along phi (frictionless)."""
+    gx = ox - 2.0 * R * math.cos(phi)
+    gy = oy - 2.0 * R * math.sin(phi)
+    return math.atan2(gy - cy, gx - cx)
+
+
+@njit(cache=True, inline="always")
+def _window(a0, a1, dj0, dj1, clear):
+    """The directions between two jaw arcs (centres at angles a0 < a1, distances dj0, dj1)
+    that pass each centre at ``clear`` (as ``shots.jaw_window``); open when hi > lo."""
+    return a0 + math.asin(min(1.0, clear / dj0)), a1 - math.asin(min(1.0, clear / dj1))
+
+
+@njit(cache=True, inline="always")
+def _may_stand(x, y, R, length, width, legal) -> bool:
+    """A ball centre may stand at (x, y) (``shots._legal_positions``: inside the rectangle
+    shrunk by R without asking when no jaw reaches into it, else ``outside_depth``)."""
+    if legal[4] and R <= x <= length - R and R <= y <= width - R:
+        return True  # no jaw reaches into the box (jaw arcs tangent to the nose lines)
+    return outside_depth(x, y, R, length, width, legal[0], legal[1], legal[2]) <= OVERLAP_TOL
+
+
+@njit(cache=True)
+def _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal) -> bool:
+    """``shots`` ghost legality: a ball may stand at the ghost (gx, gy), or at the ghost of
+    an edge of the jaw window without overlap (a0, a1: the jaw-centre angles around phi0 at
+    distances dj0, dj1) when that window is open."""
+    if _may_stand(gx, gy, R, length, width, legal):
+        return True
+    lo, hi = _window(a0, a1, dj0, dj1, legal[3])
+    if not hi > lo:
+        return False
+    for edge in (lo, hi):
+        phi = phi0 + edge
+        if _may_stand(ox - 2.0 * R * math.cos(phi), oy - 2.0 * R * math.sin(phi), R, length, width, legal):
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _wrap(a) -> float:
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=True)
+def _reachable(pos, theta, length, width, reach, jaws, jaw_tip, R) -> bool:
+    """kinematics.admissible for one angle: robot distance to the cushion along −θ in
+    [l_min, l_max] and the cue segment behind the ball clear of balls and jaws."""
+    x = pos[0, 0]
+    y = pos[0, 1]
+    if x < 0.0 or x > length or y < 0.0 or y > width:
+        return False
+    ux = -math.cos(theta)
+    uy = -math.sin(theta)
+    tx = x / -ux if ux < 0.0 else ((length - x) / ux if ux > 0.0 else math.inf)
+    ty = y / -uy if uy < 0.0 else ((width - y) / uy if uy > 0.0 else math.inf)
+    t = min(tx, ty)
+    if t < reach[0] or t > reach[1]:
+        return False
+    s = min(reach[2], t)
+    clear_ball = R + reach[3]
+    for k in range(1, N_BALLS):
+        px = pos[k, 0]
+        if math.isnan(px):
+            continue
+        wx = px - x
+        wy = pos[k, 1] - y
+        p = min(s, max(0.0, wx * ux + wy * uy))
+        if (wx - p * ux) ** 2 + (wy - p * uy) ** 2 < clear_ball * clear_ball:
+            return False
+    for p_ in range(jaws.shape[0]):
+        for e in range(2):
+            wx = jaws[p_, e, 0] - x
+            wy = jaws[p_, e, 1] - y
+            p = min(s, max(0.0, wx * ux + wy * uy))
+            if (wx - p * ux) ** 2 + (wy - p * uy) ** 2 < jaw_tip * jaw_tip:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
+          res):
+    """Shot of ball b into pocket p (see the module docstring); fills res[0:6] = aim, lo,
+    hi, cut, d1, d2 and returns whether it is ok."""
+    cx = pos[0, 0]
+    cy = pos[0, 1]
+    ox = pos[b, 0]
+    oy = pos[b, 1]
+    ax = mouths[p, 0]
+    ay = mouths[p, 1]
+    if (ox - ax) * outward[p, 0] + (oy - ay) * outward[p, 1] >= 0.0:
+        return False
+    ux = ax - ox
+    uy = ay - oy
+    d2 = math.sqrt(ux * ux + uy * uy)
+    ux /= d2
+    uy /= d2
+    gx = ox - 2.0 * R * ux
+    gy = oy - 2.0 * R * uy
+    vx = gx - cx
+    vy = gy - cy
+    dcg = math.sqrt(vx * vx + vy * vy)
+    if dcg > 1e-12:
+        vx /= dcg
+        vy /= dcg
+    else:
+        vx = ux
+        vy = uy
+    cut = abs(math.atan2(vx * uy - vy * ux, vx * ux + vy * uy))
+    if cut >= max_cut:
+        return False
+    # the jaw window seen from the object ball, as angles around phi0
+    phi0 = math.atan2(uy, ux)
+    a0 = _wrap(math.atan2(jaws[p, 0, 1] - oy, jaws[p, 0, 0] - ox) - phi0)
+    a1 = _wrap(math.atan2(jaws[p, 1, 1] - oy, jaws[p, 1, 0] - ox) - phi0)
+    dj0 = math.hypot(jaws[p, 0, 0] - ox, jaws[p, 0, 1] - oy)
+    dj1 = math.hypot(jaws[p, 1, 0] - ox, jaws[p, 1, 1] - oy)
+    if a1 < a0:
+        a0, a1 = a1, a0
+        dj0, dj1 = dj1, dj0
+    if a1 - a0 >= math.pi:
+        return False
+    w_lo, w_hi = _window(a0, a1, dj0, dj1, jaw_clear)
+    if not w_hi > w_lo:
+        return False
+    if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
+        return False
+    if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):
+        return False
+    near_rail = not legal[4] or not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
+    if near_rail and not _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal):
+        return False  # (an object ball 3R inside the cushions has its ghost ball inside them)
+    t_aim = math.atan2(vy, vx)
+    th_a = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + 0.5 * (w_lo + w_hi), R) - t_aim)
+    th_l = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + w_lo, R) - t_aim)
+    th_h = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + w_hi, R) - t_aim)
+    if th_l > th_h:
+        th_l, th_h = th_h, th_l
+    if reach_flag and not _reachable(pos, th_a, length, width, reach, jaws, jaw_tip, R):
+        return False
+    res[0] = th_a
+    res[1] = th_l
+    res[2] = th_h
+    res[3] = cut
+    res[4] = math.hypot(ox - cx, oy - cy)
+    res[5] = d2
+    return True
+
+
+@njit(cache=True)
+def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
+          out):
+    res = np.empty(6)
+    for s in range(pos_all.shape[0]):
+        pos = pos_all[s]
+        if math.isnan(pos[0, 0]):
+            continue
+        for b in range(1, N_BALLS):
+            if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
+                continue
+            for p in range(N_POCKETS):
+                if _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
+                         max_cut, reach, legal, res):
+                    out[0, s, b, p] = 1.0
+                    for c in range(6):
+                        out[1 + c, s, b, p] = res[c]
+
+
+@njit(cache=True)
+def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach,
+          legal, judge, out):
+    """out[s] = the best pot probability of state s under the kernel code ``judge``
+    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
+    res = np.empty(6)
+    root2 = math.sqrt(2.0)
+    for s in range(pos_all.shape[0]):
+        pos = pos_all[s]
+        out[s] = 0.0
+        if math.isnan(pos[0, 0]):
+            continue
+        best = 0.0
+        for b in range(1, N_BALLS):
+            if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
+                continue
+            for p in range(N_POCKETS):
+                if not _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
+                             max_cut, reach, legal, res):
+                    continue
+                if judge[CODE_MEASURE] == MEASURE_PS:
+                    sig = judge[CODE_SIGMA] * root2
+                    if sig > 0.0:
+                        v = 0.5 * (math.erf((res[2] - res[0]) / sig) - math.erf((res[1] - res[0]) / sig))
+                    else:
+                        v = 1.0 if res[1] <= res[0] <= res[2] else 0.0
+                else:
+                    c = math.cos(res[3])
+                    kappa = (c ** (judge[CODE_C30] + judge[CODE_C31] * res[3])
+                             / (res[4] ** judge[CODE_C1] * res[5] ** judge[CODE_C2]))
+                    v = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
+                best = max(best, v)
+        out[s] = best

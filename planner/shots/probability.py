@@ -1,0 +1,98 @@
+"""Pocket probability (SPEC §5): Ps from the AAD and the player's angle noise, Ph from κh.
+
+- ``pocket_probability``: eq. (11), Ps = Φ((θu − μθ)/σθ) − Φ((θl − μθ)/σθ), vectorised
+  over candidates; σp is small against the impulse window, so the impulse integral of
+  (10) is taken as 1.
+- ``pocket_probability_within``: Ps over [θl, θu] ∩ the robot's admissible angles (a union
+  of intervals, SPEC §5/§6).
+- ``PocketProbabilityMap``: the human's fp of (16)/(17), a linear map of the difficulty
+  capped at 1 (and floored at 0); the paper's player one is the default.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtr
+
+from planner.robot.reach import intersect
+
+
+def pocket_probability(theta_l, theta_u, mu, sigma) -> np.ndarray:
+    """Eq. (11): the probability that θ ~ N(μ, σ²) falls in [θl, θu] (radians).
+
+    Broadcasts over arrays; NaN bounds (an empty AAD) give 0.  σ = 0 gives 1 inside and
+    0 outside (a noiseless player).
+    """
+    lo = np.asarray(theta_l, dtype=np.float64)
+    hi = np.asarray(theta_u, dtype=np.float64)
+    mu = np.asarray(mu, dtype=np.float64)
+    sigma = np.asarray(sigma, dtype=np.float64)
+    if np.any(sigma < 0):
+        raise ValueError("sigma must be ≥ 0")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = ndtr((hi - mu) / sigma) - ndtr((lo - mu) / sigma)
+        inside = ((mu >= lo) & (mu <= hi)).astype(np.float64)
+    p = np.where(sigma > 0, p, inside)
+    return np.where(np.isnan(lo) | np.isnan(hi), 0.0, np.clip(p, 0.0, 1.0))
+
+
+def pocket_probability_within(
+    theta_l: float, theta_u: float, mu: float, sigma: float, admissible: np.ndarray | None
+) -> float:
+    """Ps of one stroke over [θl, θu] ∩ ``admissible`` ((n, 2) intervals, radians, from
+    ``kinematics.admissible_intervals``); ``admissible=None`` means unconstrained.  An
+    empty AAD (θu < θl, e.g. a rounding-thin one) gives 0, as (11) does unconstrained."""
+    if math.isnan(theta_l) or math.isnan(theta_u) or theta_u < theta_l:
+        return 0.0
+    if admissible is None:
+        return float(pocket_probability(theta_l, theta_u, mu, sigma))
+    pieces = intersect(np.array([[theta_l, theta_u]]), admissible)
+    if len(pieces) == 0:
+        return 0.0
+    return float(np.sum(pocket_probability(pieces[:, 0], pieces[:, 1], mu, sigma)))
+
+
+@dataclass(frozen=True)
+class PocketProbabilityMap:
+    """fp of (16)/(17): P = clip(slope · κ + intercept, 0, 1).
+
+    Default: the paper's player one, fp(κh) = 0.36 κh + 0.27, which reaches 1 at
+    κh ≈ 2.02.  ``difficulty`` names the measure fp was fitted on ("kappa_h", "kappa" or
+    "aad"); the planner feeds it κh.
+    """
+
+    slope: float = 0.36
+    intercept: float = 0.27
+    difficulty: str = "kappa_h"
+
+    def __post_init__(self) -> None:
+        for name in ("slope", "intercept"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value)):
+                raise ValueError(f"PocketProbabilityMap.{name} must be a finite number, got {value!r}")
+        if self.difficulty not in ("kappa_h", "kappa", "aad"):
+            raise ValueError(
+                f"PocketProbabilityMap.difficulty must be 'kappa_h', 'kappa' or 'aad', got {self.difficulty!r}"
+            )
+
+    @property
+    def saturation(self) -> float:
+        """The difficulty at which fp reaches 1 (inf for a non-positive slope)."""
+        return (1.0 - self.intercept) / self.slope if self.slope > 0 else math.inf
+
+    def __call__(self, difficulty) -> np.ndarray:
+        d = np.asarray(difficulty, dtype=np.float64)
+        return np.where(np.isfinite(d), np.clip(self.slope * d + self.intercept, 0.0, 1.0), 0.0)
+
+    def to_dict(self) -> dict:
+        return {"slope": self.slope, "intercept": self.intercept, "difficulty": self.difficulty}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PocketProbabilityMap:
+        return cls(float(data["slope"]), float(data["intercept"]), str(data.get("difficulty", "kappa_h")))
+
+
+PLAYER_ONE = PocketProbabilityMap()

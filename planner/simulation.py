@@ -1,0 +1,68 @@
+"""The seam between the planner and where simulations run (SPEC §11): the
+``SimulationBackend`` protocol the planner types its backends with, and ``LocalBackend``,
+the in-process implementation (``workers`` adds Ray and the choice between them).
+
+The planner hands whole batches — a tree level or a large chunk of it — to a
+``SimulationBackend``; it never loops over strokes in Python.  A batch is K strokes, each
+starting from one of S table positions.  Every backend must return exactly what
+``physics.simulate_batch`` returns for the same inputs: plans never depend on the backend.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from physics import BatchResult, Params, Table, simulate_batch
+
+
+@runtime_checkable
+class SimulationBackend(Protocol):
+    """Runs batches of strokes.  Implementations: ``LocalBackend``, ``workers.RayBackend``."""
+
+    name: str
+
+    def run(
+        self,
+        table: Table,
+        params: Params,
+        starts: np.ndarray,
+        start_index: np.ndarray,
+        strokes: np.ndarray,
+    ) -> BatchResult:
+        """Simulate strokes (K, 4) from ``starts[start_index]`` ((S, 16, 2), (K,)).
+
+        Inputs are trusted (built by the planner); no validation is repeated.
+        """
+        ...
+
+    def ready(self) -> bool:
+        """True when the backend can run a batch now (used by readiness probes)."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class LocalBackend:
+    """Simulates in this process, optionally on several numba threads (same results)."""
+
+    name = "local"
+
+    def __init__(self, threads: int = 1) -> None:
+        if threads < 1:
+            raise ValueError(f"threads must be at least 1, got {threads}")
+        self.threads = threads
+        self.simulations = 0
+
+    def run(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray) -> BatchResult:
+        self.simulations += len(strokes)
+        return simulate_batch(
+            table, starts, strokes, params, start_index=start_index, threads=self.threads, validate=False
+        )
+
+    def ready(self) -> bool:
+        return True
+
+    def close(self) -> None:
+        pass

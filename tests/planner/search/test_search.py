@@ -1,0 +1,199 @@
+"""The planner (SPEC §8): constructed positions with a known right answer, hand-computed
+trees, determinism, tree sizes, anytime budgets, bad configuration."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from physics import DEFAULT_PARAMS, Table, TableState, simulate
+from planner.game.rules import apply_shot
+from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
+from planner.game.state import GameState, Group
+from planner.search import PlanConfig, plan
+from planner.shots.actions import best_probability
+from planner.shots.grid import GridGeometry
+from planner.shots.judge import Judge
+from workers import LocalBackend
+
+TABLE = Table.preset("8ft")
+FREE = "without-constraints"
+EXACT = PlayerSkill(sigma_theta=0.0, sigma_p=0.0, gamma=1.0, p_min=0.05, p_max=0.6)
+
+
+def game(balls, groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False) -> GameState:
+    return GameState(balls=TableState.from_positions(balls), groups=groups, to_move=to_move,
+                     ball_in_hand=ball_in_hand, strokes=10, is_break=False, winner=None, draw=False, table=TABLE)
+
+
+@pytest.fixture(scope="module")
+def backend():
+    return LocalBackend()
+
+
+# Ball 1 is a dead-straight pot into corner 0 (Ps = 1), after which the cue ball is left
+# in the corner (or scratches at a firm stroke); ball 2 is a slightly harder pot into the
+# side pocket 4 (Ps ≈ 0.99) that leaves the cue ball in the open with a better next shot.
+POSITION_PLAY = {0: (0.55, 0.55), 1: (0.25, 0.25), 2: (0.95, 0.95), 9: (1.9, 0.3), 10: (2.0, 0.9), 8: (1.6, 0.55)}
+
+
+def test_depth0_prefers_the_easy_pot(backend):
+    easy_hard = {0: (0.6, 0.6), 1: (0.3, 0.3), 2: (1.9, 0.95), 9: (1.2, 0.2), 8: (1.5, 0.6)}
+    result = plan(game(easy_hard), PlanConfig(depth=0, kinematic_mode=FREE), backend)
+    assert result.best.kind == "pot" and result.best.ball == 1
+    ps = {s.ball: s.ps for s in result.suggestions if s.kind == "pot"}
+    assert ps[1] > ps.get(2, 0.0)
+    assert result.stats.batches == 0  # no tree: only the root's simulated AAD ran
+
+
+def test_depth1_plays_for_position_depth0_does_not(backend):
+    g = game(POSITION_PLAY)
+    d0 = plan(g, PlanConfig(depth=0, kinematic_mode=FREE, seed=1), backend)
+    assert d0.best.ball == 1  # the easier pot now
+    for seed in (1, 2, 3):  # not a lucky draw of the noise
+        d1 = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=seed), backend)
+        assert d1.best.ball == 2 and d1.best.pocket == 4  # the pot that leaves a shot
+    ps = {(s.ball, s.pocket): s.ps for s in d0.suggestions}
+    assert ps[1, 0] > ps[2, 4] > 0.95
+    # the reason: the next shot after each pot, played as planned
+    judge = Judge("robot", ROBOT_DEFAULT)
+    geom = GridGeometry.build(TABLE)
+    nxt = {}
+    for s in sorted((s for s in d0.suggestions if s.kind == "pot"), key=lambda s: s.stroke.impulse):
+        if s.ball in nxt:
+            continue
+        after, verdict = apply_shot(g, simulate(TABLE, g.balls, s.stroke))
+        assert verdict.legal_pot
+        nxt[s.ball] = best_probability(judge, geom, after.balls.positions[None], np.array([after.target_mask()]))[0]
+    assert nxt[2] > nxt[1]
+
+
+# A noiseless robot, one solid (straight pot) and the 8 open afterwards: every value is
+# known by hand.  R = 1 for the solid; then the 8 is the only target, Ps = 1 (σ = 0), Rn = w.
+LAST_SOLID = {0: (0.6, 0.6), 1: (0.35, 0.35), 9: (1.9, 1.0), 8: (1.6, 0.3)}
+
+
+@pytest.mark.parametrize("gamma, w", [(1.0, 4.0), (0.5, 4.0), (1.0, 10.0)])
+def test_hand_computed_tree_depth1(backend, gamma, w):
+    robot = dataclasses.replace(EXACT, gamma=gamma)
+    cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=robot, w=w, candidates=1, intensities=(1.0,),
+                     samples=3, safeties=0, root_simulated_aad=False, node_budget=0)
+    result = plan(game(LAST_SOLID), cfg, backend)
+    assert len(result.suggestions) == 1 and result.best.ball == 1
+    assert result.q == pytest.approx(1.0 + gamma * w * 1.0, abs=1e-12)
+    assert result.stats.simulations == 3
+
+
+def test_hand_computed_tree_depth2(backend):
+    """Depth 2: pot the solid (R = 1), then pot the 8 (R = w, the game is won, a terminal
+    state worth 0): Q = 1 + γ (w + γ · 0)."""
+    cfg = PlanConfig(depth=2, kinematic_mode=FREE, robot=EXACT, candidates=1, intensities=(1.0,), samples=2,
+                     safeties=0, root_simulated_aad=False, node_budget=0)
+    result = plan(game(LAST_SOLID), cfg, backend)
+    assert result.q == pytest.approx(1.0 + 4.0, abs=1e-12)
+    assert result.stats.nodes == 1 + 2  # the root and its two (identical, noiseless) children
+    assert result.stats.simulations == 2 + 2 * 2
+
+
+def test_a_loss_is_minus_w(backend):
+    """Potting the 8 early loses: the only candidate that pots it is worth −w."""
+    early = {0: (0.6, 0.6), 8: (0.35, 0.35), 1: (1.9, 1.0), 9: (1.6, 0.3)}
+    cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=EXACT, candidates=1, intensities=(1.0,), samples=1,
+                     safeties=0, root_simulated_aad=False, node_budget=0)
+    result = plan(game(early), cfg, backend)
+    assert result.best.ball == 1
+    assert all(s.ball != 8 for s in result.suggestions)
+
+
+def test_same_plan_whatever_the_batching(backend):
+    g = game(POSITION_PLAY)
+    base = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=7), backend)
+    for max_batch in (1, 97, 1000):
+        other = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=7, max_batch=max_batch), backend)
+        assert other.to_dict()["suggestions"] == base.to_dict()["suggestions"]
+    threaded = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=7), LocalBackend(threads=2))
+    assert threaded.to_dict()["suggestions"] == base.to_dict()["suggestions"]
+    reseeded = plan(g, PlanConfig(depth=1, kinematic_mode=FREE, seed=8), backend)
+    assert reseeded.to_dict()["suggestions"] != base.to_dict()["suggestions"]
+
+
+def test_tree_size_follows_the_branching(backend):
+    g = game(POSITION_PLAY)
+    cfg = PlanConfig(depth=1, kinematic_mode=FREE, candidates=2, intensities=(0.9, 1.1), samples=5, safeties=1,
+                     suggestions=100, root_simulated_aad=False, node_budget=0)
+    result = plan(g, cfg, backend)
+    n_actions = len(result.suggestions)
+    pots = sum(s.kind == "pot" for s in result.suggestions)
+    assert pots == 2 * 2 and n_actions - pots == 1 * 2
+    assert result.stats.simulations == n_actions * 5
+    deeper = plan(g, dataclasses.replace(cfg, depth=2), backend)
+    assert deeper.stats.simulations % 5 == 0
+    assert 1 < deeper.stats.nodes <= 1 + n_actions * 5
+    assert deeper.stats.simulations > result.stats.simulations
+    with_aad = plan(g, dataclasses.replace(cfg, root_simulated_aad=True), backend)
+    assert with_aad.stats.simulations > n_actions * 5  # the root's simulated AAD is counted
+    budgeted = plan(g, dataclasses.replace(cfg, node_budget=60), backend)
+    assert budgeted.stats.simulations == n_actions * (60 // n_actions)  # K raised to fill the node
+
+
+def test_opponent_modes_and_kinematic_modes_all_plan(backend):
+    g = game(POSITION_PLAY, to_move=0)
+    for mode in ("minimax", "predictive", "rational"):
+        for km in ("without-repositioning", "with-repositioning", "without-constraints", "deceived"):
+            result = plan(g, PlanConfig(depth=1, opponent_mode=mode, kinematic_mode=km, samples=3), backend)
+            assert result.foul or math.isfinite(result.q)
+
+
+def test_constrained_robot_plays_only_reachable_angles(backend):
+    from planner.robot.reach import admissible
+
+    g = game({0: (0.25, 0.55), 1: (0.8, 0.3), 2: (1.2, 0.8), 9: (1.9, 0.3), 10: (2.0, 0.9), 8: (1.6, 0.55)})
+    result = plan(g, PlanConfig(depth=1, kinematic_mode="without-repositioning", samples=3, suggestions=50),
+                  backend)
+    assert not result.foul
+    for s in result.suggestions:
+        assert admissible(TABLE, g.balls, s.stroke.angle)
+
+
+def test_ball_in_hand_places_the_cue_ball(backend):
+    balls = dict(POSITION_PLAY)
+    del balls[0]
+    result = plan(game(balls, ball_in_hand=True), PlanConfig(depth=1, kinematic_mode=FREE, samples=3), backend)
+    assert result.placement is not None
+    x, y = result.placement
+    assert 0 < x < TABLE.length and 0 < y < TABLE.width
+    assert result.best.kind == "pot" and result.best.ps > 0.9
+
+
+def test_time_budget_returns_a_completed_depth(backend):
+    g = game(POSITION_PLAY)
+    result = plan(g, PlanConfig(depth=3, kinematic_mode=FREE, time_budget=0.5), backend)
+    assert 0 <= result.stats.depth < 3
+    assert result.best is not None
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("depth", -1, "depth"), ("opponent_mode", "nice", "opponent_mode"), ("kinematic_mode", "fly", "kinematic_mode"),
+    ("samples", 0, "samples"), ("time_budget", 0.0, "time_budget"), ("intensities", (), "intensities"),
+    ("w", float("nan"), "w"),
+])
+def test_bad_config_names_the_field(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        PlanConfig(**{field: value})
+
+
+def test_game_over_cannot_be_planned(backend):
+    over = game(LAST_SOLID).replace(winner=0)
+    with pytest.raises(ValueError, match="over"):
+        plan(over, PlanConfig(), backend)
+
+
+def test_break_is_the_break_stroke(backend):
+    from planner.game.state import new_game
+
+    result = plan(new_game(TABLE, 3), PlanConfig(), backend)
+    assert result.best.kind == "break" and result.stroke.impulse > 0.3
+    assert DEFAULT_PARAMS.radius > 0

@@ -1,0 +1,131 @@
+"""The compiled shot grid equals the reference implementations it stands in for:
+shots.candidate_shots (blocking, cut, table side, ghost legality), aad.geometric_aad without impulse (the
+window and θaim), kinematics.admissible (reach at θaim), and the judges' probabilities."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physics import Stroke, Table, TableState, break_stroke, rack, simulate
+from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
+from planner.human.model import HumanModel
+from planner.robot.reach import admissible
+from planner.shots.actions import best_probability
+from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, pocket_outward
+from planner.shots.geometric_aad import geometric_aad
+from planner.shots.grid import GridGeometry, shot_grid
+from planner.shots.judge import Judge
+
+TABLE = Table.preset("8ft")
+ALL = sum(1 << b for b in range(1, 16))
+
+
+@pytest.fixture(scope="module")
+def states():
+    rng = np.random.default_rng(0)
+    out = []
+    for seed in range(12):
+        s = rack(TABLE, seed)
+        broken = simulate(TABLE, s, break_stroke(TABLE, s)).final
+        if not broken.has(0):
+            continue
+        for _ in range(3):
+            shot = simulate(TABLE, broken, Stroke(float(rng.uniform(-np.pi, np.pi)), float(rng.uniform(0.1, 0.5))))
+            if shot.final.has(0):
+                out.append(shot.final)
+    assert len(out) >= 20
+    return out
+
+
+def _reference(state):
+    targets = [b for b in range(1, 16) if state.has(b)]
+    c = candidate_shots(TABLE, state, targets)
+    lo, hi, aim = geometric_aad(TABLE, c)
+    mouth = TABLE.geometry(0.028575).mouths[c.pocket, :2]
+    side = np.einsum("ij,ij->i", c.object_xy - mouth, pocket_outward(TABLE, 0.028575)[c.pocket]) < 0
+    ok = side & ~np.isnan(aim) & ~c.cue_blocked & ~c.object_blocked & (c.cut_angle < MAX_CUT_DEFAULT) & c.ghost_legal
+    return c, lo, hi, aim, ok
+
+
+def test_grid_matches_candidate_shots_and_geometric_aad(states):
+    geom = GridGeometry.build(TABLE)
+    pos = np.stack([s.positions for s in states])
+    grid = shot_grid(geom, pos, np.full(len(states), ALL, np.int64))
+    checked = 0
+    for n, state in enumerate(states):
+        c, lo, hi, aim, ok = _reference(state)
+        got = grid.ok[n, c.ball, c.pocket]
+        np.testing.assert_array_equal(got, ok)
+        rows = np.flatnonzero(ok)
+        np.testing.assert_allclose(grid.aim[n, c.ball[rows], c.pocket[rows]], aim[rows], atol=1e-9)
+        np.testing.assert_allclose(grid.lo[n, c.ball[rows], c.pocket[rows]], lo[rows], atol=1e-9)
+        np.testing.assert_allclose(grid.hi[n, c.ball[rows], c.pocket[rows]], hi[rows], atol=1e-9)
+        np.testing.assert_allclose(grid.cut[n, c.ball[rows], c.pocket[rows]], c.cut_angle[rows], atol=1e-12)
+        np.testing.assert_allclose(grid.d1[n, c.ball[rows], c.pocket[rows]], c.d1[rows], atol=1e-12)
+        np.testing.assert_allclose(grid.d2[n, c.ball[rows], c.pocket[rows]], c.d2[rows], atol=1e-12)
+        checked += len(rows)
+    assert checked > 50
+
+
+def test_reach_in_the_grid_is_kinematics_admissible(states):
+    geom = GridGeometry.build(TABLE)
+    pos = np.stack([s.positions for s in states])
+    free = shot_grid(geom, pos, np.full(len(states), ALL, np.int64))
+    reach = shot_grid(geom, pos, np.full(len(states), ALL, np.int64), np.ones(len(states), bool))
+    both = 0
+    for n, state in enumerate(states):
+        b, p = np.nonzero(free.ok[n])
+        expect = admissible(TABLE, state, free.aim[n, b, p])
+        np.testing.assert_array_equal(reach.ok[n, b, p], expect)
+        both += int(expect.sum())
+    assert both > 0  # some shots are reachable, some not
+    assert reach.ok.sum() < free.ok.sum()
+
+
+def test_target_masks_select_balls(states):
+    geom = GridGeometry.build(TABLE)
+    pos = np.stack([s.positions for s in states])
+    only3 = shot_grid(geom, pos, np.full(len(states), 1 << 3, np.int64))
+    assert not only3.ok[:, [b for b in range(16) if b != 3]].any()
+
+
+@pytest.mark.parametrize("judge", [
+    Judge("robot", ROBOT_DEFAULT), Judge("rational", HUMAN_DEFAULT), Judge("human", HUMAN_DEFAULT, HumanModel()),
+    Judge("robot", ROBOT_DEFAULT, constrained=True),
+])
+def test_best_probability_is_the_max_of_the_grid(states, judge):
+    geom = GridGeometry.build(TABLE)
+    pos = np.stack([s.positions for s in states])
+    masks = np.full(len(states), ALL, np.int64)
+    grid = shot_grid(geom, pos, masks, np.full(len(states), judge.constrained))
+    expect = judge.grid_probability(grid).reshape(len(states), -1).max(axis=1)
+    np.testing.assert_allclose(best_probability(judge, geom, pos, masks), expect, atol=1e-12)
+
+
+def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
+    """A ball on the foot rail: the pockets along that rail stay playable (the ghost ball
+    fits at a window edge), a pocket across the table does not (its ghost ball would stand
+    inside the cushion) — as shots.ghost_legal, on states built around rail balls."""
+    R = 0.028575
+    geom = GridGeometry.build(TABLE)
+    L, W = TABLE.length, TABLE.width
+    states = []
+    for frac in (0.3, 0.5, 0.7):
+        for cue in ((0.5 * L, 0.5 * W), (0.3 * L, 0.2 * W), (0.8 * L, 0.6 * W)):
+            # ball 3 frozen on the y = 0 rail, ball 11 frozen on the x = L rail
+            states.append(TableState.from_positions({0: cue, 3: (frac * L, R), 11: (L - R, frac * W)}))
+    pos = np.stack([s.positions for s in states])
+    grid = shot_grid(geom, pos, np.full(len(states), ALL, np.int64))
+    mouths = TABLE.geometry(R).mouths[:, :2]
+    far_side = int(np.argmax(mouths[:, 1] - np.abs(mouths[:, 0] - 0.5 * L)))  # the side pocket at y = W
+    along = np.flatnonzero(mouths[:, 1] < 0.5 * W)  # the pockets on ball 3's rail
+    illegal = along_ok = 0
+    for n, state in enumerate(states):
+        c, _, _, _, ok = _reference(state)
+        np.testing.assert_array_equal(grid.ok[n, c.ball, c.pocket], ok)  # both ways, ghost legality included
+        illegal += int((~c.ghost_legal).sum())
+        assert not grid.ok[n, 3, far_side]  # straight across, away from the rail: never
+        along_ok += int(grid.ok[n, 3, along].any())
+    assert illegal > 0
+    assert along_ok >= len(states) // 2  # along its rail the frozen ball stays playable (window edge)
