@@ -20,7 +20,6 @@ Usage: python bench/adaptation.py [--gamma 0.0] [--sessions 15] [--games-per-ses
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import statistics
 import sys
@@ -35,6 +34,9 @@ from planner.experiments.stats import paired_test, proportion
 from planner.human.model import HumanModel
 from planner.search import PlanConfig
 from workers import LocalBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 ARMS = {"default": "none", "adapt-gamma": "gamma", "adapt-gamma-fp": "gamma+fp", "oracle-gamma": "none"}
 
@@ -94,13 +96,11 @@ def main() -> None:
             entry["final_fp_median"] = {
                 k: statistics.median(r["fp"][k] for r in rows[g - 1::g]) for k in ("slope", "intercept")}
         summary[arm] = entry
-    print(json.dumps({
+    emit({
         "human_gamma": args.gamma, "sessions": args.sessions, "games_per_session": g,
-        "robot": {"depth": 2, "opponent_mode": "predictive", "kinematic_mode": "without-constraints",
-                  "samples": 5, "candidates": 4, "intensities": [1.0], "safeties": 1, "placements": 2},
         "arms": summary, "complete": report.complete, "run_seconds": report.seconds,
         "machine": {"python": platform.python_version(), "cores": 2},
-    }, indent=2))
+    }, args, robot=robot_config())
 
 
 if __name__ == "__main__":

@@ -13,7 +13,6 @@ Prints JSON.  Usage: python bench/bridge.py [--states 5] [--repeats 3] [--defaul
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import platform
 import socket
@@ -35,6 +34,9 @@ from services import schemas as s
 from services.bridge import Bridge, InProcessPlanner
 from services.sim_robot import wire_state
 from workers import LocalBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 TINY = {"samples": 2, "candidates": 2, "intensities": (1.0,), "safeties": 1, "placements": 1}
 
@@ -123,7 +125,7 @@ def main() -> None:
     def ms(xs: list[float]) -> float:
         return round(1000 * statistics.median(xs), 2)
 
-    print(json.dumps({
+    emit({
         "machine": {"python": platform.python_version(), "cpus": __import__("os").cpu_count()},
         "config": "default" if args.default_config else "tiny (depth 1, 2 candidates, 2 samples)",
         "states": args.states, "repeats": args.repeats,
@@ -137,7 +139,7 @@ def main() -> None:
         "median_overhead_ms": {
             "query_minus_its_plan": ms([q - p for q, p in zip(query, query_plan, strict=True)]),
         },
-    }, indent=2))
+    }, args)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench.report import emit
 from physics import (
     DEFAULT_PARAMS,
     Table,
@@ -150,7 +151,7 @@ def main() -> None:
     if args.dump is not None:
         args.dump.write_text(json.dumps(dump, indent=1))
         out["dumped"] = str(args.dump)
-    print(json.dumps(out, indent=2))
+    emit(out, args)
 
 
 if __name__ == "__main__":

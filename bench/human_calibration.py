@@ -17,7 +17,6 @@ docs/human-data.md) for ``robopool fit``; with ``--model MODEL`` (a model.json f
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from itertools import pairwise
@@ -40,6 +39,9 @@ from planner.shots.actions import pot_actions
 from planner.shots.candidates import candidate_shots
 from planner.shots.judge import Judge, JudgeKind
 from workers import LocalBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 
 class RecordingHuman(ModelHuman):
@@ -105,11 +107,11 @@ def main() -> None:
         if sel.any():
             by_bin.append({"ph_range": [lo, min(hi, 1.0)], "pots": int(sel.sum()), "mean_ph": float(ph[sel].mean()),
                            "mean_ps": float(ps[sel].mean()), "observed": float(pot[sel].mean())})
-    print(json.dumps({
+    emit({
         "games": args.games, "seed": args.seed, "ph_model": args.model or "default", "human_pots": len(pot), "mean_ph": float(ph.mean()), "mean_ps_rational": float(ps.mean()),
         "observed_rate": float(pot.mean()), "brier_ph": float(np.mean((ph - pot) ** 2)),
         "brier_ps": float(np.mean((ps - pot) ** 2)), "by_ph": by_bin, "seconds": time.perf_counter() - started,
-    }, indent=2))
+    }, args)
 
 
 if __name__ == "__main__":

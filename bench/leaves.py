@@ -18,7 +18,6 @@ Run: ``.venv/bin/python bench/leaves.py [--leaves 90000] [--repeat 7]``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -34,6 +33,9 @@ from planner.human.model import HumanModel
 from planner.shots.actions import best_probability
 from planner.shots.grid import GridGeometry, shot_grid
 from planner.shots.judge import Judge, JudgeKind
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 
 def positions(table: Table, n_states: int, seed: int) -> np.ndarray:
@@ -79,7 +81,7 @@ def main() -> None:
     robot_s = timed(lambda: best_probability(robot, geom, pos, masks), args.repeat)
     human_s = timed(lambda: best_probability(human, geom, pos, masks), args.repeat)
     grid = shot_grid(geom, base, masks[: len(base)])
-    print(json.dumps({
+    emit({
         "leaves": len(pos),
         "robot_s": round(robot_s, 4),
         "human_s": round(human_s, 4),
@@ -87,7 +89,7 @@ def main() -> None:
         "human_us_per_leaf": round(human_s / len(pos) * 1e6, 3),
         "ok_shots_per_leaf": round(float(grid.ok.sum()) / len(base), 2),
         "mean_best_robot": round(float(best_probability(robot, geom, base, masks[: len(base)]).mean()), 6),
-    }))
+    }, args)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,6 @@ Run: ``python bench/opponent_modes.py [--states 20] [--depth 2] [--models minima
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -43,6 +42,9 @@ from planner.search import PlanConfig
 from planner.search.deepening import search
 from planner.search.tree import SearchContext
 from workers import LocalBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 
 def positions(table: Table, n: int) -> list[GameState]:
@@ -117,7 +119,7 @@ def main() -> None:
     if predictive:
         stats.update(human_gap_median=round(float(np.median(human_gap)), 4),
                      human_gap_mean=round(float(np.mean(human_gap)), 4))
-    print(json.dumps(stats))
+    emit(stats, args)
 
 
 if __name__ == "__main__":

@@ -28,7 +28,6 @@ shared; the load average at the start and end is printed with the figures.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
@@ -44,6 +43,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.report import emit
 from physics import (
     CUE,
     DEFAULT_PARAMS,
@@ -220,7 +220,7 @@ def main(argv: list[str] | None = None) -> None:
         "machine": f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
         "load_average": [round(load_start[0], 2), round(os.getloadavg()[0], 2)],
     }
-    print(json.dumps(out, indent=2))
+    emit(out, args)
 
 
 if __name__ == "__main__":

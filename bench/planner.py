@@ -9,7 +9,6 @@ Prints JSON.  Usage: python bench/planner.py [--states 4] [--threads 2] [--depth
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import platform
 import statistics
@@ -27,6 +26,9 @@ from planner.game.rules import apply_shot
 from planner.game.state import new_game, place_cue_ball
 from planner.search import PlanConfig, plan
 from workers import LocalBackend
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 
 class TimedBackend:
@@ -137,7 +139,7 @@ def main() -> None:
         out["results"].append(measure(games, 1, threads, args.kinematics))
     if args.depth2:
         out["results"].append(measure(games[: max(1, args.states // 2)], 2, args.threads, args.kinematics))
-    print(json.dumps(out, indent=2))
+    emit(out, args)
 
 
 if __name__ == "__main__":

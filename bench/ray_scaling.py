@@ -34,12 +34,13 @@ Prints one JSON object.  Run: ``.venv/bin/python -m bench.ray_scaling [--strokes
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -49,6 +50,9 @@ from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from workers import LocalBackend, RayBackend
 from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 TABLE = Table.preset("8ft")
 TEMP_DIR = "/tmp/rp-bench"
@@ -238,7 +242,7 @@ def main() -> None:
         "chunk_for_90pct_one_round": 9 * (ov["per_task_s"] + t_call) / t_sim,
     }
     out["machine"]["load_average"] = {"start": load_start[0], "end": os.getloadavg()[0]}
-    print(json.dumps(out, indent=2))
+    emit(out, args)
 
 
 if __name__ == "__main__":

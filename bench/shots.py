@@ -33,8 +33,9 @@ Run: ``.venv/bin/python -m bench.shots [--states 50] [--threads 1] [--calibratio
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -56,6 +57,9 @@ from planner.shots.candidates import candidate_shots
 from planner.shots.geometric_aad import AAD_TOL, geometric_aad
 from planner.shots.pot_set import pot_set_probability
 from planner.shots.simulated_aad import pot_mask, simulated_aad
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.report import emit
 
 
 def after_break(table: Table, seed: int) -> TableState:
@@ -224,7 +228,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     if args.calibration:
         out["calibration"] = calibration(table, states[: args.calibration_states], args.calibration, args.threads)
-    print(json.dumps(out, indent=2))
+    emit(out, args)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from enum import Enum
 
 from physics import DEFAULT_PARAMS, Params
@@ -84,6 +84,29 @@ class PlanConfig:
             raise ValueError(f"PlanConfig.intensities must be positive factors, got {self.intensities!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"PlanConfig.seed must be an integer ≥ 0, got {self.seed!r}")
+
+    def to_dict(self) -> dict:
+        """Every knob as JSON: the human model by ``HumanModel.to_dict`` plus its noise, the
+        other dataclasses field by field, enumerations by value."""
+
+        def plain(value):
+            if isinstance(value, Enum):
+                return value.value
+            if isinstance(value, tuple | list):
+                return [plain(v) for v in value]
+            if isinstance(value, dict):
+                return {k: plain(v) for k, v in value.items()}
+            return value
+
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "human":
+                value = {**value.to_dict(), "skill": asdict(value.skill)}
+            elif is_dataclass(value):
+                value = asdict(value)
+            out[f.name] = plain(value)
+        return out
 
     @property
     def constrained(self) -> bool:

@@ -70,8 +70,28 @@ def make_backend(kind: str, threads: int):
     return select(kind, threads=threads)
 
 
+def repo_relative(argv: list[str], root: Path) -> list[str]:
+    """``argv`` with the program named as the user types it (``robopool``) and every path
+    inside the repository written relative to its root (provenance names no machine's
+    folders)."""
+    out = []
+    for i, arg in enumerate(argv):
+        if i == 0 and Path(arg).name in ("robopool", "cli.py", "__main__.py"):
+            out.append("robopool")
+            continue
+        path = Path(arg)
+        if path.is_absolute():
+            try:
+                arg = str(path.resolve().relative_to(root))
+            except ValueError:
+                pass
+        out.append(arg)
+    return out
+
+
 def provenance(argv: list[str] | None = None) -> dict:
-    """Where the numbers come from: the commit, uncommitted changes, the machine."""
+    """Where the numbers come from: the commit, uncommitted changes, the command (paths
+    relative to the repository), the machine."""
     root = Path(__file__).resolve().parents[2]
 
     def git(*args: str) -> str | None:
@@ -83,7 +103,7 @@ def provenance(argv: list[str] | None = None) -> dict:
 
     status = git("status", "--porcelain", "--untracked-files=no")
     return {"commit": git("rev-parse", "HEAD"), "dirty": bool(status) if status is not None else None,
-            "argv": sys.argv if argv is None else argv, "python": platform.python_version(),
+            "argv": repo_relative(sys.argv if argv is None else argv, root), "python": platform.python_version(),
             "machine": platform.machine(), "cpus": os.cpu_count(), "system": platform.platform()}
 
 
@@ -109,6 +129,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(describe(summary))
         print(f"wrote {path}")
+    if summary["errors"]:
+        print(f"robopool experiment: {len(summary['errors'])} task(s) failed (see 'errors' in {path}; "
+              "--resume retries them)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -423,6 +423,8 @@ def test_killed_cli_study_resumes(tmp_path):
     resumed = json.loads((tmp_path / "killed" / "greedy" / "summary.json").read_text())
     strip = lambda s: {k: v for k, v in without_run(s).items() if k != "provenance"}
     assert strip(resumed) == strip(whole)
+    argv = resumed["provenance"]["argv"]  # the command as typed, no folder of this machine's repository
+    assert argv[:3] == ["robopool", "experiment", "greedy"] and not any(str(ROOT) in a for a in argv)
 
 
 def test_every_study_is_registered():

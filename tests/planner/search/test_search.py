@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from physics import DEFAULT_PARAMS, Table, TableState, simulate
+from physics import DEFAULT_PARAMS, Table, TableState, break_stroke, simulate
 from planner.game.rules import apply_shot
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
 from planner.game.state import GameState, Group
@@ -98,14 +98,24 @@ def test_hand_computed_tree_depth2(backend):
     assert result.stats.simulations == 2 + 2 * 2
 
 
-def test_a_loss_is_minus_w(backend):
-    """Potting the 8 early loses: the only candidate that pots it is worth −w."""
-    early = {0: (0.6, 0.6), 8: (0.35, 0.35), 1: (1.9, 1.0), 9: (1.6, 0.3)}
-    cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=EXACT, candidates=1, intensities=(1.0,), samples=1,
-                     safeties=0, root_simulated_aad=False, node_budget=0)
-    result = plan(game(early), cfg, backend)
-    assert result.best.ball == 1
-    assert all(s.ball != 8 for s in result.suggestions)
+@pytest.mark.parametrize("w", [4.0, 7.0])
+def test_a_loss_is_minus_w(backend, w):
+    """The 8 is the only target, straight into corner 0 with the cue ball far behind it.
+    Played softly it drops and the cue ball stops short: a win, Q = +w.  Played hard (the
+    impulse clipped to p_max) the rolling cue ball follows the 8 into the pocket: a scratch
+    on the 8 loses, Q = R = −w (no group ball scores, the terminal state is worth 0)."""
+    eight_open = {0: (0.9, 0.9), 8: (0.2, 0.2), 9: (1.9, 1.0), 10: (1.6, 0.3)}
+    cfg = PlanConfig(depth=1, kinematic_mode=FREE, robot=EXACT, w=w, candidates=1, intensities=(1.0, 3.0),
+                     samples=1, safeties=0, root_simulated_aad=False, node_budget=0)
+    g = game(eight_open)
+    result = plan(g, cfg, backend)
+    by_impulse = sorted(result.suggestions, key=lambda s: s.stroke.impulse)
+    soft, hard = by_impulse
+    assert soft.ball == hard.ball == 8 and hard.stroke.impulse == pytest.approx(EXACT.p_max)
+    assert soft.q == pytest.approx(w, abs=1e-12) and hard.q == pytest.approx(-w, abs=1e-12)
+    assert result.best == soft
+    after, verdict = apply_shot(g, simulate(TABLE, g.balls, hard.stroke))
+    assert verdict.foul != 0 and after.winner == 1  # the rules agree: the robot lost
 
 
 def test_same_plan_whatever_the_batching(backend):
@@ -169,10 +179,12 @@ def test_ball_in_hand_places_the_cue_ball(backend):
 
 
 def test_time_budget_returns_a_completed_depth(backend):
+    """Anytime: the answer is exactly the fixed-depth plan of the deepest completed depth."""
     g = game(POSITION_PLAY)
     result = plan(g, PlanConfig(depth=3, kinematic_mode=FREE, time_budget=0.5), backend)
     assert 0 <= result.stats.depth < 3
-    assert result.best is not None
+    fixed = plan(g, PlanConfig(depth=result.stats.depth, kinematic_mode=FREE), backend)
+    assert result.to_dict()["suggestions"] == fixed.to_dict()["suggestions"]
 
 
 @pytest.mark.parametrize("field, value, message", [
@@ -194,6 +206,8 @@ def test_game_over_cannot_be_planned(backend):
 def test_break_is_the_break_stroke(backend):
     from planner.game.state import new_game
 
-    result = plan(new_game(TABLE, 3), PlanConfig(), backend)
-    assert result.best.kind == "break" and result.stroke.impulse > 0.3
-    assert DEFAULT_PARAMS.radius > 0
+    g = new_game(TABLE, 3)
+    result = plan(g, PlanConfig(), backend)
+    assert result.best.kind == "break" and len(result.suggestions) == 1
+    assert result.stroke == break_stroke(TABLE, g.balls, DEFAULT_PARAMS)  # not planned: the break stroke itself
+    assert result.stats.simulations == 0 and result.stats.nodes == 0
