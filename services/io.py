@@ -1,7 +1,9 @@
-"""Reading table states and strokes from JSON files (the CLI's and tests' format).
+"""Reading the CLI's JSON files: table states and strokes.
 
-A state file is ``{"table": "8ft", "balls": {"0": [x, y], "8": [x, y], ...}}`` with
-positions in metres; optional keys are read by the modules that need them.  A stroke is
+A state file is ``planner.game.state.GameState.to_dict()``'s shape (docs/service.md, "One
+state, two spellings"): ``{"table": "8ft", "balls": {"0": [x, y], "8": [x, y], ...}}`` with
+positions in metres, and optionally the game fields, which ``game_from`` fills with
+``GAME_DEFAULTS``.  A stroke is
 ``{"angle_deg": 12.5, "impulse": 0.17, "side": 0.0, "top": 0.0}`` (degrees at the edge)
 or ``{"angle": 0.218, ...}`` in radians.
 """

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from planner.human.data import Decision, StrokeLog, StrokeRecord
+from planner.human.data.strokes import Decision, StrokeLog, StrokeRecord
 from planner.human.fit import fit_human_model
 from planner.human.model import HumanModel
 from planner.shots.candidates import candidate_shots

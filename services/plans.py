@@ -1,5 +1,5 @@
-"""Running the service's plans: admission with bounded concurrency, running them off the event loop
-on the configured simulation backend, persisting every accepted plan (GitHub issue 6).
+"""Running the service's plans: admission with bounded concurrency, off the event loop on
+the configured simulation backend, every accepted plan persisted (GitHub issue 6).
 
 - ``PlanRunner.submit`` admits a plan only while fewer than ``max_concurrent_plans`` run;
   otherwise it raises ``PlanBusy`` with a Retry-After estimate (the API answers 429).  There

@@ -206,7 +206,7 @@ class Bridge:
             self._queries.release()
 
     def answer_query(self, query: Any) -> None:
-        """Decode the PlanRequest, plan, reply the PlanResponse (or an ErrorOut)."""
+        """Decode the PlanRequest, plan, reply the PlanOut (or an ErrorOut)."""
         started = time.perf_counter()
         try:
             response = self.planner(self.plan_request(query))

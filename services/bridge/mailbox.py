@@ -11,7 +11,7 @@ from services.bridge.wire import ErrorItem, PerceptionState
 
 @dataclass
 class Freshness:
-    """The last accepted (seq, stamp) of the perception stream; see bridge_wire."""
+    """The last accepted (seq, stamp) of the perception stream; see services.bridge.wire."""
 
     seq: int | None = None
     stamp: float | None = None

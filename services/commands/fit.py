@@ -26,7 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # imported here, not at module level: every CLI start builds every parser, and these pull in scipy
-    from planner.human.data import load_experiments, load_strokes
+    from planner.human.data.experiments import load_experiments
+    from planner.human.data.strokes import load_strokes
     from planner.human.fit import fit_human_model, write_fit
     from workers import LocalBackend
 

@@ -283,7 +283,7 @@
     return simulateStroke(plan.stroke); // the exact stroke, not the rounded form values
   }
 
-  // Draw a PlanResponse: the state it planned (if given), the chosen stroke's cue line,
+  // Draw a PlanOut: the state it planned (if given), the chosen stroke's cue line,
   // ghost ball and target pocket, and the ranked suggestions with Q and Ps.
   async function showPlan(plan) {
     if (plan.state) {
