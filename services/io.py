@@ -2,7 +2,7 @@
 
 A state file is ``planner.game.state.GameState.to_dict()``'s shape (docs/service.md, "One
 state, two spellings"): ``{"table": "8ft", "balls": {"0": [x, y], "8": [x, y], ...}}`` with
-positions in metres, and optionally the game fields, which ``game_from`` fills with
+positions in metres, and optionally the game fields, which ``game_from_file`` fills with
 ``GAME_DEFAULTS``.  A stroke is
 ``{"angle_deg": 12.5, "impulse": 0.17, "side": 0.0, "top": 0.0}`` (degrees at the edge)
 or ``{"angle": 0.218, ...}`` in radians.
@@ -13,9 +13,12 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from physics import Stroke, Table, TableState
+
+if TYPE_CHECKING:
+    from planner.game.state import GameState
 
 
 def load_json(path: str | Path) -> dict[str, Any]:
@@ -31,14 +34,14 @@ def load_json(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def table_from(data: dict[str, Any], source: str = "state") -> Table:
+def table_from_file(data: dict[str, Any], source: str = "state") -> Table:
     name = data.get("table", "8ft")
     if not isinstance(name, str):
         raise ValueError(f"{source}.table must be a preset name such as '8ft'")  # noqa: TRY004 (as above)
     return Table.preset(name)
 
 
-def state_from(data: dict[str, Any], source: str = "state") -> TableState:
+def balls_from_file(data: dict[str, Any], source: str = "state") -> TableState:
     balls = data.get("balls")
     if not isinstance(balls, dict) or not balls:
         raise ValueError(f"{source}.balls must be an object mapping ball id to [x, y]")
@@ -54,7 +57,7 @@ def state_from(data: dict[str, Any], source: str = "state") -> TableState:
     return TableState.from_positions(positions)
 
 
-def stroke_from(data: dict[str, Any], source: str = "stroke") -> Stroke:
+def stroke_from_file(data: dict[str, Any], source: str = "stroke") -> Stroke:
     if "angle_deg" in data:
         angle = math.radians(float(data["angle_deg"]))
     elif "angle" in data:
@@ -77,7 +80,7 @@ GAME_DEFAULTS = {
 }
 
 
-def game_from(data: dict[str, Any]):
+def game_from_file(data: dict[str, Any]) -> GameState:
     """A planner GameState from a state file: ``table`` and ``balls`` as above, and the
     optional game fields ``groups`` (["open", "open"] or ["solids", "stripes"] per player),
     ``to_move`` (0/1), ``ball_in_hand``, ``strokes``, ``is_break`` (defaults: open table,

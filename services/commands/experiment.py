@@ -16,7 +16,8 @@ import sys
 from functools import partial
 from pathlib import Path
 
-from planner.experiments.studies import STUDIES, PlanCost, StudyOptions, run_study
+from planner.experiments.options import PlanCost, StudyOptions
+from planner.experiments.studies import STUDIES, run_study
 from services.commands.plan import add_backend_arguments, add_human_model_argument, human_model_arg
 
 

@@ -9,7 +9,7 @@ import math
 from planner.human.model import HumanModel
 from planner.robot.reach import KinematicMode
 from planner.search import OPPONENT_MODES, PlanConfig, PlanResult, plan
-from services.io import game_from, load_json
+from services.io import game_from_file, load_json
 from workers import BACKENDS
 
 KINEMATIC_MODES = tuple(m.value for m in KinematicMode)
@@ -106,7 +106,7 @@ def describe(result: PlanResult) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    game = game_from(load_json(args.state))
+    game = game_from_file(load_json(args.state))
     human = human_model_arg(args)
     backend = backend_from(args)
     try:

@@ -23,7 +23,7 @@ from planner.shots.candidates import candidate_shots
 from planner.shots.difficulty import expert_difficulty, human_difficulty
 from planner.shots.pot_set import pot_set_probability
 from planner.shots.simulated_aad import simulated_aad
-from services.io import game_from, load_json
+from services.io import game_from_file, load_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def shot_table(data: dict, *, everything: bool = False, combinations: bool = False, pot_set: bool = False,
                threads: int = 1) -> dict:
     """The command's result as a JSON-ready dict (radians, metres, N·s)."""
-    game = game_from(data)
+    game = game_from_file(data)
     table, state, params = game.table, game.balls, DEFAULT_PARAMS
     if not state.has(0):
         raise ValueError("state.balls: the cue ball (ball 0) must be on the table to list shots")

@@ -7,7 +7,7 @@ import json
 import math
 
 from physics import DEFAULT_PARAMS, ShotResult, Table, TableState, break_stroke, rack, simulate
-from services.io import load_json, state_from, stroke_from, table_from
+from services.io import balls_from_file, load_json, stroke_from_file, table_from_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.state:
         data = load_json(args.state)
-        table, state = table_from(data), state_from(data)
+        table, state = table_from_file(data), balls_from_file(data)
         stroke_data = dict(data.get("stroke", {}))
     else:
         table = Table.preset(args.table)
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     if stroke_data:
         stroke_data.setdefault("side", args.side)
         stroke_data.setdefault("top", args.top)
-        stroke = stroke_from(stroke_data)
+        stroke = stroke_from_file(stroke_data)
     else:
         stroke = break_stroke(table, state)
     result = simulate(table, state, stroke, record=True)

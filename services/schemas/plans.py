@@ -92,11 +92,6 @@ class PlanOut(Wire):
     suggestions: list[SuggestionOut]
     stats: PlanStats
 
-    @property
-    def chosen(self) -> SuggestionOut:
-        """The chosen stroke as a suggestion."""
-        return SuggestionOut.model_validate(self.model_dump(include=set(SuggestionOut.model_fields)))
-
 
 class SuggestionsOut(BaseModel):
     """The latest finished plan of a table, for operators."""

@@ -13,7 +13,7 @@ from pydantic import Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from physics import CUE, EIGHT, MAX_IMPULSE, N_BALLS, PRESETS
-from services.schemas.common import GroupName, Wire
+from services.schemas.common import PRESET_NAMES, GroupName, Wire
 
 
 class Ball(Wire):
@@ -34,7 +34,7 @@ class Ball(Wire):
 class TableIn(Wire):
     """The balls on one table.  Balls not listed are off the table (pocketed)."""
 
-    table: str | None = Field(None, description=f"table preset, one of {sorted(PRESETS)}; default: the service's")
+    table: str | None = Field(None, description=f"table preset, one of {list(PRESET_NAMES)}; default: the service's")
     balls: list[Ball] = Field(min_length=1, max_length=N_BALLS)
 
     @field_validator("table")
@@ -43,7 +43,7 @@ class TableIn(Wire):
         if value is not None and value not in PRESETS:
             raise PydanticCustomError(
                 "table_preset", "unknown table preset {name!r}; choose one of {choices}",
-                {"name": value, "choices": sorted(PRESETS)},
+                {"name": value, "choices": list(PRESET_NAMES)},
             )
         return value
 

@@ -43,7 +43,7 @@ from services.bridge import (
     RestPlanner,
     StrokeCommand,
 )
-from services.io import game_from
+from services.io import game_from_file
 from services.settings import Settings
 from workers import LocalBackend
 
@@ -67,7 +67,7 @@ def perception(seq: int, stamp: float, **state_args: Any) -> bytes:
 
 def expected(options: s.PlanOptions, to_move: int = 0, tuning: dict = TINY_TUNING) -> PlanResult:
     """The planner's own plan for ``state(to_move)``, built without the wire schemas."""
-    game = game_from({"table": "8ft", "balls": {str(b): list(xy) for b, xy in BALLS.items()}, "to_move": to_move})
+    game = game_from_file({"table": "8ft", "balls": {str(b): list(xy) for b, xy in BALLS.items()}, "to_move": to_move})
     config = PlanConfig(depth=options.depth, opponent_mode=options.opponent_mode, kinematic_mode=options.kinematic_mode,
                         seed=options.seed, time_budget=options.time_budget_s, **tuning)
     return plan(game, config, LocalBackend())

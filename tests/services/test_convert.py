@@ -17,7 +17,7 @@ from planner.search import OPPONENT_MODES, Suggestion
 from services import schemas as s
 from services.cli import build_parser
 from services.convert import game_from_wire, game_to_wire, suggestion_out
-from services.io import game_from
+from services.io import game_from_file
 from services.settings import BridgeSettings, Settings
 from workers import BACKENDS
 
@@ -40,7 +40,7 @@ def test_wire_and_cli_file_are_one_game_state(game: GameState) -> None:
     assert s.GameStateIn.model_validate_json(wire.model_dump_json()) == wire
     back = game_from_wire(wire, "9ft")  # the wire names its table: the default is not used
     assert back.to_dict() == game.to_dict()
-    assert game_from(game.to_dict()).to_dict() == back.to_dict()  # the CLI reads GameState.to_dict
+    assert game_from_file(game.to_dict()).to_dict() == back.to_dict()  # the CLI reads GameState.to_dict
 
 
 def test_domain_errors_name_the_field() -> None:
