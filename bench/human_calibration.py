@@ -31,7 +31,7 @@ from physics import Table
 from planner.agents import ModelHuman, RobotPlanner
 from planner.game.runner import play_game
 from planner.game.state import place_cue_ball
-from planner.human.data import StrokeLog, StrokeRecord, write_strokes
+from planner.human.data.strokes import StrokeLog, StrokeRecord, write_strokes
 from planner.human.fit import load_model
 from planner.human.model import HumanModel
 from planner.search import PlanConfig

@@ -30,21 +30,18 @@ from planner.agents import Action, ModelHuman
 from planner.game.rules import Foul
 from planner.game.runner import GameRecord, play_game
 from planner.game.state import GameState, Group, RulesConfig, place_cue_ball
-from planner.human.data import (
+from planner.human.data.experiments import (
     EXPERIMENT1_FILE,
     EXPERIMENT2_FILE,
-    Decision,
     Experiment1,
     Experiment2,
     PairChoice,
     Ranking,
-    Scenario,
-    StrokeLog,
-    StrokeRecord,
     write_experiment1,
     write_experiment2,
-    write_strokes,
 )
+from planner.human.data.scenario import Scenario
+from planner.human.data.strokes import Decision, StrokeLog, StrokeRecord, write_strokes
 from planner.human.kappa_fit import EQ15_PARAMS, kappa
 from planner.human.model import HumanModel
 from planner.shots.candidates import candidate_shots

@@ -53,11 +53,8 @@ from typing import Any
 
 import numpy as np
 
-from planner.human.data import (
-    Experiment1,
-    Experiment2,
-    StrokeLog,
-)
+from planner.human.data.experiments import Experiment1, Experiment2
+from planner.human.data.strokes import StrokeLog
 from planner.human.gamma_fit import GAMMA_GRID, GammaFit, fit_gamma
 from planner.human.kappa_fit import HumanDifficultyFit, fit_human_difficulty
 from planner.human.model import HumanModel, ModelFieldError

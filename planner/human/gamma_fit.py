@@ -14,11 +14,8 @@ import numpy as np
 from physics import DEFAULT_PARAMS, Params, Table, TableState
 from planner.game.state import GameState
 from planner.human.choice import ChoiceTerms, HumanChooser
-from planner.human.data import (
-    GROUPS,
-    Decision,
-    StrokeLog,
-)
+from planner.human.data.jsonl import GROUPS
+from planner.human.data.strokes import Decision, StrokeLog
 from planner.human.model import HumanModel
 
 GAMMA_GRID = np.linspace(0.0, 1.0, 101)

@@ -15,12 +15,7 @@ from numpy.polynomial.hermite_e import hermegauss
 from scipy.optimize import differential_evolution
 from scipy.special import ndtr
 
-from planner.human.data import (
-    TRIM_PROPORTION,
-    Experiment1,
-    Experiment2,
-    average_ranks,
-)
+from planner.human.data.experiments import TRIM_PROPORTION, Experiment1, Experiment2, average_ranks
 from planner.shots.difficulty import (
     HUMAN_DIFFICULTY_DEFAULT,
     HumanDifficultyCoeffs,

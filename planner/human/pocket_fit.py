@@ -14,9 +14,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from planner.human.data import (
-    StrokeLog,
-)
+from planner.human.data.strokes import StrokeLog
 from planner.human.kappa_fit import EQ15_PARAMS, json_float, kappa
 from planner.shots.difficulty import (
     expert_difficulty,

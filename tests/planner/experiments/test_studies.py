@@ -18,7 +18,10 @@ import pytest
 from scipy import stats
 
 from physics import Table
+from planner.experiments.game_studies import GAME_STUDIES, game_seed
+from planner.experiments.options import PlanCost, StudyOptions
 from planner.experiments.runner import Task, code_stamp, read_checkpoint, run_tasks
+from planner.experiments.state_studies import agreement, random_state
 from planner.experiments.stats import (
     binomial_half,
     indicators,
@@ -28,16 +31,7 @@ from planner.experiments.stats import (
     ttest,
     wilson,
 )
-from planner.experiments.studies import (
-    GAME_STUDIES,
-    STUDIES,
-    PlanCost,
-    StudyOptions,
-    agreement,
-    game_seed,
-    random_state,
-    run_study,
-)
+from planner.experiments.studies import STUDIES, run_study
 from planner.human.model import HumanModel
 from planner.shots.probability import PocketProbabilityMap
 from workers import LocalBackend

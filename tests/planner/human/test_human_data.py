@@ -17,20 +17,22 @@ from planner.experiments.synthetic_humans import (
     synthetic_experiment2,
     synthetic_strokes,
 )
-from planner.human.data import (
-    Decision,
+from planner.human.data.experiments import (
     Experiment2,
     Ranking,
-    Scenario,
-    StrokeLog,
-    StrokeRecord,
     load_experiment1,
     load_experiment2,
     load_experiments,
-    load_strokes,
     trimmed_mean,
     write_experiment1,
     write_experiment2,
+)
+from planner.human.data.scenario import Scenario
+from planner.human.data.strokes import (
+    Decision,
+    StrokeLog,
+    StrokeRecord,
+    load_strokes,
     write_strokes,
 )
 

@@ -18,16 +18,9 @@ from planner.experiments.synthetic_humans import (
     write_synthetic_dataset,
 )
 from planner.human.choice import ChoiceTerms
-from planner.human.data import (
-    Experiment1,
-    Experiment2,
-    PairChoice,
-    Ranking,
-    Scenario,
-    StrokeLog,
-    load_strokes,
-    write_strokes,
-)
+from planner.human.data.experiments import Experiment1, Experiment2, PairChoice, Ranking
+from planner.human.data.scenario import Scenario
+from planner.human.data.strokes import StrokeLog, load_strokes, write_strokes
 from planner.human.fit import load_model
 from planner.human.gamma_fit import DecisionOptions, fit_gamma, gamma_likelihood
 from planner.human.kappa_fit import (
