@@ -18,7 +18,15 @@ import json
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, SecretStr, field_validator
+from pydantic import (
+    AfterValidator,
+    AliasChoices,
+    BaseModel,
+    ConfigDict,
+    Field,
+    SecretStr,
+    field_validator,
+)
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from physics import DEFAULT_PRESET, PRESETS
@@ -102,11 +110,16 @@ class PlanTuning(BaseModel):
 
 class BridgeSettings(BaseSettings):
     """The bridge's configuration, from ``ROBOPOOL_BRIDGE_*`` (``ROBOPOOL_BRIDGE_OPTIONS`` and
-    ``_TUNING`` as JSON objects) and ``ROBOPOOL_API_TOKEN``; the command line overrides."""
+    ``_TUNING`` as JSON objects) and ``ROBOPOOL_API_TOKEN``; the command line overrides.
+    ``table_id`` is the REST API's ``table_id`` (``ROBOPOOL_BRIDGE_TABLE``, its old name, is
+    still read); ``preset`` the table preset, a game state's ``table``."""
 
     model_config = SettingsConfigDict(env_prefix="ROBOPOOL_BRIDGE_", frozen=True, populate_by_name=True)
 
-    table: str = Field("default", pattern=ID_PATTERN, description="the physical table: the {table} of the keys")
+    table_id: str = Field(
+        "default", pattern=ID_PATTERN, description="the physical table: the {table} of the keys",
+        validation_alias=AliasChoices("ROBOPOOL_BRIDGE_TABLE_ID", "ROBOPOOL_BRIDGE_TABLE"),  # the old name still read
+    )
     planner: str = Field(IN_PROCESS, description=f"'{IN_PROCESS}', or the REST service's base URL (http://host:port)")
     robot_player: Literal[0, 1] = Field(0, description="which player of the game state the robot is")
     options: PlanOptions = Field(default_factory=PlanOptions, description="options of the plans for the robot's turns")

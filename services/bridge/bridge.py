@@ -249,7 +249,7 @@ def serve_bridge(
     settings: BridgeSettings, session: Any, planner: PlannerClient, stop: threading.Event, grace_s: float = 10.0
 ) -> None:
     """Run a bridge on ``session`` until ``stop`` is set; the caller owns the session."""
-    bridge = Bridge(session, Keys.of(settings.table), planner, settings.options, settings.robot_player,
+    bridge = Bridge(session, Keys.of(settings.table_id), planner, settings.options, settings.robot_player,
                     settings.preset, settings.max_queries).start()
     try:
         while not stop.wait(0.5):

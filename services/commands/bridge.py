@@ -79,7 +79,7 @@ def settings_from(args: argparse.Namespace) -> BridgeSettings:
     """The environment's settings with the command line's overrides."""
     env = BridgeSettings()
     overrides: dict = {k: getattr(args, a) for k, a in (
-        ("table", "table_id"), ("planner", "planner"), ("robot_player", "robot_player"), ("preset", "preset"),
+        ("table_id", "table_id"), ("planner", "planner"), ("robot_player", "robot_player"), ("preset", "preset"),
         ("backend", "backend"), ("threads", "threads")) if getattr(args, a) is not None}
     options = {field: getattr(args, flag) for flag, field in OPTION_FLAGS.items() if getattr(args, flag) is not None}
     overrides["options"] = PlanOptions.model_validate({**env.options.model_dump(), **options})
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(levelname)s %(message)s")
     settings = settings_from(args)
     zenoh_settings = zenoh_settings_from(args)
-    keys = Keys.of(settings.table)
+    keys = Keys.of(settings.table_id)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         planner = make_planner(settings, backend)
         session = zenoh_settings.open()
         try:
-            print(f"robopool bridge: table {settings.table!r}, robot is player {settings.robot_player}, "
+            print(f"robopool bridge: table {settings.table_id!r}, robot is player {settings.robot_player}, "
                   f"planner {settings.planner}; subscribed to {keys.state}, commands on {keys.stroke}, "
                   f"plans on {keys.plan}, events on {keys.events}", flush=True)
             serve_bridge(settings, session, planner, stop)

@@ -267,9 +267,11 @@ def test_settings_come_from_the_environment_and_name_bad_fields(monkeypatch: pyt
     monkeypatch.setenv("ROBOPOOL_BRIDGE_OPTIONS", '{"depth": 2, "opponent_mode": "predictive"}')
     monkeypatch.setenv("ROBOPOOL_API_TOKEN", "secret")
     settings = BridgeSettings()
-    assert (settings.planner, settings.table, settings.options.depth) == ("http://api:8000", "robot-2", 2)
+    assert (settings.planner, settings.table_id, settings.options.depth) == ("http://api:8000", "robot-2", 2)
+    monkeypatch.setenv("ROBOPOOL_BRIDGE_TABLE_ID", "robot-3")  # the name of the REST API's field wins
+    assert BridgeSettings().table_id == "robot-3"
     assert settings.api_token.get_secret_value() == "secret"
-    for field, value in [("planner", "ftp://x"), ("table", "a/b"), ("robot_player", 2), ("preset", "6ft")]:
+    for field, value in [("planner", "ftp://x"), ("table_id", "a/b"), ("robot_player", 2), ("preset", "6ft")]:
         with pytest.raises(ValueError, match=field):
             BridgeSettings(**{field: value})
     with pytest.raises(ValueError, match="table id"):

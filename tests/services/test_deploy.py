@@ -18,6 +18,7 @@ from typing import Any
 import kubernetes_validate
 import pytest
 import yaml
+from pydantic import AliasChoices
 
 from services.cli import build_parser
 from services.settings import Settings
@@ -103,6 +104,15 @@ def settings_classes() -> dict[str, type]:
     return {"ROBOPOOL_BRIDGE_": BridgeSettings, "ROBOPOOL_ZENOH_": ZenohSettings, "ROBOPOOL_": Settings}
 
 
+def env_names(name: str, alias: Any) -> list[str]:
+    """The environment variables a settings field reads when it has an alias (or its name)."""
+    if isinstance(alias, str):
+        return [alias]
+    if isinstance(alias, AliasChoices):
+        return [c for c in alias.choices if isinstance(c, str)]
+    return [name]
+
+
 def check_settings(env: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> dict[type, Any]:
     """Every ROBOPOOL_* variable names a setting, and the settings parse from them."""
     classes = settings_classes()
@@ -112,8 +122,7 @@ def check_settings(env: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> dict
             continue
         prefix, cls = next((p, c) for p, c in classes.items() if key.startswith(p))
         field = key.removeprefix(prefix).lower()
-        names = {f.validation_alias.lower() if isinstance(f.validation_alias, str) else name
-                 for name, f in cls.model_fields.items()}
+        names = {alias.lower() for name, f in cls.model_fields.items() for alias in env_names(name, f.validation_alias)}
         assert field in cls.model_fields or key.lower() in names, f"{key} is not a setting of {cls.__name__}"
         monkeypatch.setenv(key, INTERPOLATION.sub("interpolated-value", str(value)))
         used.add(cls)
