@@ -24,15 +24,22 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from services.bridge_wire import Keys, PerceptionState, StrokeCommand, ZenohSettings, decode, encode
-
 from physics import Table, break_stroke, simulate
 from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from services import schemas as s
-from services.bridge import Bridge, InProcessPlanner
-from services.sim_robot import wire_state
+from services.bridge import (
+    Bridge,
+    InProcessPlanner,
+    Keys,
+    PerceptionState,
+    StrokeCommand,
+    ZenohSettings,
+    decode,
+    encode,
+)
+from services.convert import game_to_wire
 from workers import LocalBackend
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
@@ -95,7 +102,7 @@ def main() -> None:
     seq = 0
     try:
         for game in games:
-            wire = wire_state(game)
+            wire = game_to_wire(game)
             payload = s.PlanRequest(table_id="bench", state=wire, options=options).model_dump_json().encode()
             for _ in range(args.repeats):
                 t0 = time.perf_counter()
@@ -104,7 +111,7 @@ def main() -> None:
                 t0 = time.perf_counter()
                 reply = next(iter(client.get(keys.plan, payload=payload, timeout=300)))
                 query.append(time.perf_counter() - t0)
-                query_plan.append(s.PlanResponse.model_validate_json(reply.ok.payload.to_bytes()).stats.seconds)
+                query_plan.append(s.PlanOut.model_validate_json(reply.ok.payload.to_bytes()).stats.seconds)
                 t0 = time.perf_counter()
                 camera.put(encode(PerceptionState(seq=seq, stamp=time.time(), state=wire.model_copy(
                     update={"strokes": seq + 1}))))  # a new state each time: no cached answer

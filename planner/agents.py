@@ -17,9 +17,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from physics import DEFAULT_PARAMS, Params, Stroke, break_stroke
+from physics import DEFAULT_PARAMS, Params, Stroke
 from planner.game.agent import Action
-from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
+from planner.game.skill import ROBOT_DEFAULT, PlayerSkill, own_break
 from planner.game.state import GameState, free_spot, place_cue_ball
 from planner.human.choice import HUMAN_CANDIDATES, HumanChooser
 from planner.human.model import HumanModel
@@ -31,8 +31,8 @@ from planner.shots.judge import Judge, JudgeKind
 from planner.simulation import SimulationBackend
 
 
-def _break(game: GameState, params: Params) -> Action:
-    return Action(break_stroke(game.table, game.balls, params))
+def _break(game: GameState, skill: PlayerSkill, params: Params) -> Action:
+    return Action(own_break(game.table, game.balls, skill, params))
 
 
 def _stroke(row: np.ndarray) -> Stroke:
@@ -85,7 +85,7 @@ class ModelHuman:
 
     def act(self, game: GameState, seed: int) -> Action:
         if game.is_break:
-            return _break(game, self.params)
+            return _break(game, self.skill, self.params)
         judge = self.chooser.judge
         game, placement = _take_ball_in_hand(game, judge, self.chooser.geometry(game), self.params)
         pots, terms = self.chooser.options(game)
@@ -132,7 +132,7 @@ class Greedy:
 
     def act(self, game: GameState, seed: int) -> Action:
         if game.is_break:
-            return _break(game, self.params)
+            return _break(game, self.skill, self.params)
         judge = Judge(JudgeKind.ROBOT, self.skill)
         game, placement = _take_ball_in_hand(game, judge, GridGeometry.build(game.table, self.params), self.params)
         pots = pot_actions(game.table, game.balls, game.target_mask(), judge, 1, (1.0,), self.params)
@@ -152,7 +152,7 @@ class RandomLegal:
 
     def act(self, game: GameState, seed: int) -> Action:
         if game.is_break:
-            return _break(game, self.params)
+            return _break(game, self.skill, self.params)
         rng = np.random.default_rng(seed)
         judge = Judge(JudgeKind.ROBOT, self.skill)
         placement = None

@@ -70,7 +70,6 @@ class SimRobotConfig:
                 raise ValueError(f"SimRobotConfig.{name} must be > 0 s, got {getattr(self, name)!r}")
 
 
-wire_state = game_to_wire  # the camera's picture of a game: the REST API's form (services.convert)
 
 
 class Camera:
@@ -95,7 +94,7 @@ class Camera:
 
     def show(self, game: GameState) -> int:
         """Publish the game in progress; returns the message's seq."""
-        return self._publish(state=wire_state(game))
+        return self._publish(state=game_to_wire(game))
 
     def show_end(self, record: GameRecord) -> int:
         return self._publish(over=GameOver(winner=record.winner, draw=record.draw, strokes=len(record.strokes)))

@@ -20,7 +20,8 @@ class Action:
     ``placement`` the cue-ball spot with ball in hand; ``ball``/``pocket`` the intent;
     ``plan`` the planner's result (a ``planner.search.PlanResult``) for robot decisions,
     kept opaque here so the game never depends on the search; ``reposition`` where a
-    robot moved the cue ball to reach its stroke."""
+    robot moved the cue ball to reach its stroke; ``skill`` the noise this stroke is
+    executed with when it is not the agent's own (a human-like player's per-shot σ*)."""
 
     stroke: Stroke | None
     placement: tuple[float, float] | None = None
@@ -28,6 +29,7 @@ class Action:
     pocket: int | None = None
     plan: object | None = None
     reposition: tuple[float, float] | None = None
+    skill: PlayerSkill | None = None
 
 
 class Agent(Protocol):

@@ -34,9 +34,13 @@ Rules implemented (no called pockets, as in the paper's simulations):
   cue ball is SCRATCH.
 * Legal break: at least one object ball pocketed, or at least
   ``RulesConfig.break_rail_balls`` (default 4) object balls (the 8 included) touching a
-  cushion after the first contact.  An illegal break is scored as a NO_RAIL foul (the
-  opponent gets ball in hand anywhere; the re-rack option of the official rules is not
-  modelled); ``break_rail_balls=0`` makes every break that hits a ball legal.
+  cushion after the first contact; ``break_rail_balls=0`` makes every break that hits a
+  ball legal.  An illegal break is reported as a NO_RAIL foul and the turn passes; by
+  default (``RulesConfig.illegal_break`` ``accept``, the WPA rule with the incoming player
+  always taking its first option) the incoming player plays the table as it lies, open,
+  *without* ball in hand — a weak break is a lost turn, not a gift of ball in hand.  The
+  WPA's second option (re-rack and break) is not modelled; ``ball-in-hand`` gives the
+  opponent ball in hand as after any other foul.
 * A legal break that pockets nothing passes the turn without a foul.  A break that
   pockets an object ball (the 8 included) without a foul lets the breaker continue.
 * Balls pocketed on the break do not fix groups (the table stays open) and count for
@@ -76,6 +80,7 @@ from planner.game.state import (
     STRIPE_MASK,
     GameState,
     Group,
+    IllegalBreak,
 )
 
 RESPOT_GAP = 1e-6  # m between the re-spotted 8 and a ball it is placed against
@@ -288,6 +293,9 @@ def judge_batch(game: GameState, batch: BatchResult) -> BatchJudgement:
     winner = np.where(win, np.int8(me), np.where(lose, np.int8(1 - me), np.int8(NO_PLAYER))).astype(np.int8)
     decided = win | lose
     draw = ~decided & _cap_reached(game)
+    accepted = np.zeros(K, bool)  # an illegal break whose table the incoming player takes as it lies
+    if game.is_break and game.config.illegal_break == IllegalBreak.ACCEPT:
+        accepted = foul == Foul.NO_RAIL
     over = decided | draw
     return BatchJudgement(
         shooter=me,
@@ -299,7 +307,7 @@ def judge_batch(game: GameState, batch: BatchResult) -> BatchJudgement:
         pocketed_by_group=by_group,
         eight_pocketed=eight_pocketed,
         cue_pocketed=cue_pocketed,
-        ball_in_hand_next=~clean & ~over,
+        ball_in_hand_next=~clean & ~over & ~accepted,
         draw=draw,
         legal_pot=legal_pot,
     )

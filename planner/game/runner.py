@@ -23,7 +23,7 @@ from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile, ad
 
 
 @dataclass(frozen=True)
-class StrokeRecord:
+class TurnRecord:
     """One turn: who, the decision and what came of it."""
 
     number: int
@@ -63,7 +63,7 @@ class GameRecord:
     breaker: int
     winner: int | None
     draw: bool
-    strokes: tuple[StrokeRecord, ...]
+    strokes: tuple[TurnRecord, ...]
     agents: tuple[str, str]
     final: GameState = field(repr=False)
 
@@ -117,7 +117,7 @@ def execute(
                 after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
                 return after, verdict, None
     normals = _stream(seed, 1, number).standard_normal((1, 4))
-    executed = noisy_strokes(planned.as_array()[None], agent.skill, normals)[0]
+    executed = noisy_strokes(planned.as_array()[None], action.skill or agent.skill, normals)[0]
     shot = simulate(game.table, game.balls, Stroke(*map(float, executed)), params)
     after, verdict = apply_shot(game, shot, params)
     return after, verdict, executed
@@ -143,7 +143,7 @@ def play_game(
         before = game
         action = agent.act(game, decision_seed(seed, number))
         game, verdict, executed = execute(game, action, agent, seed, number, profile, params)
-        records.append(StrokeRecord(
+        records.append(TurnRecord(
             number=number, player=me, agent=agent.name, placement=action.placement,
             planned=None if action.stroke is None else tuple(action.stroke.as_array().tolist()),
             executed=None if executed is None else tuple(float(v) for v in executed),

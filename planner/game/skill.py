@@ -11,7 +11,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics import DEFAULT_PARAMS, MAX_IMPULSE, MAX_OFFSET
+from physics import (
+    DEFAULT_PARAMS,
+    MAX_IMPULSE,
+    MAX_OFFSET,
+    Params,
+    Stroke,
+    Table,
+    TableState,
+    break_stroke,
+)
 
 IMPULSE_FLOOR = 1e-4  # N·s: a noisy impulse at or below zero is executed as this feeble push
 
@@ -73,11 +82,14 @@ ICGA = PlayerSkill(
 )
 
 
-def noisy_strokes(planned: np.ndarray, skill: PlayerSkill, normals: np.ndarray) -> np.ndarray:
+def noisy_strokes(
+    planned: np.ndarray, skill: PlayerSkill, normals: np.ndarray, sigma_theta: np.ndarray | None = None
+) -> np.ndarray:
     """Executed strokes for ``planned`` (K, 4) [angle, impulse, side, top] — eq. (9).
 
     executed = planned + skill.sigmas × ``normals`` (K, 4) standard normal draws the caller
-    takes from its own deterministic stream; then the impulse is clipped into
+    takes from its own deterministic stream (``sigma_theta`` (K,), where given, replaces
+    the angle noise row by row; NaN rows keep the skill's); then the impulse is clipped into
     (0, p_max] (non-positive impulses become ``IMPULSE_FLOOR``) and a hit offset beyond
     the miscue limit is pulled back radially onto it.  Returns a new (K, 4) array.
     """
@@ -89,7 +101,11 @@ def noisy_strokes(planned: np.ndarray, skill: PlayerSkill, normals: np.ndarray) 
         raise ValueError(f"normals must have the shape of planned {planned.shape}, got {normals.shape}")
     if not (np.isfinite(planned).all() and np.isfinite(normals).all()):
         raise ValueError("planned and normals must be finite")
-    out = planned + normals * skill.sigmas[None, :]
+    sigmas = np.broadcast_to(skill.sigmas, planned.shape)
+    if sigma_theta is not None:
+        sigmas = sigmas.copy()
+        sigmas[:, 0] = np.where(np.isnan(sigma_theta), skill.sigma_theta, sigma_theta)
+    out = planned + normals * sigmas
     out[:, 1] = np.clip(out[:, 1], IMPULSE_FLOOR, skill.p_max)
     offset = np.hypot(out[:, 2], out[:, 3])
     over = offset > MAX_OFFSET
@@ -98,3 +114,11 @@ def noisy_strokes(planned: np.ndarray, skill: PlayerSkill, normals: np.ndarray) 
         out[over, 2] *= scale
         out[over, 3] *= scale
     return out
+
+
+def own_break(table: Table, balls: TableState, skill: PlayerSkill, params: Params = DEFAULT_PARAMS) -> Stroke:
+    """The break at the player's own strength: ``physics.break_stroke`` (centre ball at the
+    apex, full speed) with the impulse capped at the player's p_max, so the stroke asked is
+    the stroke the player can play (execution would clip it there anyway)."""
+    full = break_stroke(table, balls, params)
+    return Stroke(full.angle, min(full.impulse, skill.p_max), full.side, full.top)

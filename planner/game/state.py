@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
-from enum import IntEnum
+from enum import Enum, IntEnum
 from typing import Any
 
 import numpy as np
@@ -56,19 +56,34 @@ class Group(IntEnum):
 _GROUP_BALLS = {Group.OPEN: (), Group.SOLIDS: SOLIDS, Group.STRIPES: STRIPES}
 
 
+class IllegalBreak(str, Enum):
+    """After an illegal break (no pot, too few balls to a cushion) the turn passes and the
+    incoming player..."""
+
+    ACCEPT = "accept"  # ...plays the table as it lies, no ball in hand (WPA, first option)
+    BALL_IN_HAND = "ball-in-hand"  # ...has ball in hand, as after any other foul
+
+
 @dataclass(frozen=True)
 class RulesConfig:
-    """Rule parameters (SPEC §3 and the decisions in the module docstring).
+    """Rule parameters (SPEC §3 and the decisions in ``planner.game.rules``).
 
     ``stroke_cap``: a stroke that brings the count to this many without a winner ends the
     game as a draw.  ``break_rail_balls``: object balls that must touch a cushion for a
-    legal break that pockets nothing.
+    legal break that pockets nothing.  ``illegal_break``: what the incoming player gets
+    after an illegal break (``IllegalBreak``).
     """
 
     stroke_cap: int = 150
     break_rail_balls: int = 4
+    illegal_break: IllegalBreak = IllegalBreak.ACCEPT
 
     def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "illegal_break", IllegalBreak(self.illegal_break))
+        except ValueError:
+            raise ValueError(f"RulesConfig.illegal_break must be one of {[m.value for m in IllegalBreak]}, "
+                             f"got {self.illegal_break!r}") from None
         for name, low in (("stroke_cap", 1), ("break_rail_balls", 0)):
             value = getattr(self, name)
             _expect(value, int | np.integer, f"RulesConfig.{name}", "an integer")
@@ -190,7 +205,7 @@ class GameState:
             "is_break": self.is_break,
             "winner": self.winner,
             "draw": self.draw,
-            "rules": dataclasses.asdict(self.config),
+            "rules": {**dataclasses.asdict(self.config), "illegal_break": self.config.illegal_break.value},
         }
 
     @classmethod

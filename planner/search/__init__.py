@@ -20,5 +20,7 @@ it imports the search.
 from planner.search.config import OPPONENT_MODES, OpponentMode, PlanConfig
 from planner.search.deepening import plan
 from planner.search.result import PlanResult, Suggestion, TreeStats
+from planner.search.tree import PlanCancelled
 
-__all__ = ["OPPONENT_MODES", "OpponentMode", "PlanConfig", "PlanResult", "Suggestion", "TreeStats", "plan"]
+__all__ = ["OPPONENT_MODES", "OpponentMode", "PlanCancelled", "PlanConfig", "PlanResult", "Suggestion", "TreeStats",
+           "plan"]

@@ -5,16 +5,18 @@ budget.
 ``time_budget`` the planner deepens (depth 0, 1, … up to ``depth``), does not start a depth
 when less time is left than the previous depth took (a deeper tree costs more), abandons
 one that overruns the budget, and returns the deepest completed plan.  Depth 0 always
-completes.  The break is not planned: the break stroke of ``physics.break_stroke``.
+completes.  The break is not planned: the robot breaks at its own strength (``own_break``).
 """
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
 
-from physics import Stroke, break_stroke
+from physics import Stroke
+from planner.game.skill import own_break
 from planner.game.state import GameState
 from planner.search.backup import backup_tree, depth0
 from planner.search.config import PlanConfig
@@ -71,17 +73,26 @@ def _result(ctx: SearchContext, root: Node, depth: int, started: float) -> PlanR
     return PlanResult(tuple(out), stats, ctx.robot, repositioned=root.repositioned)
 
 
-def plan(game: GameState, config: PlanConfig, backend: SimulationBackend) -> PlanResult:
-    """The stroke for the player to move (the robot), SPEC §8."""
+def plan(game: GameState, config: PlanConfig, backend: SimulationBackend,
+         stop: threading.Event | None = None) -> PlanResult:
+    """The stroke for the player to move (the robot), SPEC §8.
+
+    ``stop``: an event the caller may set to abandon the search; ``PlanCancelled`` is
+    raised at the next chunk boundary.  With ``config.time_budget`` B the search deepens
+    iteratively and returns the deepest depth that completed: the level in progress is cut
+    at its next chunk boundary (backend calls sized to ~20 ms, leaf values in chunks), so
+    the plan returns within about B plus one chunk; a depth is not started when less time
+    is left than the previous depth took.  Depth 0 always completes.
+    """
     if game.over:
         raise ValueError("plan: the game is over")
     started = time.perf_counter()
     if game.is_break:
-        stroke = break_stroke(game.table, game.balls, config.params)
+        stroke = own_break(game.table, game.balls, config.robot, config.params)
         best = Suggestion(stroke, 0.0, 0.0, None, None, "break")
         return PlanResult((best,), TreeStats(0, 0, 0, time.perf_counter() - started, 0), game.to_move)
     if config.time_budget is None:
-        ctx = SearchContext(game, config, backend, None)
+        ctx = SearchContext(game, config, backend, None, stop)
         return _result(ctx, search(ctx, config.depth), config.depth, started)
     deadline = started + config.time_budget
     done: PlanResult | None = None
@@ -90,7 +101,7 @@ def plan(game: GameState, config: PlanConfig, backend: SimulationBackend) -> Pla
         began = time.perf_counter()
         if done is not None and began + last > deadline:
             break  # a deeper search costs more than the last one: it cannot fit
-        ctx = SearchContext(game, config, backend, deadline if done is not None else None)
+        ctx = SearchContext(game, config, backend, deadline if done is not None else None, stop)
         try:
             root = search(ctx, depth)
         except Deadline:

@@ -15,8 +15,21 @@ from planner.game.rules import foul_without_shot
 from planner.game.state import GameState, target_masks
 from planner.search.tree import SearchContext
 from planner.shots.actions import best_probability, placement_spots
+from planner.shots.judge import Judge
 
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
+LEAF_CHUNK = 4096  # leaves valued between two looks at the deadline (~25 ms)
+
+
+def _best_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, masks: np.ndarray) -> np.ndarray:
+    """``best_probability`` of many leaves, ``LEAF_CHUNK`` at a time with the deadline
+    checked between (each leaf's value is its own: the same numbers in one call)."""
+    out = np.empty(len(positions))
+    for lo in range(0, len(positions), LEAF_CHUNK):
+        ctx.check_time()
+        out[lo:lo + LEAF_CHUNK] = best_probability(judge, ctx.geom, positions[lo:lo + LEAF_CHUNK],
+                                                   masks[lo:lo + LEAF_CHUNK])
+    return out
 
 
 def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) -> np.ndarray:
@@ -33,14 +46,14 @@ def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) ->
     for turn in (True, False):
         judge = ctx.judge(turn)
         sel = np.flatnonzero((robot_turn == turn) & ~hand)
-        best[sel] = best_probability(judge, ctx.geom, positions[sel], masks[sel])
+        best[sel] = _best_in_chunks(ctx, judge, positions[sel], masks[sel])
         sel = np.flatnonzero((robot_turn == turn) & hand)
         if len(sel):
             owner, spots = placement_spots(ctx.table, positions[sel], masks[sel], ctx.cfg.params,
                                            LEAF_BACKOFF, nearest_pocket=True)
             trial = positions[sel][owner].copy()
             trial[:, CUE] = spots
-            p = best_probability(judge, ctx.geom, trial, masks[sel][owner])
+            p = _best_in_chunks(ctx, judge, trial, masks[sel][owner])
             np.maximum.at(best, sel[owner], p)
     sign = np.where(robot_turn, 1.0, -1.0)
     return sign * best * rn

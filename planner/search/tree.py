@@ -8,6 +8,7 @@ the deadline; ``Node`` one decision state of the tree.  The steps are functions 
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -24,7 +25,18 @@ from planner.simulation import SimulationBackend
 
 
 class Deadline(Exception):
-    """The time budget ran out inside a level (raised between backend calls)."""
+    """The time budget ran out inside a level (raised at a chunk boundary)."""
+
+
+class PlanCancelled(Exception):
+    """The caller asked the search to stop (its ``stop`` event was set)."""
+
+
+#: With a deadline, a level's strokes go to the backend in chunks sized from the measured
+#: throughput to take about this long, so the budget is checked often enough to hold
+#: (results do not depend on the chunking).
+CHUNK_SECONDS = 0.02
+MIN_CHUNK = 64  # strokes
 
 
 @dataclass(eq=False)
@@ -51,11 +63,13 @@ class SearchContext:
     """One search's shared state; the tree's steps read it and count into it."""
 
     def __init__(self, game: GameState, config: PlanConfig, backend: SimulationBackend,
-                 deadline: float | None) -> None:
+                 deadline: float | None, stop: threading.Event | None = None) -> None:
         self.root_game = game
         self.cfg = config
         self.backend = backend
         self.deadline = deadline
+        self.stop = stop
+        self.rate: float | None = None  # strokes per second the backend has delivered
         self.robot = game.to_move
         p = config.params
         self.table = game.table
@@ -70,8 +84,20 @@ class SearchContext:
         self.nodes = 0
 
     def check_time(self) -> None:
+        """Raise PlanCancelled if asked to stop, Deadline if the budget is spent."""
+        if self.stop is not None and self.stop.is_set():
+            raise PlanCancelled
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise Deadline
+
+    def chunk(self) -> int:
+        """Strokes per backend call: ``max_batch``, or with a deadline (or a stop event) as
+        many as the backend runs in ``CHUNK_SECONDS``."""
+        if self.deadline is None and self.stop is None:
+            return self.cfg.max_batch
+        if self.rate is None:
+            return min(self.cfg.max_batch, MIN_CHUNK)
+        return int(min(self.cfg.max_batch, max(MIN_CHUNK, self.rate * CHUNK_SECONDS)))
 
     def judge(self, robot_turn: bool) -> Judge:
         return self.robot_judge if robot_turn else self.human_judge
@@ -98,11 +124,18 @@ class SearchContext:
 
     def run(self, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray) -> BatchResult:
         parts = []
-        step = self.cfg.max_batch
-        for lo in range(0, len(strokes), step):
+        lo = 0
+        while lo < len(strokes):
             self.check_time()
+            step = self.chunk()
+            began = time.perf_counter()
             parts.append(self.backend.run(self.table, self.cfg.params, starts, start_index[lo:lo + step],
                                           strokes[lo:lo + step]))
+            took = time.perf_counter() - began
+            n = len(parts[-1])
+            if took > 0:
+                self.rate = n / took if self.rate is None else 0.5 * (self.rate + n / took)
+            lo += step
             self.batches += 1
         self.simulations += len(strokes)
         return BatchResult.concat(parts)

@@ -49,7 +49,8 @@ class Actions:
 
     strokes (n, 4) planned [angle, impulse, side, top]; ball, pocket (n,) the intended pot
     (−1 for safeties); prob (n,) the player's pot probability as judged; kind (n,) int8;
-    stance (n,) which cue-ball placement the row is played from (0 without ball in hand).
+    stance (n,) which cue-ball placement the row is played from (0 without ball in hand);
+    half_width (n,) half the AAD a pot is aimed in, rad (NaN for safeties; None: all NaN).
     """
 
     strokes: np.ndarray
@@ -59,6 +60,10 @@ class Actions:
     kind: np.ndarray
     stance: np.ndarray
     simulations: int = 0  # strokes simulated to find them (the simulated AAD)
+    half_width: np.ndarray | None = None
+
+    def half_widths(self) -> np.ndarray:
+        return np.full(len(self), np.nan) if self.half_width is None else self.half_width
 
     def __len__(self) -> int:
         return int(self.strokes.shape[0])
@@ -74,11 +79,12 @@ class Actions:
             return cls.empty()
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in
                      ("strokes", "ball", "pocket", "prob", "kind", "stance")),
-                   simulations=sum(p.simulations for p in parts))
+                   simulations=sum(p.simulations for p in parts),
+                   half_width=np.concatenate([p.half_widths() for p in parts]))
 
     def with_stance(self, stance: int) -> Actions:
         return Actions(self.strokes, self.ball, self.pocket, self.prob, self.kind,
-                       np.full(len(self), stance, np.int64), self.simulations)
+                       np.full(len(self), stance, np.int64), self.simulations, self.half_width)
 
 
 def _targets(mask: int) -> list[int]:
@@ -136,6 +142,7 @@ def pot_actions(
         kind=np.full(n * m, KIND_POT, np.int8),
         stance=np.zeros(n * m, np.int64),
         simulations=simulations,
+        half_width=np.repeat(0.5 * (hi[rows] - lo[rows]), m),
     )
 
 

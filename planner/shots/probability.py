@@ -5,6 +5,9 @@
   (10) is taken as 1.
 - ``pocket_probability_within``: Ps over [θl, θu] ∩ the robot's admissible angles (a union
   of intervals, SPEC §5/§6).
+- ``matching_sigma``: the inverse of (11) at a centred aim — the angle noise σ* whose
+  Ps over an AAD of half-width h is a given p: 2Φ(h/σ*) − 1 = p (how a human-like player
+  whose pot probability is its fp(κh) executes, SPEC §10).
 - ``PocketProbabilityMap``: the human's fp of (16)/(17), a linear map of the difficulty
   capped at 1 (and floored at 0); the paper's player one is the default.
 """
@@ -15,7 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 
 from planner.robot.reach import intersect
 
@@ -53,6 +56,25 @@ def pocket_probability_within(
     if len(pieces) == 0:
         return 0.0
     return float(np.sum(pocket_probability(pieces[:, 0], pieces[:, 1], mu, sigma)))
+
+
+#: Decision: the range σ* is clamped into, rad — 0.01° (p → 1: a near-perfect cue) to 10°
+#: (p → 0: a shot the player all but never makes).
+MATCHED_SIGMA_RANGE = (math.radians(0.01), math.radians(10.0))
+
+
+def matching_sigma(half_width, p, sigma_range: tuple[float, float] = MATCHED_SIGMA_RANGE) -> np.ndarray:
+    """σ* with 2Φ(h/σ*) − 1 = p: the angle noise (rad) under which an aim at the centre
+    of an AAD of half-width ``half_width`` (rad) pots with probability ``p`` (eq. (11)
+    inverted), clamped into ``sigma_range``.  Broadcasts; p ≥ 1 gives the low end, p ≤ 0,
+    a NaN or non-positive half-width the high end."""
+    h = np.asarray(half_width, dtype=np.float64)
+    q = np.clip(np.asarray(p, dtype=np.float64), 0.0, 1.0)
+    lo, hi = sigma_range
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sigma = h / ndtri(0.5 * (1.0 + q))
+    sigma = np.where(np.isnan(sigma) | ~(h > 0), hi, sigma)
+    return np.clip(sigma, lo, hi)
 
 
 @dataclass(frozen=True)

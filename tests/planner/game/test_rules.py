@@ -160,8 +160,15 @@ CASES = [
      {"foul": Foul.NONE, "keeps_turn": True, "groups": (OPEN, OPEN), "pocketed_by_group": (0, 0), "legal_pot": True}),
     ("break-four-rails-legal", {"is_break": True, "strokes": 0}, {"first": 4, "after": (2, 5, 11, 13)},
      {"foul": Foul.NONE, "keeps_turn": False, "ball_in_hand_next": False}),
+    # an illegal break passes the turn; the incoming player takes the table as it lies (WPA) …
     ("break-three-rails-illegal", {"is_break": True, "strokes": 0}, {"first": 4, "after": (CUE, 5, 11, 13)},
-     {"foul": Foul.NO_RAIL, "keeps_turn": False, "ball_in_hand_next": True}),
+     {"foul": Foul.NO_RAIL, "keeps_turn": False, "ball_in_hand_next": False}),
+    # … or, by configuration, with ball in hand as after any foul
+    ("break-illegal-ball-in-hand", {"is_break": True, "strokes": 0, "illegal_break": "ball-in-hand"},
+     {"first": 4, "after": (CUE, 5, 11, 13)}, {"foul": Foul.NO_RAIL, "keeps_turn": False, "ball_in_hand_next": True}),
+    # a scratch on the break is a foul like any other: ball in hand whatever the option
+    ("break-scratch-ball-in-hand", {"is_break": True, "strokes": 0}, {"first": 4, "pot": [(CUE, 2)]},
+     {"foul": Foul.SCRATCH, "ball_in_hand_next": True}),
     ("break-rails-configurable", {"is_break": True, "strokes": 0, "break_rail_balls": 0}, {"first": 4},
      {"foul": Foul.NONE}),
     ("break-any-ball-first", {"is_break": True, "strokes": 0}, {"first": EIGHT, "after": (2, 5, 8, 13)},
@@ -465,6 +472,11 @@ def test_state_round_trips_through_json():
         GameState.from_dict({**data, "groups": ["solids", "checkers"]})
     with pytest.raises(ValueError, match="rules"):
         GameState.from_dict({**data, "rules": {"stroke_limit": 3}})
+    assert data["rules"]["illegal_break"] == "accept"
+    strict = game(illegal_break="ball-in-hand")
+    assert GameState.from_dict(json.loads(json.dumps(strict.to_dict()))) == strict
+    with pytest.raises(ValueError, match="illegal_break"):
+        GameState.from_dict({**data, "rules": {"illegal_break": "re-rack"}})
 
 
 def _judged(g: GameState, spec: dict):

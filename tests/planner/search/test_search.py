@@ -209,5 +209,6 @@ def test_break_is_the_break_stroke(backend):
     g = new_game(TABLE, 3)
     result = plan(g, PlanConfig(), backend)
     assert result.best.kind == "break" and len(result.suggestions) == 1
-    assert result.stroke == break_stroke(TABLE, g.balls, DEFAULT_PARAMS)  # not planned: the break stroke itself
+    full = break_stroke(TABLE, g.balls, DEFAULT_PARAMS)  # not planned: the break stroke, at the robot's strength
+    assert result.stroke.angle == full.angle and result.stroke.impulse == ROBOT_DEFAULT.p_max < full.impulse
     assert result.stats.simulations == 0 and result.stats.nodes == 0
