@@ -9,6 +9,7 @@ import time
 
 from physics import Table
 from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.drawing.games import write_record
 from planner.experiments.stats import wilson
 from planner.game.runner import play_game
 from planner.human.model import HumanModel
@@ -31,6 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--table", default="8ft")
     p.add_argument("--gamma-h", type=float, default=None, help="the model human's γh")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.add_argument("--record", metavar="FILE",
+                   help="write every game, stroke by stroke, to this JSON file (read by `robopool plot game`; "
+                        "shape: planner/drawing/games.py)")
     add_plan_arguments(p)
     add_backend_arguments(p)
     p.set_defaults(func=run)
@@ -52,12 +56,15 @@ def run(args: argparse.Namespace) -> int:
     draws = strokes = 0
     success = [[0, 0], [0, 0]]
     started = time.perf_counter()
+    records = []
     try:
         for i in range(args.games):
             seed = args.seed + i
             robot = RobotPlanner(config_from(args, seed, human), backend)
             agents = (robot, _opponent(args.opponent, backend, args.gamma_h))
             rec = play_game(agents, seed, table, breaker=i % 2)
+            if args.record:
+                records.append(rec)
             if rec.winner is not None:
                 wins[rec.winner] += 1
             draws += rec.draw
@@ -73,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         backend.close()
     if not args.json:
         print(file=sys.stderr)
+    if args.record:
+        print(f"wrote {write_record(args.record, records)}", file=sys.stderr)
     summary = {
         "games": args.games, "robot_wins": wins[0], "opponent_wins": wins[1], "draws": draws,
         "robot_win_rate_ci95": wilson(wins[0], args.games),

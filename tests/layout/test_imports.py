@@ -30,6 +30,8 @@ RANKS = {
     "planner.search": 16,
     "planner.agents": 17,
     "planner.experiments": 18,
+    "planner.drawing": 18,
+    "planner.gym": 19,
     "workers": 20,
     "services": 30,
     "bench": 40,
