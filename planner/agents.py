@@ -7,6 +7,8 @@ execution; None for a human).
 - ``RobotPlanner``: the search of ``planner.search``.
 - ``ModelHuman``: a simulated human who chooses by the human decision model (SPEC §7) with
   its γh and pots with the human's noise.
+- ``HumanLike``: the studies' opponent (SPEC §10): it chooses as ``ModelHuman`` and pots
+  with the probability its ground-truth fp(κh) gives, its angular noise set per shot.
 - ``Greedy``: the stroke with the highest Ps now (no look-ahead).
 - ``RandomLegal``: a random stroke among the pots and safeties on offer.
 """
@@ -26,8 +28,11 @@ from planner.human.model import HumanModel
 from planner.robot.reach import KinematicMode
 from planner.search import PlanConfig, plan
 from planner.shots.actions import Actions, best_placements, pot_actions, safety_actions
+from planner.shots.candidates import candidate_shots
 from planner.shots.grid import GridGeometry
 from planner.shots.judge import Judge, JudgeKind
+from planner.shots.probability import matching_sigma
+from planner.shots.simulated_aad import simulated_aad
 from planner.simulation import SimulationBackend
 
 
@@ -93,6 +98,44 @@ class ModelHuman:
             k = terms.choose(self.model.gamma)
             return Action(_stroke(pots.strokes[k]), placement, int(pots.ball[k]), int(pots.pocket[k]))
         return _safety(game, judge, placement, self.params)
+
+
+@dataclass
+class HumanLike(ModelHuman):
+    """A simulated human that behaves like the measured ones (SPEC §10): it chooses by
+    Q̃h with its own γh (as ``ModelHuman``), and executes each pot with the angular noise
+    σ* under which its pot probability equals its ground-truth curve p* = fp(κh(shot)):
+    aimed at the centre of the shot's simulated AAD at the planned impulse, σ* solves
+    2Φ(h/σ*) − 1 = p* (h the AAD's half-width; ``matching_sigma``, clamped into
+    ``MATCHED_SIGMA_RANGE``).  The impulse noise stays its skill's σp and misses stay
+    physical (simulated).  ``model`` is its ground truth (default: the paper's player one).
+    A pot whose simulated AAD is empty keeps its planned aim and its skill's σθ; safeties
+    and the break are played with its skill."""
+
+    name: str = "human-like"
+
+    def act(self, game: GameState, seed: int) -> Action:
+        action = super().act(game, seed)
+        if game.is_break or action.stroke is None or action.ball is None:
+            return action
+        at = game if action.placement is None else place_cue_ball(game, action.placement, self.params)
+        return self.matched(at, action)
+
+    def matched(self, game: GameState, action: Action) -> Action:
+        """``action`` (a pot at ``game``, cue ball placed) aimed at its simulated AAD's
+        centre and carrying the matched noise σ*."""
+        cands = candidate_shots(game.table, game.balls, [action.ball], self.params)
+        rows = np.flatnonzero(cands.pocket == action.pocket)
+        res = simulated_aad(game.table, game.balls, cands, self.params, impulse=action.stroke.impulse, rows=rows,
+                            backend=self.backend)
+        r = int(rows[0])
+        if res.empty[r]:
+            return action
+        target = float(self.model.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]))
+        sigma = float(matching_sigma(0.5 * (res.theta_u[r] - res.theta_l[r]), target))
+        s = action.stroke
+        return replace(action, stroke=Stroke(float(res.theta_m[r]), s.impulse, s.side, s.top),
+                       skill=replace(self.model.skill, sigma_theta=sigma))
 
 
 def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:

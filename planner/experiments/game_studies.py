@@ -5,15 +5,16 @@ against an opponent, N paired games per arm, and their summaries and comparisons
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations
 
 import numpy as np
 
-from physics import Table
-from planner.agents import Greedy, ModelHuman, RobotPlanner
+from physics import CUE, Table
+from planner.agents import Greedy, HumanLike, ModelHuman, RobotPlanner
 from planner.experiments.options import PAPER_FIG10, StudyOptions
 from planner.experiments.runner import Task
 from planner.experiments.stats import (
@@ -30,11 +31,14 @@ from planner.game.skill import ROBOT_DEFAULT
 from planner.human.model import HumanModel
 from planner.search import PlanConfig
 
+OPPONENTS = ("model-human", "human-like", "greedy")
+
 
 @dataclass(frozen=True)
 class Arm:
     """One condition of a game study.  robot: the planner's config for player 0 (None:
-    the ``Greedy`` baseline plays player 0); opponent: "model-human" or "greedy";
+    the ``Greedy`` baseline plays player 0); opponent: "model-human", "human-like" (SPEC
+    §10's opponent, ground truth ``truth``, default the paper's player one) or "greedy";
     symmetric: the players are equally skilled, so the win rate is tested against 1/2."""
 
     name: str
@@ -42,10 +46,11 @@ class Arm:
     robot: PlanConfig | None
     opponent: str = "model-human"
     symmetric: bool = False
+    truth: HumanModel | None = None
 
     def __post_init__(self) -> None:
-        if self.opponent not in ("model-human", "greedy"):
-            raise ValueError(f"Arm.opponent must be 'model-human' or 'greedy', got {self.opponent!r}")
+        if self.opponent not in OPPONENTS:
+            raise ValueError(f"Arm.opponent must be one of {OPPONENTS}, got {self.opponent!r}")
 
     @property
     def depth(self) -> int:
@@ -53,8 +58,10 @@ class Arm:
 
     def agents(self, backend) -> tuple:
         me = Greedy() if self.robot is None else RobotPlanner(self.robot, backend)
-        other = ModelHuman(HumanModel(), backend) if self.opponent == "model-human" else Greedy()
-        return me, other
+        if self.opponent == "greedy":
+            return me, Greedy()
+        truth = self.truth or HumanModel()
+        return me, (ModelHuman(truth, backend) if self.opponent == "model-human" else HumanLike(truth, backend))
 
 
 @dataclass(frozen=True)
@@ -72,7 +79,13 @@ class GameTask:
         rec = play_game(self.arm.agents(backend), self.seed, Table.preset(self.table), breaker=self.breaker)
         mine = [s for s in rec.strokes if s.player == 0 and s.number > 0]
         successful, strokes = rec.successful_share(0)
+        opening = rec.strokes[0].verdict
+        before = [b for b in rec.strokes[0].state_before if b != CUE]
+        after = (rec.strokes[1].state_before if len(rec.strokes) > 1 else
+                 {b: None for b in range(1, 16) if rec.final.balls.has(b)})
         return {
+            "break": {"legal": opening.foul == Foul.NONE, "foul": opening.foul.name.lower(),
+                      "pocketed": len(before) - len([b for b in after if b != CUE])},
             "seed": self.seed, "breaker": self.breaker, "winner": rec.winner, "draw": rec.draw,
             "strokes": len(rec.strokes), "robot_strokes": strokes, "robot_successful": successful,
             "robot_fouls": sum(s.verdict.foul != Foul.NONE for s in mine),
@@ -127,6 +140,7 @@ def arm_summary(arm: Arm, rows: list[dict]) -> dict:
         "robot_unreachable": sum(r["robot_unreachable"] for r in rows),
         "strokes_per_game": sum(r["strokes"] for r in rows) / n if n else None,
         "config": None if arm.robot is None else _config_dict(arm.robot), "opponent": arm.opponent,
+        "breaks": _break_summary(rows),
     }
     if arm.symmetric:
         decided = n - draws
@@ -134,11 +148,29 @@ def arm_summary(arm: Arm, rows: list[dict]) -> dict:
     return out
 
 
+def _break_summary(rows: list[dict]) -> dict | None:
+    """Break outcomes per breaker (robot = player 0, opponent = player 1): legal breaks,
+    illegal ones (no pot, too few balls to a cushion) and scratches, of the rows that
+    recorded them."""
+    rows = [r for r in rows if "break" in r]
+    if not rows:
+        return None
+    out = {}
+    for who, breaker in (("robot", 0), ("opponent", 1)):
+        mine = [r["break"] for r in rows if r["breaker"] == breaker]
+        out[who] = {"breaks": len(mine), "legal": proportion(sum(b["legal"] for b in mine), len(mine)),
+                    "illegal": sum(b["foul"] == "no_rail" for b in mine),
+                    "scratch": sum(b["foul"] == "scratch" for b in mine),
+                    "balls_pocketed": sum(b["pocketed"] for b in mine)}
+    return out
+
+
 def _config_dict(cfg: PlanConfig) -> dict:
     return {"depth": cfg.depth, "opponent_mode": cfg.opponent_mode, "kinematic_mode": cfg.kinematic_mode.value,
             "samples": cfg.samples, "candidates": cfg.candidates, "intensities": list(cfg.intensities),
             "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.node_budget, "w": cfg.w,
-            "human": cfg.human.to_dict()}
+            "human": cfg.human.to_dict(), "human_sigma_theta_deg": math.degrees(cfg.human.skill.sigma_theta),
+            "human_noise": cfg.human_noise.value}
 
 
 def compare_arms(a: str, b: str, rows_a: list[dict], rows_b: list[dict], primary: bool) -> dict:
@@ -216,6 +248,34 @@ def _fig7_arms(o: StudyOptions) -> list[Arm]:
     return arms
 
 
+def _fig7h_arms(o: StudyOptions) -> list[Arm]:
+    """Fig. 7 against the human-like opponent with fair arms (SPEC §10): the human model
+    fitted to its strokes (``planner_human``: minimax, human samples matched to its fp),
+    none (``rational``: Ps (11) with one σθ fitted to the same strokes, ``rational_sigma``;
+    the fitted γh still discounts its turns), and the truth (its own ground truth)."""
+    fitted = o.planner_human or HumanModel()
+    baseline = replace(fitted, skill=replace(fitted.skill, sigma_theta=o.rational_sigma or fitted.skill.sigma_theta))
+    truth = o.opponent_model or HumanModel()
+    arms = []
+    for kin in ("without-repositioning", "with-repositioning", "without-constraints"):
+        for arm, what, cfg in (
+            ("model", "fitted human model", o.cost.config(depth=o.depth, opponent_mode="minimax", kinematic_mode=kin,
+                                                          human=fitted)),
+            ("rational", "no human model (fitted σθ)", o.cost.config(
+                depth=o.depth, opponent_mode="rational", kinematic_mode=kin, human=baseline, human_noise="skill")),
+            ("truth", "the opponent's own model", o.cost.config(depth=o.depth, opponent_mode="minimax",
+                                                                kinematic_mode=kin, human=truth)),
+        ):
+            arms.append(Arm(f"{kin}/{arm}", f"{kin.replace('-', ' ')}, {what}", cfg, "human-like", truth=truth))
+    return arms
+
+
+def _fig7h_primary(arms: list[Arm]) -> list[tuple[str, str]]:
+    """Per kinematic run: fitted model vs none, and the truth vs none."""
+    return [pair for i in range(0, len(arms), 3)
+            for pair in ((arms[i].name, arms[i + 1].name), (arms[i + 2].name, arms[i + 1].name))]
+
+
 def _pairs_by_kin(arms: list[Arm]) -> list[tuple[str, str]]:
     """(human model, no human model) of each kinematic run."""
     return [(arms[i].name, arms[i + 1].name) for i in range(0, len(arms), 2)]
@@ -276,6 +336,10 @@ def _first_pair(arms: list[Arm]) -> list[tuple[str, str]]:
 GAME_STUDIES = {
     "fig7": GameStudy(
         "fig7", "Fig. 7: robot wins with and without the human decision model", 400, _fig7_arms, _pairs_by_kin,
+        "2400 games per arm: the human model improves the robot's win rate significantly in all three runs."),
+    "fig7h": GameStudy(
+        "fig7h", "Fig. 7 against a human-like opponent: fitted human model, none, and the truth", 400,
+        _fig7h_arms, _fig7h_primary,
         "2400 games per arm: the human model improves the robot's win rate significantly in all three runs."),
     "fig8": GameStudy(
         "fig8", "Fig. 8: robot wins by planning depth, reach known or ignored by the planner", 400, _fig8_arms,

@@ -4,6 +4,7 @@ planner's human model, arms) and ``PlanCost`` (the tree's size, the same for eve
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from physics import Table
@@ -49,7 +50,10 @@ class StudyOptions:
     e.g. a fitted one from ``human_fit.load_model``; the simulated opponent is unchanged).
     Its γh discounts the human's turns in every mode, so the ``rational`` ("no human
     model") arms take a fitted γh too; its fp and κh reach only ``minimax``/``predictive``;
-    arms: run only these arms of a game study (None: all)."""
+    arms: run only these arms of a game study (None: all); opponent_model: the ground
+    truth of the human-like opponent (fig7h; None: the paper's player one); rational_sigma:
+    the "no human model" arm's constant σθ of the human, rad (fig7h; None: the human
+    skill's).  Neither changes the arms of the other studies."""
 
     games: int | None = None
     deep_games: int | None = None
@@ -60,8 +64,15 @@ class StudyOptions:
     cost: PlanCost = field(default_factory=PlanCost)
     planner_human: HumanModel | None = None
     arms: tuple[str, ...] | None = None
+    opponent_model: HumanModel | None = None
+    rational_sigma: float | None = None
 
     def __post_init__(self) -> None:
+        if self.opponent_model is not None and not isinstance(self.opponent_model, HumanModel):
+            raise ValueError(f"StudyOptions.opponent_model must be a HumanModel, got {self.opponent_model!r}")
+        if self.rational_sigma is not None and not (isinstance(self.rational_sigma, float)
+                                                    and 0 < self.rational_sigma < 0.5):
+            raise ValueError(f"StudyOptions.rational_sigma must be an angle in (0, 0.5) rad, got {self.rational_sigma!r}")
         for name, low in (("games", 1), ("deep_games", 1)):
             value = getattr(self, name)
             if value is not None and not (isinstance(value, int) and value >= low):
@@ -93,4 +104,8 @@ class StudyOptions:
             out["planner_human"] = self.planner_human.to_dict()
         if self.arms is not None:
             out["arms"] = list(self.arms)
+        if self.opponent_model is not None:
+            out["opponent_model"] = self.opponent_model.to_dict()
+        if self.rational_sigma is not None:
+            out["rational_sigma_deg"] = math.degrees(self.rational_sigma)
         return out

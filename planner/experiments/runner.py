@@ -38,13 +38,17 @@ CODE_PACKAGES = ("physics", "planner")  # the code rows depend on (planner/exper
 
 
 def code_stamp(root: Path | None = None) -> str:
-    """Hash of the ``*.py`` sources of physics/ and planner/ (top level): the simulator,
-    rules and planner that play the games.  Any edit there changes it, comments too."""
+    """Hash of the ``*.py`` sources of physics/ and planner/ (every subpackage but
+    planner/experiments): the simulator, rules and planner that play the games.  Any edit
+    there changes it, comments too."""
     base = Path(__file__).resolve().parents[2] if root is None else Path(root)
     digest = hashlib.sha1()
     for package in CODE_PACKAGES:
-        for path in sorted((base / package).glob("*.py")):
-            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        for path in sorted((base / package).rglob("*.py")):
+            rel = path.relative_to(base)
+            if rel.parts[:2] == ("planner", "experiments"):
+                continue
+            digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 
 

@@ -60,6 +60,7 @@ from planner.human.kappa_fit import HumanDifficultyFit, fit_human_difficulty
 from planner.human.model import HumanModel, ModelFieldError
 from planner.human.plots import plot_gamma_likelihood, plot_pocket_probability, plot_rank_fit
 from planner.human.pocket_fit import PocketFit, fit_pocket_model
+from planner.human.sigma_fit import SigmaFit, fit_sigma_theta
 from planner.shots.difficulty import (
     HumanDifficultyCoeffs,
 )
@@ -76,6 +77,7 @@ class HumanModelFit:
     pocket: PocketFit | None
     gamma: GammaFit | None
     notes: tuple[str, ...] = ()
+    baseline: SigmaFit | None = None  # the "no human model" baseline: one σθ fitted to the same strokes
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -83,6 +85,7 @@ class HumanModelFit:
             "difficulty_fit": None if self.difficulty is None else self.difficulty.to_dict(),
             "pocket_fit": None if self.pocket is None else self.pocket.to_dict(),
             "gamma_fit": None if self.gamma is None else self.gamma.to_dict(),
+            "baseline_fit": None if self.baseline is None else self.baseline.to_dict(),
             "notes": list(self.notes),
         }
 
@@ -106,12 +109,14 @@ def fit_human_model(
        with that κh (§IV-2).
     3. γh (18) from the decisions recorded in those strokes, under that κh and fp; needs
        a simulation ``backend``.
+    4. The baseline's constant σθ (``sigma_fit``) from the same strokes, when they record
+       their AAD.
     """
     if strokes is None and experiments is None:
         raise ValueError("nothing to fit: give a stroke log, experiment files or both")
     model = base or HumanModel()
     notes: list[str] = []
-    difficulty = pocket = gamma = None
+    difficulty = pocket = gamma = baseline = None
     if experiments is not None:
         difficulty = fit_human_difficulty(*experiments, seed=seed, maxiter=maxiter)
         k5 = next((f for f in difficulty.forms if f.form == "kappa5"), None)
@@ -136,9 +141,11 @@ def fit_human_model(
         else:
             gamma = fit_gamma(log, model, backend, gammas=gammas)
             model = replace(model, gamma=gamma.gamma)
+        if np.isfinite(log.arrays()["aad"]).any():
+            baseline = fit_sigma_theta(log)
     else:
         notes.append("no stroke log: fp and γh keep their defaults")
-    return HumanModelFit(model, player, difficulty, pocket, gamma, tuple(notes))
+    return HumanModelFit(model, player, difficulty, pocket, gamma, tuple(notes), baseline)
 MODEL_FILE = "model.json"
 FIGURES = {"pocket": "fig4_pocket_probability.png", "gamma": "fig5_gamma_likelihood.png",
            "difficulty": "difficulty_ranks.png"}
@@ -188,6 +195,15 @@ def load_model(path: str | Path) -> HumanModel:
         return HumanModel.from_dict(data["model"])
     except ModelFieldError as err:
         raise ValueError(f"{p}:1: field 'model.{err.field}': {err.problem}") from None
+
+
+def load_baseline_sigma(path: str | Path) -> float | None:
+    """The baseline's fitted σθ (rad) in a ``model.json`` (``baseline_fit``), None when the
+    fit had no AADs to fit it on."""
+    p = Path(path)
+    data = json.loads((p / MODEL_FILE if p.is_dir() else p).read_text(encoding="utf-8"))
+    fit = data.get("baseline_fit") if isinstance(data, dict) else None
+    return None if not fit else float(fit["sigma_theta"])
 
 
 def _atomic(path: Path, write: Callable[[Path], Any]) -> Path:

@@ -25,6 +25,14 @@ class OpponentMode(str, Enum):
 OPPONENT_MODES = tuple(m.value for m in OpponentMode)
 
 
+class HumanNoise(str, Enum):
+    """How the human's noisy samples in the tree are drawn (SPEC §10: each arm's samples
+    follow what that arm believes about the human)."""
+
+    MATCHED = "matched"  # a pot's σ* matches its Ph = fp(κh) over its AAD (human judged by Ph)
+    SKILL = "skill"  # the human skill's constant σθ (the rational arm's belief; the old way)
+
+
 @dataclass(frozen=True)
 class PlanConfig:
     """Everything a plan depends on (SPEC §8, §9 defaults).
@@ -36,10 +44,12 @@ class PlanConfig:
     as legal-contact strokes (two impulses each); placements: ball-in-hand spots tried.
     With the defaults a node costs (8 × 3 + 2 × 2) × 11 ≈ 300 simulations.
     root_simulated_aad: the root's pots aimed and judged by the simulated AAD.
+    human_noise: how the human's samples are drawn in the tree (``HumanNoise``).
     """
 
     depth: int = 1
     opponent_mode: OpponentMode = OpponentMode.MINIMAX
+    human_noise: HumanNoise = HumanNoise.MATCHED
     kinematic_mode: KinematicMode = KinematicMode.WITHOUT_REPOSITIONING
     seed: int = 0
     time_budget: float | None = None
@@ -61,6 +71,11 @@ class PlanConfig:
     def __post_init__(self) -> None:
         if not (isinstance(self.depth, int) and 0 <= self.depth <= 4):
             raise ValueError(f"PlanConfig.depth must be an integer in 0..4, got {self.depth!r}")
+        try:
+            object.__setattr__(self, "human_noise", HumanNoise(self.human_noise))
+        except ValueError:
+            raise ValueError(f"PlanConfig.human_noise must be one of {[m.value for m in HumanNoise]}, "
+                             f"got {self.human_noise!r}") from None
         try:
             object.__setattr__(self, "opponent_mode", OpponentMode(self.opponent_mode))
         except ValueError:

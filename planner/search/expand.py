@@ -20,11 +20,12 @@ from planner.game.skill import noisy_strokes
 from planner.game.state import GameState, place_cue_ball
 from planner.human.choice import choice_terms
 from planner.robot.reach import KinematicMode, reposition
-from planner.search.config import OpponentMode, PlanConfig
+from planner.search.config import HumanNoise, OpponentMode, PlanConfig
 from planner.search.leaves import foul_value, leaf_values
 from planner.search.tree import Node, SearchContext
 from planner.shots.actions import KIND_POT, Actions, best_placements, pot_actions, safety_actions
-from planner.shots.judge import Judge
+from planner.shots.judge import Judge, JudgeKind
+from planner.shots.probability import matching_sigma
 
 
 def prepare(ctx: SearchContext, node: Node, root: bool) -> None:
@@ -78,6 +79,17 @@ def fallback_spot(game: GameState, judge: Judge, cfg: PlanConfig) -> tuple[float
     return reposition(table, state, None, cfg.profile, cfg.params)
 
 
+def human_sigma(ctx: SearchContext, acts: Actions) -> np.ndarray | None:
+    """The angle noise of a human node's candidates as this search believes the human
+    executes (``PlanConfig.human_noise``): with ``matched`` and a human judged by Ph, each
+    pot's σ* under which its Ps over its AAD equals its Ph (``matching_sigma``), safeties
+    the human's σθ (NaN); None (the human's σθ throughout) otherwise."""
+    if ctx.cfg.human_noise != HumanNoise.MATCHED or ctx.human_judge.kind != JudgeKind.HUMAN:
+        return None
+    pot = acts.kind == KIND_POT
+    return np.where(pot, matching_sigma(acts.half_widths(), acts.prob), np.nan)
+
+
 def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
     """Simulate every candidate of ``nodes``; fill their rewards and, on the last level,
     their leaf values; return the child nodes otherwise."""
@@ -90,7 +102,9 @@ def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
         acts = node.actions
         K = ctx.samples(len(acts))
         planned = np.repeat(acts.strokes, K, axis=0)
-        executed = noisy_strokes(planned, skill, ctx.noise(node.path, len(acts) * K))
+        sigma = None if node.robot_turn else human_sigma(ctx, acts)
+        executed = noisy_strokes(planned, skill, ctx.noise(node.path, len(acts) * K),
+                                 None if sigma is None else np.repeat(sigma, K))
         base = sum(len(i) for i in index)
         node.rows = (base + np.arange(len(acts) * K)).reshape(len(acts), K)
         starts.extend(g.balls.positions for g in node.stances)

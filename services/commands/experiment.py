@@ -1,5 +1,6 @@
-"""``robopool experiment NAME``: the paper's evaluation studies (SPEC §10) — fig6, fig7,
-fig8, fig10 — and two beyond it (greedy, modes); see planner/experiments/studies.py.
+"""``robopool experiment NAME``: the paper's evaluation studies (SPEC §10) — fig6, fig7
+(and fig7h, against a human-like opponent with fair arms), fig8, fig10 — and two beyond it
+(greedy, modes); see planner/experiments/studies.py.
 
 Writes ``<out>/<NAME>/checkpoint.jsonl`` (one line per finished game or state; ``--resume``
 continues from it), ``summary.json`` and ``<NAME>.png``; a progress bar goes to stderr.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -42,6 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--node-budget", type=int, default=PlanCost.node_budget,
                    help="simulations a node with few actions is raised to (0: never)")
     add_human_model_argument(p)  # the planner's model only: the simulated opponent stays the default
+    p.add_argument("--opponent-model", metavar="MODEL",
+                   help="fig7h: the human-like opponent's ground truth, a model.json (default: the paper's player one)")
+    p.add_argument("--rational-sigma-deg", type=float, default=None, metavar="DEG",
+                   help="fig7h: the no-human-model arm's constant σθ of the human, degrees (default: the "
+                        "baseline_fit of --human-model's model.json, fitted to the same strokes)")
     p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
@@ -115,8 +122,19 @@ def run(args: argparse.Namespace) -> int:
     arms = None if args.arms is None else tuple(a.strip() for a in args.arms.split(",") if a.strip())
     if arms == ():
         raise ValueError(f"--arms must name at least one arm, got {args.arms!r}")
+    opponent_model = None
+    if args.opponent_model:
+        from planner.human.fit import load_model  # lazily: it pulls in scipy
+
+        opponent_model = load_model(args.opponent_model)
+    sigma = None if args.rational_sigma_deg is None else math.radians(args.rational_sigma_deg)
+    if sigma is None and args.human_model and args.name == "fig7h":
+        from planner.human.fit import load_baseline_sigma
+
+        sigma = load_baseline_sigma(args.human_model)  # the baseline fitted to the same strokes
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
-                           seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms)
+                           seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms,
+                           opponent_model=opponent_model, rational_sigma=sigma)
     cost.config()  # validates the knobs (naming the field) before any game starts
     summary = run_study(args.name, options, args.out, partial(make_backend, args.backend, args.threads),
                         jobs=args.jobs, resume=args.resume, stop_after=args.stop_after, plot=not args.no_plot)

@@ -383,7 +383,15 @@ def test_code_stamp_follows_the_sources(tmp_path):
     (tmp_path / "planner" / "README.md").write_text("not code")
     assert code_stamp(tmp_path) == first
     (tmp_path / "physics" / "a.py").write_text("x = 2\n")
-    assert code_stamp(tmp_path) != first
+    second = code_stamp(tmp_path)
+    assert second != first
+    (tmp_path / "planner" / "search").mkdir()  # the planner's subpackages are code the games run …
+    (tmp_path / "planner" / "search" / "b.py").write_text("y = 1\n")
+    third = code_stamp(tmp_path)
+    assert third != second
+    (tmp_path / "planner" / "experiments").mkdir()  # … its studies' bookkeeping is not
+    (tmp_path / "planner" / "experiments" / "c.py").write_text("z = 1\n")
+    assert code_stamp(tmp_path) == third
     assert code_stamp() == code_stamp(ROOT)
 
 
@@ -422,4 +430,4 @@ def test_killed_cli_study_resumes(tmp_path):
 
 
 def test_every_study_is_registered():
-    assert sorted(STUDIES) == ["fig10", "fig6", "fig7", "fig8", "greedy", "modes"]
+    assert sorted(STUDIES) == ["fig10", "fig6", "fig7", "fig7h", "fig8", "greedy", "modes"]

@@ -212,3 +212,30 @@ def test_break_is_the_break_stroke(backend):
     full = break_stroke(TABLE, g.balls, DEFAULT_PARAMS)  # not planned: the break stroke, at the robot's strength
     assert result.stroke.angle == full.angle and result.stroke.impulse == ROBOT_DEFAULT.p_max < full.impulse
     assert result.stats.simulations == 0 and result.stats.nodes == 0
+
+
+def test_human_samples_follow_what_the_arm_believes(backend):
+    """Minimax (human judged by Ph): each human pot's σ* matches its Ph over its AAD;
+    safeties keep the human's σθ.  Rational, or human_noise 'skill': the constant σθ."""
+    from planner.search.expand import human_sigma, prepare
+    from planner.search.tree import Node, SearchContext
+    from planner.shots.actions import KIND_POT
+    from planner.shots.probability import matching_sigma, pocket_probability
+
+    g = game(POSITION_PLAY, to_move=1)
+    ctx = SearchContext(g, PlanConfig(depth=1, kinematic_mode=FREE), backend, None)
+    node = Node(g, (), False)
+    prepare(ctx, node, root=False)
+    acts = node.actions
+    sigma = human_sigma(ctx, acts)
+    pot = acts.kind == KIND_POT
+    assert pot.any() and (~pot).any()
+    assert np.allclose(sigma[pot], matching_sigma(acts.half_widths()[pot], acts.prob[pot]))
+    h = acts.half_widths()[pot]
+    back = pocket_probability(-h, h, 0.0, sigma[pot])
+    assert np.allclose(back[acts.prob[pot] < 0.999], acts.prob[pot][acts.prob[pot] < 0.999], atol=1e-9)
+    assert np.isnan(sigma[~pot]).all()
+    rational = SearchContext(g, PlanConfig(depth=1, kinematic_mode=FREE, opponent_mode="rational"), backend, None)
+    assert human_sigma(rational, acts) is None
+    skill = SearchContext(g, PlanConfig(depth=1, kinematic_mode=FREE, human_noise="skill"), backend, None)
+    assert human_sigma(skill, acts) is None

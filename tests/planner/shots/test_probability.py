@@ -181,3 +181,17 @@ def test_where_the_impulse_matters_eq_11_misses_and_the_pot_set_matches(name, sk
         # The robot's σp (0.02 N·s) is not small against the impulse window: eq. (11)
         # over-predicts by several per cent.
         assert ps11 - observed > binomial_tolerance(observed), f"{name}: Ps (11) {ps11:.3f}, observed {observed:.3f}"
+
+
+def test_matching_sigma_inverts_eq11_at_a_centred_aim():
+    """σ* = h / Φ⁻¹((1 + p)/2): an aim at the centre of [−h, h] with σ* pots with p."""
+    from planner.shots.probability import MATCHED_SIGMA_RANGE, matching_sigma
+
+    h = np.array([0.002, 0.005, 0.01, 0.02])
+    p = np.array([0.3, 0.55, 0.8, 0.97])
+    sigma = matching_sigma(h, p)
+    assert np.allclose(pocket_probability(-h, h, 0.0, sigma), p, atol=1e-12)
+    lo, hi = MATCHED_SIGMA_RANGE
+    assert matching_sigma(0.01, 1.0) == lo and matching_sigma(0.01, 0.0) == hi  # clamped at both ends
+    assert matching_sigma(np.nan, 0.5) == hi and matching_sigma(0.0, 0.5) == hi  # no window: the worst aim
+    assert np.all(np.diff(matching_sigma(0.01, np.linspace(0.05, 0.95, 10))) < 0)  # surer pots, smaller noise
