@@ -133,17 +133,32 @@ def _add_game(kinds: argparse._SubParsersAction) -> None:
     p.add_argument("record", help="game record (JSON) from `robopool play --record` or `robopool demo`")
     p.add_argument("--out", required=True, help="output image: .png (grid of frames) or .gif (animation)")
     p.add_argument("--game", type=int, default=0, help="which game of the record (0-based)")
+    p.add_argument("--strokes", metavar="A:B", help="only strokes A to B−1 (a Python slice: 0:8; --strokes=-6: for the last six)")
     p.add_argument("--cols", type=int, default=4, help="frames per row of the grid")
     p.add_argument("--frame-ms", type=int, default=900, help="GIF: milliseconds per frame")
     _add_width(p, 360)
     p.set_defaults(func=run_game)
 
 
+def stroke_slice(text: str) -> slice:
+    """``A:B`` (either side may be empty) as a slice."""
+    parts = text.split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return slice(*(int(p) if p.strip() else None for p in parts))
+    except ValueError:
+        raise ValueError(f"--strokes {text!r}: expected A:B, e.g. 0:8 or -6:") from None
+
+
 def run_game(args: argparse.Namespace) -> int:
     games = read_record(args.record)
     if not 0 <= args.game < len(games):
         raise ValueError(f"--game {args.game}: the record holds games 0 to {len(games) - 1}")
-    frames = game_frames(games[args.game], args.width)
+    game = games[args.game]
+    if args.strokes:
+        game = {**game, "strokes": game["strokes"][stroke_slice(args.strokes)]}
+    frames = game_frames(game, args.width)
     if not frames:
         raise ValueError(f"game {args.game} of the record has no strokes")
     if str(args.out).lower().endswith(".gif"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from pathlib import Path
@@ -9,7 +10,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from physics import CUE, DEFAULT_PARAMS, EIGHT, Stroke, Table, TableState, break_stroke, rack, simulate
+from physics import (
+    CUE,
+    DEFAULT_PARAMS,
+    EIGHT,
+    Stroke,
+    Table,
+    TableState,
+    break_stroke,
+    rack,
+    simulate,
+)
 from planner.agents import Greedy, RandomLegal
 from planner.drawing.games import read_record, replay_turn, tile, turn_start, write_record
 from planner.drawing.pictures import close, plan_figure, shot_figure
@@ -41,7 +52,7 @@ def hex_rgb(colour: str) -> np.ndarray:
 def colour_at(image: np.ndarray, ax, xy) -> np.ndarray:
     """The pixel 0.75 R right of a ball centre (outside the number disc, inside the ball)."""
     col, row = to_pixels(ax, np.array([xy[0] + 0.75 * R, xy[1]]))
-    return image[int(round(row)), int(round(col))].astype(int)
+    return image[round(row), round(col)].astype(int)
 
 
 def test_the_dashboard_draws_the_same_rails_and_colours():
@@ -92,7 +103,7 @@ def test_a_shot_picture_draws_the_simulated_resting_balls_and_paths():
     fig, ax = shot_figure(TABLE, start, result, stroke, lines=("a", "b"))
     solid = {int(p.get_gid()[5:]): p.center for p in ax.patches if (p.get_gid() or "").startswith("ball-")}
     faint = {int(p.get_gid()[6:]): p.center for p in ax.patches if (p.get_gid() or "").startswith("start-")}
-    assert set(solid) == set(int(b) for b in result.final.on_table)
+    assert set(solid) == {int(b) for b in result.final.on_table}
     for b, xy in solid.items():
         assert xy == pytest.approx(tuple(result.final.positions[b]), abs=1e-12)
     assert set(faint) == set(range(16))
@@ -131,10 +142,10 @@ def test_a_recorded_game_replays_stroke_by_stroke(tmp_path):
     (game,) = games
     assert game["table"] == "8ft" and len(game["strokes"]) == len(rec.strokes)
     turns = game["strokes"]
-    for now, nxt in zip(turns, turns[1:], strict=False):
+    for now, nxt in itertools.pairwise(turns):
         result = replay_turn(TABLE, now)
         after = turn_start(now) if result is None else result.final
-        if now["number"] == 0 and not after.has(EIGHT) and (result and EIGHT in dict(result.pocketed)):
+        if now["number"] == 0 and result is not None and EIGHT in dict(result.pocketed):
             continue  # the 8 re-spotted after the break
         want = TableState.from_positions({int(b): tuple(xy) for b, xy in nxt["state_before"].items()})
         assert after == want, now["number"]
