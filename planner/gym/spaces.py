@@ -122,8 +122,8 @@ def legal_spot(table: Table, balls: TableState, xy: tuple[float, float]) -> tupl
 
 def encode(action: Action, table: Table) -> np.ndarray:
     """An action array for a robopool ``Action`` (a planner's decision through the same
-    API as any other agent); no stroke becomes a feeble push (the turn is lost either way
-    only when the stroke is unreachable)."""
+    API as any other agent).  No stroke (the planner found none it can reach) becomes the
+    feeblest push along +x; the placement defaults to the head spot."""
     s = action.stroke if action.stroke is not None else Stroke(0.0, 0.05)
     x, y = action.placement if action.placement is not None else (0.25 * table.length, 0.5 * table.width)
     angle = math.atan2(math.sin(s.angle), math.cos(s.angle))

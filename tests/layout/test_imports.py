@@ -15,7 +15,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("physics", "planner", "workers", "services")
-CHECKED = (*PACKAGES, "bench")
+CHECKED = (*PACKAGES, "bench", "examples")
 
 # Rank of a module by its dotted name: the longest matching prefix wins.
 RANKS = {
@@ -35,6 +35,7 @@ RANKS = {
     "workers": 20,
     "services": 30,
     "bench": 40,
+    "examples": 40,
 }
 
 
