@@ -1,8 +1,10 @@
 """The planning service: ``create_app(settings)`` builds the FastAPI app (SPEC §8 on the
 wire; GitHub issue 6).
 
-The lifespan owns what lives as long as the process: the SQLite repository and the
-simulation backend (and, with the bridge, the Zenoh session).  Nothing happens at import.
+The lifespan owns what lives as long as the process: the SQLite repository, the plan
+runner and where its plans run (``services.pool``: worker processes, each with its own
+simulation backend, or this process's backend for a private Ray cluster).  Nothing
+happens at import.
 
 Routes (``services.api``, one router per resource): the versioned API under /v1, probes
 (/healthz, /readyz), /metrics, the OpenAPI page at /docs, and the operator dashboard at /.
@@ -19,11 +21,15 @@ from planner.simulation import SimulationBackend
 from services.api import operations, opponents, plans, simulation
 from services.api.dashboard import add_dashboard
 from services.api.errors import BodyLimitMiddleware, add_error_handlers
+from services.auth import RateLimiter
+from services.events import PlanEvents
+from services.logs import RequestIdMiddleware
 from services.metrics import Metrics, MetricsMiddleware
 from services.plans import PlanRunner
+from services.pool import BackendSpec, Executor, ProcessExecutor, ThreadExecutor
 from services.settings import Settings
 from services.storage import Storage
-from workers import make_backend
+from workers import make_backend, resolve_backend
 
 
 def backend_for(settings: Settings) -> SimulationBackend:
@@ -32,23 +38,39 @@ def backend_for(settings: Settings) -> SimulationBackend:
                         policy=settings.backend_policy)
 
 
+def executor_for(settings: Settings) -> Executor:
+    """Where the plans run.  Worker processes, unless the settings ask for threads or for a
+    private Ray cluster (whose driver must be this process).  On a Ray cluster each worker
+    is a driver of its own with ``ray_num_cpus / max_concurrent_plans`` actors (at least 1),
+    so the workers do not take each other's CPUs."""
+    kind, address = resolve_backend(settings.backend, settings.ray_address)
+    n = settings.max_concurrent_plans
+    if settings.plan_workers == "threads" or (kind == "ray" and address is None):
+        return ThreadExecutor(backend_for(settings), n)
+    cpus = None if kind == "local" else max(1, (settings.ray_num_cpus or n) // n)
+    return ProcessExecutor(BackendSpec(kind, address, cpus, settings.backend_policy), n)
+
+
 def create_app(settings: Settings) -> FastAPI:
     """The service for ``settings``; the database opens when the app starts (lifespan)."""
     metrics = Metrics()
+    events = PlanEvents()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-        backend = backend_for(settings)
+        executor = executor_for(settings)
         storage = Storage.open(settings.database_path)
         storage.fail_unfinished_plans()  # left running by a process that was stopped
-        runner = PlanRunner(settings.max_concurrent_plans, storage, metrics, backend)
-        app.state.storage, app.state.backend, app.state.plans = storage, backend, runner
+        runner = PlanRunner(executor, storage, metrics, events, settings.max_queued_plans,
+                            on_lost=getattr(executor, "lost", None))
+        app.state.storage, app.state.plans = storage, runner
         try:
             yield
         finally:
             runner.close(settings.shutdown_grace_s)
-            backend.close()
+            if isinstance(executor, ThreadExecutor):
+                executor.backend.close()
             storage.close()
 
     app = FastAPI(
@@ -60,8 +82,11 @@ def create_app(settings: Settings) -> FastAPI:
     )
     app.state.settings = settings
     app.state.metrics = metrics
+    app.state.events = events
+    app.state.simulate_limit = RateLimiter(settings.simulate_per_minute) if settings.simulate_per_minute else None
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, metrics=metrics)
+    app.add_middleware(RequestIdMiddleware)  # outermost: every answer carries X-Request-ID
     add_error_handlers(app)
     for router in (simulation.router, opponents.router, plans.router, operations.router):
         app.include_router(router)

@@ -11,19 +11,33 @@
   always open.
 
 Tokens are compared in constant time (``hmac.compare_digest`` on bytes).
+
+Compute-heavy open endpoints (``POST /v1/simulate``) also depend on a ``RateLimiter`` when
+``simulate_per_minute`` is set: per client (its token, else its address), a sliding minute;
+beyond it 429 with Retry-After.
 """
 
 from __future__ import annotations
 
+import collections
+import hashlib
 import hmac
+import math
+import threading
+import time
 from typing import Annotated
 
-from fastapi import Depends, HTTPException, Request, status
+from fastapi import Depends, HTTPException, Request, Security, status
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from services.api.deps import get_settings
 from services.settings import Settings
 
 BEARER = "bearer"
+# Declares the scheme in the OpenAPI schema; the header itself is checked by ``check``.
+bearer_scheme = HTTPBearer(auto_error=False, scheme_name="bearer",
+                           description="ROBOPOOL_API_TOKEN: always for writes, for reads with ROBOPOOL_READ_AUTH")
+Credentials = Annotated[HTTPAuthorizationCredentials | None, Security(bearer_scheme)]
 
 
 def token_matches(header: str | None, token: str) -> bool:
@@ -53,10 +67,56 @@ def check(settings: Settings, header: str | None) -> None:
         )
 
 
-def require_write(request: Request, settings: Annotated[Settings, Depends(get_settings)]) -> None:
+def require_write(request: Request, settings: Annotated[Settings, Depends(get_settings)], _: Credentials) -> None:
     check(settings, request.headers.get("authorization"))
 
 
-def require_read(request: Request, settings: Annotated[Settings, Depends(get_settings)]) -> None:
+def require_read(request: Request, settings: Annotated[Settings, Depends(get_settings)], _: Credentials) -> None:
     if settings.read_auth:
         check(settings, request.headers.get("authorization"))
+
+
+class RateLimiter:
+    """At most ``per_minute`` calls per client in any 60 s window."""
+
+    WINDOW_S = 60.0
+
+    def __init__(self, per_minute: int, max_clients: int = 10_000) -> None:
+        self.per_minute = per_minute
+        self.max_clients = max_clients  # memory bound: the oldest client is forgotten first
+        self._calls: collections.OrderedDict[str, collections.deque[float]] = collections.OrderedDict()
+        self._lock = threading.Lock()
+
+    def admit(self, client: str, now: float | None = None) -> int:
+        """0 when the call may run (it is counted), else the seconds until it may."""
+        now = time.monotonic() if now is None else now
+        with self._lock:
+            calls = self._calls.pop(client, None) or collections.deque()
+            while calls and calls[0] <= now - self.WINDOW_S:
+                calls.popleft()
+            self._calls[client] = calls
+            if len(self._calls) > self.max_clients:
+                self._calls.popitem(last=False)
+            if len(calls) >= self.per_minute:
+                return max(1, math.ceil(calls[0] + self.WINDOW_S - now))
+            calls.append(now)
+            return 0
+
+
+def client_key(request: Request) -> str:
+    """Who a request comes from, for rate limits: its bearer token (hashed), else its address."""
+    header = request.headers.get("authorization")
+    if header:
+        return "token:" + hashlib.sha256(header.encode()).hexdigest()[:16]
+    return "addr:" + (request.client.host if request.client else "unknown")
+
+
+def limit_simulations(request: Request) -> None:
+    limiter: RateLimiter | None = request.app.state.simulate_limit
+    if limiter is None:
+        return
+    wait = limiter.admit(client_key(request))
+    if wait:
+        raise HTTPException(status.HTTP_429_TOO_MANY_REQUESTS,
+                            f"more than {limiter.per_minute} simulations a minute (ROBOPOOL_SIMULATE_PER_MINUTE)",
+                            headers={"Retry-After": str(wait)})

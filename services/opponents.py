@@ -86,3 +86,9 @@ def fit_opponent(
     report["pocket"] = fit.pocket.to_dict()
     report["gamma"] = fit.gamma.to_dict() if fit.gamma is not None else {"default": "; ".join(fit.notes)}
     return fit.model, report
+
+
+def fit_job(backend: SimulationBackend, stop: Any, opponent_id: str, observations: list[StoredObservation],
+            default_table: str) -> tuple[HumanModel, dict[str, Any]]:
+    """``fit_opponent`` as an executor job (``services.pool``: in a plan worker)."""
+    return fit_opponent(opponent_id, observations, backend, default_table)

@@ -37,6 +37,7 @@ from workers.ray_backend import POLICIES
 IN_PROCESS = "in-process"  # BridgeSettings.planner: plan in the bridge's own process
 BackendName = Literal[tuple(BACKENDS)]  # type: ignore[valid-type]
 BackendPolicy = Literal[tuple(POLICIES)]  # type: ignore[valid-type]
+PlanWorkers = Literal["processes", "threads"]
 
 
 def known_preset(value: str) -> str:
@@ -68,7 +69,15 @@ class Settings(BaseSettings):
     api_token: Annotated[SecretStr | None, AfterValidator(_unset_if_empty)] = None
     allow_unauthenticated_writes: bool = False
     read_auth: bool = Field(False, description="require the token on read-only /v1 endpoints too")
-    max_concurrent_plans: int = Field(2, ge=1, description="plans computed at once; more get 429 with Retry-After")
+    max_concurrent_plans: int = Field(2, ge=1, description="plans computed at once (plan worker processes); more queue")
+    max_queued_plans: int = Field(8, ge=0, description="plans waiting for a slot; beyond them 429 with Retry-After")
+    plan_workers: PlanWorkers = Field(
+        "processes", description="processes: plans run in worker processes (the API stays responsive while the kernels "
+        "hold the GIL); threads: in this process (a private Ray cluster always does)",
+    )
+    simulate_per_minute: int | None = Field(
+        None, ge=1, description="POST /v1/simulate calls per client and minute (none: no limit); beyond: 429",
+    )
     sync_plan_max_s: float = Field(
         15.0, ge=0, le=300, description="plans with a time budget up to this answer 200 at once; longer ones 202 + poll"
     )

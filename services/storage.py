@@ -30,14 +30,15 @@ from typing import Any
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS plans (
-    id          TEXT PRIMARY KEY,
-    table_id    TEXT NOT NULL,
-    status      TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed')),
-    request     TEXT NOT NULL,
-    response    TEXT,
-    error       TEXT,
-    created_at  TEXT NOT NULL,
-    finished_at TEXT
+    id              TEXT PRIMARY KEY,
+    table_id        TEXT NOT NULL,
+    status          TEXT NOT NULL CHECK (status IN ('queued', 'running', 'done', 'failed', 'cancelled')),
+    request         TEXT NOT NULL,
+    response        TEXT,
+    error           TEXT,
+    created_at      TEXT NOT NULL,
+    finished_at     TEXT,
+    idempotency_key TEXT UNIQUE
 );
 CREATE INDEX IF NOT EXISTS plans_by_table ON plans (table_id, status, created_at);
 CREATE TABLE IF NOT EXISTS observations (
@@ -52,6 +53,17 @@ CREATE TABLE IF NOT EXISTS opponent_models (
     model        TEXT NOT NULL,
     fitted_at    TEXT NOT NULL
 );
+"""
+SCHEMA_VERSION = 1  # PRAGMA user_version; 1: queued/cancelled plans and idempotency keys
+# Version 0 → 1: SQLite cannot change a CHECK constraint in place, so the plans table is
+# copied into the new shape (in one transaction; the old rows keep their ids and times).
+MIGRATE_0_1 = """
+ALTER TABLE plans RENAME TO plans_v0;
+DROP INDEX IF EXISTS plans_by_table;
+{plans}
+INSERT INTO plans (id, table_id, status, request, response, error, created_at, finished_at)
+    SELECT id, table_id, status, request, response, error, created_at, finished_at FROM plans_v0;
+DROP TABLE plans_v0;
 """
 BUSY_TIMEOUT_MS = 5000
 
@@ -81,8 +93,17 @@ class StoredObservation:
     received_at: datetime
 
 
-PLAN_RUNNING, PLAN_DONE, PLAN_FAILED = "running", "done", "failed"
+PLAN_QUEUED, PLAN_RUNNING, PLAN_DONE, PLAN_FAILED, PLAN_CANCELLED = "queued", "running", "done", "failed", "cancelled"
+PLAN_UNFINISHED = (PLAN_QUEUED, PLAN_RUNNING)
 INTERRUPTED = "interrupted: the service stopped before the plan finished"
+
+
+class IdempotencyConflict(Exception):
+    """An Idempotency-Key already names a plan with a different request."""
+
+    def __init__(self, existing: StoredPlan) -> None:
+        super().__init__(f"this Idempotency-Key already names plan {existing.plan_id} with a different request")
+        self.existing = existing
 
 
 @dataclass(frozen=True)
@@ -123,7 +144,9 @@ class Storage:
             raise ValueError(f"{path}: SQLite refused WAL mode (got {mode!r}); put data_dir on a local disk")
         conn.execute("PRAGMA synchronous=FULL")
         conn.execute(f"PRAGMA busy_timeout={BUSY_TIMEOUT_MS}")
+        _migrate(conn)
         conn.executescript(SCHEMA)
+        conn.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
         return cls(conn)
 
     def close(self) -> None:
@@ -210,30 +233,63 @@ class Storage:
 
     # ------------------------------------------------------------ plans
 
-    def start_plan(self, plan_id: str, table_id: str, request: dict[str, Any], created_at: datetime | None = None) -> StoredPlan:
-        """Record an accepted plan request as running (ids are unique: reuse is an error)."""
+    def start_plan(self, plan_id: str, table_id: str, request: dict[str, Any], created_at: datetime | None = None,
+                   idempotency_key: str | None = None) -> tuple[StoredPlan, bool]:
+        """Record an accepted plan request as queued; ``(plan, True)``.  With an
+        ``idempotency_key`` already stored: ``(that plan, False)`` when its request is the same,
+        ``IdempotencyConflict`` otherwise (ids are unique: reuse is an error)."""
         created_at = created_at or utc_now()
         req = canonical_json(request)
         with self._lock:
-            self._conn.execute(
-                "INSERT INTO plans (id, table_id, status, request, created_at) VALUES (?, ?, ?, ?, ?)",
-                (plan_id, table_id, PLAN_RUNNING, req, created_at.isoformat()),
+            cur = self._conn.execute(
+                "INSERT INTO plans (id, table_id, status, request, created_at, idempotency_key) VALUES (?, ?, ?, ?, ?, ?) "
+                "ON CONFLICT (idempotency_key) DO NOTHING",
+                (plan_id, table_id, PLAN_QUEUED, req, created_at.isoformat(), idempotency_key),
             )
-        return StoredPlan(plan_id, table_id, PLAN_RUNNING, json.loads(req), None, None, created_at, None)
+            if cur.rowcount == 1:
+                return StoredPlan(plan_id, table_id, PLAN_QUEUED, json.loads(req), None, None, created_at, None), True
+            row = self._conn.execute(f"SELECT {_PLAN_COLUMNS} FROM plans WHERE idempotency_key = ?",
+                                     (idempotency_key,)).fetchone()
+        existing = _plan(row)
+        if canonical_json(existing.request) != req:
+            raise IdempotencyConflict(existing)
+        return existing, False
 
-    def finish_plan(self, plan_id: str, response: dict[str, Any] | None = None, error: str | None = None) -> StoredPlan:
-        """Store a running plan's response (done) or, with ``error``, its failure."""
+    def plan_by_key(self, idempotency_key: str, request: dict[str, Any]) -> StoredPlan | None:
+        """The plan stored under an Idempotency-Key, if any; ``IdempotencyConflict`` when its
+        request differs from ``request``."""
+        with self._lock:
+            row = self._conn.execute(f"SELECT {_PLAN_COLUMNS} FROM plans WHERE idempotency_key = ?",
+                                     (idempotency_key,)).fetchone()
+        if row is None:
+            return None
+        existing = _plan(row)
+        if canonical_json(existing.request) != canonical_json(request):
+            raise IdempotencyConflict(existing)
+        return existing
+
+    def run_plan(self, plan_id: str) -> bool:
+        """Mark a queued plan as running; False if it is no longer queued (cancelled)."""
+        with self._lock:
+            cur = self._conn.execute("UPDATE plans SET status = ? WHERE id = ? AND status = ?",
+                                     (PLAN_RUNNING, plan_id, PLAN_QUEUED))
+        return cur.rowcount == 1
+
+    def finish_plan(self, plan_id: str, response: dict[str, Any] | None = None, error: str | None = None,
+                    status: str | None = None) -> StoredPlan:
+        """Store an unfinished plan's response (done) or, with ``error``, its failure (or
+        ``status``: cancelled)."""
         if (response is None) == (error is None):
             raise ValueError("finish_plan needs exactly one of response and error")
-        status = PLAN_DONE if error is None else PLAN_FAILED
+        status = status or (PLAN_DONE if error is None else PLAN_FAILED)
         text = None if response is None else canonical_json(response)
         with self._lock:
             cur = self._conn.execute(
-                "UPDATE plans SET status = ?, response = ?, error = ?, finished_at = ? WHERE id = ? AND status = ?",
-                (status, text, error, utc_now().isoformat(), plan_id, PLAN_RUNNING),
+                "UPDATE plans SET status = ?, response = ?, error = ?, finished_at = ? WHERE id = ? AND status IN (?, ?)",
+                (status, text, error, utc_now().isoformat(), plan_id, *PLAN_UNFINISHED),
             )
         if cur.rowcount != 1:
-            raise KeyError(f"no running plan {plan_id!r}")
+            raise KeyError(f"no unfinished plan {plan_id!r}")
         return self.get_plan(plan_id)
 
     def fail_unfinished_plans(self) -> int:
@@ -241,8 +297,8 @@ class Storage:
         once at start-up, before accepting plans (one service process per database)."""
         with self._lock:
             cur = self._conn.execute(
-                "UPDATE plans SET status = ?, error = ?, finished_at = ? WHERE status = ?",
-                (PLAN_FAILED, INTERRUPTED, utc_now().isoformat(), PLAN_RUNNING),
+                "UPDATE plans SET status = ?, error = ?, finished_at = ? WHERE status IN (?, ?)",
+                (PLAN_FAILED, INTERRUPTED, utc_now().isoformat(), *PLAN_UNFINISHED),
             )
         return cur.rowcount
 
@@ -260,6 +316,33 @@ class Storage:
                 (table_id, PLAN_DONE),
             ).fetchone()
         return None if row is None else _plan(row)
+
+
+    def list_plans(self, table_id: str, limit: int) -> list[StoredPlan]:
+        """A table's plans, newest first (the operator's history)."""
+        with self._lock:
+            rows = self._conn.execute(
+                f"SELECT {_PLAN_COLUMNS} FROM plans WHERE table_id = ? ORDER BY created_at DESC, rowid DESC LIMIT ?",
+                (table_id, limit),
+            ).fetchall()
+        return [_plan(r) for r in rows]
+
+    def list_tables(self) -> list[tuple[str, int, datetime]]:
+        """``(table_id, plans, latest plan's time)`` of every table with a plan, latest first."""
+        with self._lock:
+            rows = self._conn.execute(
+                "SELECT table_id, count(*), max(created_at) FROM plans GROUP BY table_id ORDER BY max(created_at) DESC"
+            ).fetchall()
+        return [(t, n, datetime.fromisoformat(at)) for t, n, at in rows]
+
+
+def _migrate(conn: sqlite3.Connection) -> None:
+    """Bring a database written by an older version to ``SCHEMA_VERSION``."""
+    version = conn.execute("PRAGMA user_version").fetchone()[0]
+    has_plans = conn.execute("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'plans'").fetchone()[0]
+    if version < 1 and has_plans:
+        plans = SCHEMA[SCHEMA.index("CREATE TABLE IF NOT EXISTS plans"):SCHEMA.index("CREATE INDEX")]
+        conn.executescript("BEGIN;" + MIGRATE_0_1.format(plans=plans) + "COMMIT;")
 
 
 _PLAN_COLUMNS = "id, table_id, status, request, response, error, created_at, finished_at"

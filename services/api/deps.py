@@ -1,8 +1,9 @@
 """The typed FastAPI dependencies of the routes: what the app's lifespan owns (settings,
-storage, simulation backend, plan runner, metrics), read from ``app.state`` in one place.
+storage, plan runner — and through it where plans and fits run —, metrics, plan events),
+read from ``app.state`` in one place.
 
-``create_app`` sets ``app.state.settings`` and ``.metrics`` when it builds the app and the
-lifespan sets ``.storage``, ``.backend`` and ``.plans`` when it starts; a test may replace
+``create_app`` sets ``app.state.settings``, ``.metrics`` and ``.events`` when it builds the
+app and the lifespan sets ``.storage`` and ``.plans`` when it starts; a test may replace
 any of them on ``app.state`` and every route sees the replacement.
 """
 
@@ -12,7 +13,7 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
-from planner.simulation import SimulationBackend
+from services.events import PlanEvents
 from services.metrics import Metrics
 from services.plans import PlanRunner
 from services.settings import Settings
@@ -29,10 +30,6 @@ def get_storage(request: Request) -> Storage:
     return request.app.state.storage
 
 
-def get_backend(request: Request) -> SimulationBackend:
-    return request.app.state.backend
-
-
 def get_plans(request: Request) -> PlanRunner:
     return request.app.state.plans
 
@@ -41,8 +38,12 @@ def get_metrics(request: Request) -> Metrics:
     return request.app.state.metrics
 
 
+def get_events(request: Request) -> PlanEvents:
+    return request.app.state.events
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 StorageDep = Annotated[Storage, Depends(get_storage)]
-BackendDep = Annotated[SimulationBackend, Depends(get_backend)]
 PlansDep = Annotated[PlanRunner, Depends(get_plans)]
 MetricsDep = Annotated[Metrics, Depends(get_metrics)]
+EventsDep = Annotated[PlanEvents, Depends(get_events)]

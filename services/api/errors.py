@@ -1,20 +1,58 @@
-"""How the API answers bad requests: one 422 shape for pydantic's and the domain's errors,
-and 413 for bodies above the configured size."""
+"""How the API answers errors: one shape, ``ErrorsOut`` (``{"detail": [{"type", "loc",
+"msg"}]}``), for a body that cannot be read (400) and an invalid request (422, pydantic's
+and the domain's checks alike); ``MessageOut`` (``{"detail": "..."}``) for every other
+error, 413 included for bodies above the configured size.  ``ERRORS`` documents them in
+the OpenAPI schema."""
 
 from __future__ import annotations
+
+from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from services.schemas import FieldError
+from services.schemas import ErrorsOut, FieldError, MessageOut
+
+
+def _doc(model: type, description: str, retry: bool = False) -> dict[str, Any]:
+    doc: dict[str, Any] = {"model": model, "description": description}
+    if retry:
+        doc["headers"] = {"Retry-After": {"description": "seconds to wait before retrying", "schema": {"type": "integer"}}}
+    return doc
+
+
+ERRORS: dict[int, dict[str, Any]] = {
+    400: _doc(ErrorsOut, "the body could not be read (not UTF-8, not JSON)"),
+    401: _doc(MessageOut, "missing or wrong bearer token") | {
+        "headers": {"WWW-Authenticate": {"description": "Bearer", "schema": {"type": "string"}}}},
+    404: _doc(MessageOut, "not found"),
+    409: _doc(MessageOut, "conflicts with what is stored"),
+    413: _doc(MessageOut, "request body larger than max_body_bytes"),
+    422: _doc(ErrorsOut, "invalid request: every error, each naming its field"),
+    429: _doc(MessageOut, "too many requests: retry after Retry-After seconds", retry=True),
+    503: _doc(MessageOut, "not ready (the simulation backend), or no token configured", retry=True),
+}
+READ_ERRORS = {k: ERRORS[k] for k in (401, 503)}  # what require_read may answer
+WRITE_ERRORS = {k: ERRORS[k] for k in (400, 401, 413, 422, 503)}  # a route with a body and the token
 
 
 def add_error_handlers(app: FastAPI) -> None:
-    """422 ``{"detail": [{"type", "loc", "msg"}, ...]}`` for both kinds of invalid request."""
+    """The handlers of the module docstring."""
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(FieldError, _field_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
+
+
+async def _http_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, StarletteHTTPException)
+    headers = dict(exc.headers or {})
+    if exc.status_code == 400:  # FastAPI's "There was an error parsing the body"
+        body = {"detail": [{"type": "body_unreadable", "loc": ["body"], "msg": str(exc.detail)}]}
+        return JSONResponse(body, status_code=400, headers=headers)
+    return JSONResponse({"detail": str(exc.detail)}, status_code=exc.status_code, headers=headers)
 
 
 def _error_item(err: dict) -> dict:

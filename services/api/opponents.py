@@ -3,6 +3,7 @@ opponent's human model and fit it from the stored observations."""
 
 from __future__ import annotations
 
+import uuid
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, status
@@ -12,10 +13,10 @@ from fastapi.responses import JSONResponse
 
 from planner.human.model import HumanModel
 from services import schemas as s
-from services.api.deps import V1, BackendDep, SettingsDep, StorageDep
+from services.api.deps import V1, PlansDep, SettingsDep, StorageDep
 from services.auth import require_read, require_write
 from services.convert import human_model_out, observation_game, observation_out
-from services.opponents import NothingToFit, fit_opponent
+from services.opponents import NothingToFit, fit_job
 from services.storage import ObservationConflict
 
 router = APIRouter(prefix=V1, tags=["opponents"])
@@ -78,7 +79,7 @@ def get_opponent(opponent_id: OpponentId, storage: StorageDep) -> s.OpponentOut:
     responses={422: {"description": "no stored observation of the opponent is a pot"}},
 )
 def fit_opponent_model(
-    opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, backend: BackendDep
+    opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, runner: PlansDep
 ) -> s.OpponentOut:
     """Fit the opponent's human model (fp and γh, SPEC §7) from every observation stored
     for them, store it, and use it in the plans that name this opponent from now on.
@@ -86,7 +87,7 @@ def fit_opponent_model(
     measure, the γh likelihood curve."""
     observations = storage.list_observations(opponent_id)
     try:
-        model, report = fit_opponent(opponent_id, observations, backend, settings.table)
+        model, report = runner.executor.call(f"fit-{uuid.uuid4().hex}", fit_job, opponent_id, observations, settings.table)
     except NothingToFit as err:
         raise s.FieldError(("path", "opponent_id"), str(err)) from None
     stored = storage.save_opponent_model(opponent_id, {"model": human_model_out(model).model_dump(), "fit": report})

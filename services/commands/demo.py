@@ -70,7 +70,7 @@ def plan_text(turn: dict, action: Action) -> str:
     target = ("break" if turn["number"] == 0 else
               f"ball {turn['ball']:>2} → pocket {turn['pocket']}" if turn["ball"] is not None else "safety")
     scores = ""
-    if action.plan is not None:
+    if action.plan is not None and action.plan.best.kind != "break":
         best = action.plan.best
         scores = f"  Ps {best.ps:.2f}  Q {best.q:+.2f}"
     placed = "" if turn["placement"] is None else f"  cue ball placed at ({turn['placement'][0]:.2f}, " \

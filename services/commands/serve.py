@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from services.app import create_app
+    from services.logs import log_config
 
     settings = settings_from(args)
     app = create_app(settings)
@@ -52,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"robopool: warning: dev mode on {settings.host} lets anyone on the network write", file=sys.stderr, flush=True)
     elif settings.api_token is None:
         print("robopool: no ROBOPOOL_API_TOKEN set: state-changing endpoints answer 503", flush=True)
-    uvicorn.run(app, host=settings.host, port=settings.port, log_level=args.log_level, timeout_graceful_shutdown=5)
+    uvicorn.run(app, host=settings.host, port=settings.port, log_level=args.log_level, timeout_graceful_shutdown=5,
+                log_config=log_config(args.log_level), access_log=False)
     return 0
 
 

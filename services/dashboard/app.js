@@ -1,8 +1,10 @@
 // robopool operator dashboard: draws the table (SVG, table frame in metres, y up),
 // loads racks, simulates strokes and shows plans.  No build step, no dependencies.
+// Follows a table live: its plan events over server-sent events (read with fetch, so the
+// bearer token goes along), its history, the opponent's model, the chosen stroke animated.
 // Public entry points (window): showPlan(planResponse), and robopool.{loadRack,
-// simulateStroke, requestPlan, playChosen, renderState, state} for operators' consoles and
-// the browser test.
+// simulateStroke, requestPlan, playChosen, renderState, follow, state} for operators'
+// consoles and the browser test.
 "use strict";
 
 (() => {
@@ -359,6 +361,107 @@
     return { x: t.x - (2 * R * px) / n, y: t.y - (2 * R * py) / n };
   }
 
+  // ---------------------------------------------------------------- following a table
+
+  async function refreshTables() {
+    const tables = await api("GET", "/v1/tables");
+    const select = $("follow-table");
+    const current = select.value;
+    select.replaceChildren(new Option("—", ""));
+    for (const t of tables) select.appendChild(new Option(`${t.table_id} (${t.plans})`, t.table_id));
+    select.value = tables.some((t) => t.table_id === current) ? current : "";
+    return tables;
+  }
+
+  async function refreshHistory(tableId) {
+    const plans = await api("GET", `/v1/tables/${encodeURIComponent(tableId)}/plans?limit=20`);
+    const list = $("history");
+    list.replaceChildren();
+    for (const p of plans) {
+      const li = document.createElement("li");
+      li.dataset.plan = p.plan_id;
+      li.dataset.status = p.status;
+      const what = p.status === "done"
+        ? `${p.target_ball == null ? p.kind : `ball ${p.target_ball} → ${p.pocket}`} · Q ${fmt(p.q, 3)} · depth ${p.depth}`
+        : p.status;
+      li.textContent = `${p.created_at.slice(11, 19)} ${p.plan_id.slice(0, 8)} ${what}`;
+      if (p.status === "done") li.addEventListener("click", guarded(() => showStoredPlan(p.plan_id)));
+      list.appendChild(li);
+    }
+    return plans;
+  }
+
+  async function showOpponent(plan) {
+    const id = plan.options && plan.options.opponent_id;
+    if (!id) {
+      $("opponent").textContent = `opponent: the default human model (${plan.options.opponent_mode})`;
+      return;
+    }
+    const o = await api("GET", `/v1/opponents/${encodeURIComponent(id)}`);
+    $("opponent").textContent =
+      `opponent ${o.opponent_id}: ${o.source} model, ${o.n_observations} observations, ` +
+      `γh ${fmt(o.model.gamma, 2)}, fp ${fmt(o.model.fp.slope, 2)}·κh + ${fmt(o.model.fp.intercept, 2)}`;
+  }
+
+  // Show a stored plan, its opponent, and animate the chosen stroke's simulated trajectory.
+  async function showStoredPlan(planId) {
+    const plan = await api("GET", `/v1/plans/${planId}`);
+    await showPlan(plan);
+    await showOpponent(plan);
+    if (plan.kind !== "foul") await playChosen();
+    app.followed = plan;
+    setStatus(`plan ${plan.plan_id} (${plan.table_id})`);
+    return plan;
+  }
+
+  // Follow a table: history now, then every plan event as it comes (a finished plan is shown
+  // and animated at once).  Reconnects after a dropped stream.
+  async function follow(tableId) {
+    if (app.following) app.following.abort();
+    app.following = null;
+    if (!tableId) { $("follow-status").textContent = "Not following."; return; }
+    const ctrl = new AbortController();
+    app.following = ctrl;
+    app.events = [];
+    await refreshHistory(tableId);
+    const headers = { Accept: "text/event-stream" };
+    const token = $("api-token").value.trim();
+    if (token) headers.Authorization = `Bearer ${token}`;
+    (async () => {
+      while (!ctrl.signal.aborted) {
+        try {
+          const resp = await fetch(`/v1/tables/${encodeURIComponent(tableId)}/events`, { headers, signal: ctrl.signal });
+          if (!resp.ok) throw new Error(`events: ${resp.status}`);
+          $("follow-status").textContent = `Following ${tableId} live.`;
+          const reader = resp.body.pipeThrough(new TextDecoderStream()).getReader();
+          let buffer = "";
+          for (;;) {
+            const { value, done } = await reader.read();
+            if (done) break;
+            buffer += value;
+            let cut;
+            while ((cut = buffer.indexOf("\n\n")) >= 0) {
+              const block = buffer.slice(0, cut);
+              buffer = buffer.slice(cut + 2);
+              const data = block.split("\n").filter((l) => l.startsWith("data: ")).map((l) => l.slice(6)).join("\n");
+              if (data) await onPlanEvent(tableId, JSON.parse(data));
+            }
+          }
+        } catch (err) {
+          if (ctrl.signal.aborted) return;
+          $("follow-status").textContent = `Stream lost (${err.message || err}); reconnecting…`;
+        }
+        await sleep(1000);
+      }
+    })();
+  }
+
+  async function onPlanEvent(tableId, event) {
+    app.events.push(event);
+    await refreshHistory(tableId);
+    if (event.event === "finished" && event.status === "done" && !app.animating) await showStoredPlan(event.plan_id);
+  }
+
   // ---------------------------------------------------------------- wiring
 
   function guarded(fn) {
@@ -377,12 +480,15 @@
   $("btn-plan").addEventListener("click", guarded(requestPlan));
   $("btn-play").addEventListener("click", guarded(playChosen));
   $("table-preset").addEventListener("change", guarded(loadRack));
+  $("btn-tables").addEventListener("click", guarded(refreshTables));
+  $("follow-table").addEventListener("change", guarded(() => follow($("follow-table").value)));
 
-  Object.assign(app, { loadRack, simulateStroke, requestPlan, playChosen, renderState, showPlan });
+  Object.assign(app, { loadRack, simulateStroke, requestPlan, playChosen, renderState, showPlan, follow, refreshTables });
   window.robopool = app;
   window.showPlan = showPlan;
   app.ready = guarded(async () => {
     await setPreset(null);
     await loadRack();
+    await refreshTables();
   })();
 })();

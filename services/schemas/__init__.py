@@ -3,7 +3,8 @@ principle 8: pydantic only on the wire); the converters to and from the domain t
 ``services.convert``.
 
 - ``common``: the strict base ``Wire``, ``FieldError``, ids, enumerations derived from
-  their source (groups, opponent and kinematic modes, presets), the readiness answer;
+  their source (groups, opponent and kinematic modes, presets), the readiness answer, the
+  two error bodies (``ErrorsOut`` for 400 and 422, ``MessageOut`` for the rest);
 - ``state``: a game in progress (``GameStateIn``, balls ``{"id", "x", "y"}``) and a stroke;
 - ``simulate``: one simulated stroke and a table's geometry;
 - ``plans``: plan requests and options, ``SuggestionOut``, ``PlanOut``, plan status;
@@ -15,9 +16,12 @@ from services.schemas.common import (
     ID_PATTERN,
     N_POCKETS,
     PRESET_NAMES,
+    ErrorItem,
+    ErrorsOut,
     FieldError,
     GroupName,
     KinematicModeName,
+    MessageOut,
     ObjectId,
     OpponentModeName,
     ReadyResponse,
@@ -39,9 +43,11 @@ from services.schemas.plans import (
     PlanStats,
     PlanStatus,
     PlanStatusOut,
+    PlanSummaryOut,
     SuggestionKind,
     SuggestionOut,
     SuggestionsOut,
+    TableOut,
 )
 from services.schemas.simulate import (
     TRAJECTORY_MAX_SAMPLES,
@@ -59,10 +65,10 @@ from services.schemas.state import Ball, GameStateIn, StrokeIn, TableIn
 
 __all__ = [
     "GROUP_CODES", "ID_PATTERN", "N_POCKETS", "PRESET_NAMES", "TRAJECTORY_MAX_SAMPLES",
-    "Ball", "BallPath", "Circle", "DifficultyCoeffsWire", "EventOut", "FieldError", "GameStateIn",
-    "GeometryResponse", "GroupName", "HumanModelWire", "KinematicModeName", "ObjectId", "ObservationIn",
+    "Ball", "BallPath", "Circle", "DifficultyCoeffsWire", "ErrorItem", "ErrorsOut", "EventOut", "FieldError", "GameStateIn",
+    "GeometryResponse", "GroupName", "HumanModelWire", "KinematicModeName", "MessageOut", "ObjectId", "ObservationIn",
     "ObservationOut", "OpponentModeName", "OpponentOut", "Outcome", "PlanOptions", "PlanOut", "PlanRequest",
-    "PlanStats", "PlanStatus", "PlanStatusOut", "PocketMapWire", "Pocketed", "ReadyResponse", "Segment",
+    "PlanStats", "PlanStatus", "PlanStatusOut", "PlanSummaryOut", "PocketMapWire", "Pocketed", "ReadyResponse", "Segment",
     "SimulateRequest", "SimulateResponse", "StrokeIn", "SuggestionKind", "SuggestionOut", "SuggestionsOut",
-    "TableIn", "Trajectory", "Wire",
+    "TableIn", "TableOut", "Trajectory", "Wire",
 ]

@@ -51,3 +51,28 @@ class ReadyResponse(BaseModel):
 
     ready: bool
     checks: dict[str, bool]
+
+
+class ErrorItem(BaseModel):
+    """One thing wrong with a request: its kind, where (``["body", "state", "balls", 3]``), why."""
+
+    type: str
+    loc: list[str | int]
+    msg: str
+
+
+class ErrorsOut(BaseModel):
+    """A bad request (400: the body could not be read; 422: it is invalid): every error."""
+
+    detail: list[ErrorItem]
+
+    model_config = ConfigDict(json_schema_extra={"example": {"detail": [
+        {"type": "impossible_groups", "loc": ["body", "state", "groups"], "msg": "both players have 'solids'"}]}})
+
+
+class MessageOut(BaseModel):
+    """Any other error (401, 404, 409, 413, 429, 503): what happened, in words."""
+
+    detail: str
+
+    model_config = ConfigDict(json_schema_extra={"example": {"detail": "no plan '0123456789abcdef0123456789abcdef'"}})

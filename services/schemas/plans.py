@@ -12,7 +12,7 @@ from services.schemas.common import N_POCKETS, KinematicModeName, ObjectId, Oppo
 from services.schemas.state import GameStateIn, StrokeIn
 
 SuggestionKind = Literal["pot", "safety", "break", "foul"]
-PlanStatus = Literal["running", "done", "failed"]
+PlanStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 
 
 class PlanOptions(Wire):
@@ -57,7 +57,7 @@ class PlanStats(Wire):
 
 class PlanStatusOut(BaseModel):
     """A plan that is not (or not successfully) finished: poll ``GET /v1/plans/{plan_id}``
-    while ``status`` is running."""
+    while ``status`` is queued or running."""
 
     plan_id: str
     table_id: str
@@ -101,3 +101,23 @@ class SuggestionsOut(BaseModel):
     created_at: datetime
     chosen: SuggestionOut
     suggestions: list[SuggestionOut]
+
+
+class PlanSummaryOut(PlanStatusOut):
+    """One plan of a table's history: its status, options and, once done, the chosen
+    stroke's kind, target, Q and the depth searched."""
+
+    options: dict = Field(description="the request's PlanOptions")
+    kind: SuggestionKind | None = None
+    q: float | None = None
+    target_ball: int | None = None
+    pocket: int | None = None
+    depth: int | None = Field(None, description="deepest completed search")
+
+
+class TableOut(BaseModel):
+    """A table (robot) the service has planned for."""
+
+    table_id: str
+    plans: int = Field(description="plans stored for it")
+    latest_at: datetime = Field(description="when its latest plan was requested")

@@ -7,6 +7,7 @@ file); ``services.convert`` is the one converter between the two.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -15,13 +16,20 @@ from pydantic_core import PydanticCustomError
 from physics import CUE, EIGHT, MAX_IMPULSE, N_BALLS, PRESETS
 from services.schemas.common import PRESET_NAMES, GroupName, Wire
 
+# Bounds checked before any domain code sees a number: no table is longer than POSITION_MAX
+# metres, a direction is meaningful within two turns either way (1e300 rad is no direction),
+# and a hit offset beyond one radius misses the ball (physics refines it: the miscue limit).
+POSITION_MAX = 10.0
+ANGLE_MAX = 4 * math.pi
+OFFSET_MAX = 1.0
+
 
 class Ball(Wire):
     """One ball on the table: id and centre position (m)."""
 
     id: int = Field(description="0 cue, 1–7 solids, 8 black, 9–15 stripes")
-    x: float = Field(description="m along the table length from the origin corner")
-    y: float = Field(description="m along the width")
+    x: float = Field(ge=-POSITION_MAX, le=POSITION_MAX, description="m along the table length from the origin corner")
+    y: float = Field(ge=-POSITION_MAX, le=POSITION_MAX, description="m along the width")
 
     @field_validator("id")
     @classmethod
@@ -42,8 +50,8 @@ class TableIn(Wire):
     def _known_table(cls, value: str | None) -> str | None:
         if value is not None and value not in PRESETS:
             raise PydanticCustomError(
-                "table_preset", "unknown table preset {name!r}; choose one of {choices}",
-                {"name": value, "choices": list(PRESET_NAMES)},
+                "table_preset", "unknown table preset {name}; choose one of {choices}",
+                {"name": repr(value), "choices": ", ".join(PRESET_NAMES)},
             )
         return value
 
@@ -82,11 +90,11 @@ class GameStateIn(TableIn):
         if (a == "open") != (b == "open"):
             raise PydanticCustomError(
                 "impossible_groups",
-                "player {p} is 'open' while player {q} has {g!r}: groups are assigned to both players at once",
-                {"p": 0 if a == "open" else 1, "q": 1 if a == "open" else 0, "g": b if a == "open" else a},
+                "player {p} is 'open' while player {q} has {g}: groups are assigned to both players at once",
+                {"p": 0 if a == "open" else 1, "q": 1 if a == "open" else 0, "g": repr(b if a == "open" else a)},
             )
         if a != "open" and a == b:
-            raise PydanticCustomError("impossible_groups", "both players have {g!r}", {"g": a})
+            raise PydanticCustomError("impossible_groups", "both players have {g}", {"g": repr(a)})
         return groups
 
     @model_validator(mode="after")
@@ -103,7 +111,7 @@ class GameStateIn(TableIn):
 class StrokeIn(Wire):
     """A cue stroke (SPEC §2.5): direction, impulse and hit offsets."""
 
-    angle: float = Field(description="rad from +x, counter-clockwise")
+    angle: float = Field(ge=-ANGLE_MAX, le=ANGLE_MAX, description="rad from +x, counter-clockwise (within ±4π)")
     impulse: float = Field(gt=0, le=MAX_IMPULSE, description="N·s; cue-ball speed = impulse / 0.170 kg")
-    side: float = Field(0.0, description="side offset a, units of R, > 0 right of centre")
-    top: float = Field(0.0, description="height offset b, units of R, > 0 above centre")
+    side: float = Field(0.0, ge=-OFFSET_MAX, le=OFFSET_MAX, description="side offset a, units of R, > 0 right of centre")
+    top: float = Field(0.0, ge=-OFFSET_MAX, le=OFFSET_MAX, description="height offset b, units of R, > 0 above centre")

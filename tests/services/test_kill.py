@@ -6,62 +6,15 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
-import subprocess
-import sys
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
 import pytest
+from serve_helpers import AUTH, server
 
 from physics import Table, rack
-
-ROOT = Path(__file__).resolve().parents[2]
-TOKEN = "kill-test-token"
-AUTH = {"Authorization": f"Bearer {TOKEN}"}
-START_TIMEOUT_S = 120.0  # a cold numba cache compiles the kernels at first use, not at start
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@contextmanager
-def server(data_dir: Path, log: Path) -> Iterator[tuple[subprocess.Popen, str]]:
-    """A ``robopool serve`` process, ready (its /readyz answered 200); killed on exit."""
-    port = free_port()
-    env = os.environ | {"ROBOPOOL_API_TOKEN": TOKEN, "PYTHONUNBUFFERED": "1"}
-    with log.open("ab") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "services.cli", "serve", "--port", str(port), "--data-dir", str(data_dir),
-             "--log-level", "warning"],
-            cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT,
-        )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"server exited with {proc.returncode}:\n{log.read_text()}")
-            try:
-                if httpx.get(url + "/readyz", timeout=2).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"server not ready after {START_TIMEOUT_S} s:\n{log.read_text()}")
-            time.sleep(0.2)
-        yield proc, url
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait(timeout=30)
 
 
 def observation(k: int, balls: list[dict]) -> dict:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from services.storage import ObservationConflict, Storage
+from services.storage import IdempotencyConflict, ObservationConflict, Storage
 
 
 @pytest.fixture
@@ -62,7 +62,7 @@ def test_plans_and_latest_by_table(db: Path) -> None:
     save(store, "p2", "t1", {"q": 2.0}, created_at=t0 + timedelta(seconds=1))
     save(store, "p3", "t2", {"q": 3.0}, created_at=t0 + timedelta(seconds=2))
     save(store, "p4", "t1", {"q": 4.0}, created_at=t0 + timedelta(seconds=1))  # same instant: later row wins
-    store.start_plan("p5", "t1", {"plan": "p5"}, created_at=t0 + timedelta(seconds=9))  # running: not "latest"
+    store.start_plan("p5", "t1", {"plan": "p5"}, created_at=t0 + timedelta(seconds=9))  # queued: not "latest"
     store.start_plan("p6", "t1", {"plan": "p6"}, created_at=t0 + timedelta(seconds=9))
     store.finish_plan("p6", error="planner failed")  # failed: not "latest" either
     assert store.latest_plan("t1").plan_id == "p4"
@@ -71,7 +71,9 @@ def test_plans_and_latest_by_table(db: Path) -> None:
     p2 = store.get_plan("p2")
     assert p2.request == {"plan": "p2"} and p2.created_at == t0 + timedelta(seconds=1) and p2.status == "done"
     assert p2.finished_at >= p2.created_at
-    assert store.get_plan("p5").status == "running" and store.get_plan("p5").response is None
+    assert store.get_plan("p5").status == "queued" and store.get_plan("p5").response is None
+    assert store.run_plan("p5") and not store.run_plan("p5")  # queued → running, once
+    assert store.get_plan("p5").status == "running"
     assert store.get_plan("p6").status == "failed" and store.get_plan("p6").error == "planner failed"
     with pytest.raises(sqlite3.IntegrityError):
         store.start_plan("p1", "t1", {})
@@ -92,6 +94,44 @@ def test_plans_left_running_fail_at_restart(db: Path) -> None:
     assert store.get_plan("p1").status == "failed" and "interrupted" in store.get_plan("p1").error
     assert store.get_plan("p2").status == "done"
     store.close()
+
+
+def test_idempotency_keys_history_and_tables(db: Path) -> None:
+    store = Storage.open(db)
+    _, fresh = store.start_plan("k1", "t1", {"a": 1}, idempotency_key="key-1")
+    again, fresh_again = store.start_plan("k2", "t1", {"a": 1}, idempotency_key="key-1")
+    assert fresh and not fresh_again and again.plan_id == "k1"  # the same key and request: the same plan
+    assert store.plan_by_key("key-1", {"a": 1}).plan_id == "k1" and store.plan_by_key("key-2", {}) is None
+    with pytest.raises(IdempotencyConflict):
+        store.start_plan("k3", "t1", {"a": 2}, idempotency_key="key-1")
+    with pytest.raises(IdempotencyConflict):
+        store.plan_by_key("key-1", {"a": 2})
+    store.start_plan("k4", "t2", {})
+    store.start_plan("k5", "t2", {})  # no key: never a replay
+    store.finish_plan("k5", error="cancelled", status="cancelled")
+    assert [p.plan_id for p in store.list_plans("t2", 10)] == ["k5", "k4"]
+    assert [p.plan_id for p in store.list_plans("t2", 1)] == ["k5"]
+    assert [(t, n) for t, n, _ in store.list_tables()] == [("t2", 2), ("t1", 1)]
+    assert store.get_plan("k5").status == "cancelled"
+    store.close()
+
+
+def test_a_version_0_database_is_migrated(db: Path) -> None:
+    old = sqlite3.connect(db)
+    old.executescript("""
+        CREATE TABLE plans (id TEXT PRIMARY KEY, table_id TEXT NOT NULL,
+            status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed')), request TEXT NOT NULL,
+            response TEXT, error TEXT, created_at TEXT NOT NULL, finished_at TEXT);
+        INSERT INTO plans VALUES ('old', 't1', 'done', '{}', '{"q":1}', NULL, '2026-12-01T00:00:00+00:00',
+                                  '2026-12-01T00:00:01+00:00');
+    """)
+    old.close()
+    store = Storage.open(db)
+    assert store.get_plan("old").response == {"q": 1}
+    store.start_plan("new", "t1", {}, idempotency_key="k")
+    store.finish_plan("new", error="stopped", status="cancelled")  # a status version 0 refused
+    store.close()
+    assert Storage.open(db).get_plan("new").status == "cancelled"
 
 
 def test_opponent_model_replace(db: Path) -> None:

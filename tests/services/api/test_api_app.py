@@ -13,6 +13,7 @@ from api_client import (
     CUE_AND_ONE,
     TOKEN,
     free_port,
+    game_state,
     make_client,
     observation,
     sim_body,
@@ -134,18 +135,22 @@ def test_production_settings_have_no_token(monkeypatch: pytest.MonkeyPatch) -> N
     assert "s3cret" not in repr(Settings())
 
 
-def test_an_unreachable_ray_cluster_is_a_clear_start_up_error_or_a_local_fallback(
+def test_an_unreachable_ray_cluster_is_not_ready_or_a_local_fallback(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    from services.pool import ProcessExecutor
     from workers import LocalBackend
-    from workers.ray_backend import RayBackendError
 
     dead = {"backend": "ray", "ray_address": f"127.0.0.1:{free_port()}"}  # nothing listens there
-    with pytest.raises(RayBackendError, match="unreachable"), make_client(tmp_path / "a", **dead):
-        pass
+    with make_client(tmp_path / "a", **dead) as c:  # starts: the cluster may come (back) later
+        assert c.get("/readyz").status_code == 503 and not c.get("/readyz").json()["checks"]["backend"]
+        busy = c.post("/v1/plans", json={"state": game_state()}, headers=AUTH)
+        assert busy.status_code == 503 and int(busy.headers["retry-after"]) >= 1
     with make_client(tmp_path / "b", **dead, backend_policy="fallback-local") as c:
-        assert c.get("/readyz").json()["checks"]["backend"]
-        assert not c.app.state.backend.connected and isinstance(c.app.state.backend.local, LocalBackend)
+        assert c.get("/readyz").json()["checks"]["backend"]  # plans would run in-process
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
     with make_client(tmp_path / "c", backend="auto", ray_address=None) as c:
-        assert isinstance(c.app.state.backend, LocalBackend)  # no address: in-process
+        executor = c.app.state.plans.executor
+        assert isinstance(executor, ProcessExecutor) and executor.spec.kind == "local"  # no address: in-process
+    with make_client(tmp_path / "d", plan_workers="threads") as c:
+        assert isinstance(c.app.state.plans.executor.backend, LocalBackend)

@@ -18,10 +18,12 @@ from physics import Table, break_stroke, rack, simulate
 from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.human.model import HumanModel
+from planner.search import PlanConfig
 from services import schemas as s
 from services.app import create_app
 from services.convert import game_from_wire
 from services.plans import PlanRunner, compute_plan
+from services.pool import ThreadExecutor
 from services.settings import Settings
 from workers import LocalBackend
 
@@ -73,17 +75,19 @@ class Gate:
         self.entered = threading.Semaphore(0)
         self.fail = fail
 
-    def compute(self, game, options, human, backend):
+    def job(self, backend, stop, game, options, human):
         self.entered.release()
         assert self.opened.wait(60), "gate never opened"
         if self.fail:
             raise RuntimeError("the planner broke")
-        return compute_plan(game, options, human, backend)
+        return compute_plan(game, options, human, backend, stop)
 
 
-def gated(c: TestClient, gate: Gate, limit: int = 1) -> None:
+def gated(c: TestClient, gate: Gate, limit: int = 1, queue_limit: int = 0) -> None:
+    """Plans in threads of this process, held by ``gate`` before they start."""
     app = c.app
-    app.state.plans = PlanRunner(limit, app.state.storage, app.state.metrics, app.state.backend, compute=gate.compute)
+    app.state.plans = PlanRunner(ThreadExecutor(LocalBackend(), limit), app.state.storage, app.state.metrics,
+                                 app.state.events, queue_limit, job=gate.job)
 
 
 def test_quick_plan_is_the_planners_own_answer(client: TestClient) -> None:
@@ -126,7 +130,8 @@ def test_the_break(client: TestClient) -> None:
              "is_break": True}
     body = client.post("/v1/plans", json={"state": state}, headers=AUTH).json()
     assert body["kind"] == "break" and body["table_id"] == "default"
-    assert body["stroke"]["impulse"] == pytest.approx(break_stroke(TABLE, rack(TABLE, seed=1)).impulse)
+    robot = PlanConfig().robot  # the robot breaks at its own strength: break_stroke capped at its p_max
+    assert body["stroke"]["impulse"] == pytest.approx(min(break_stroke(TABLE, rack(TABLE, seed=1)).impulse, robot.p_max))
 
 
 def test_time_budget_bounds_the_depth(client: TestClient) -> None:
@@ -196,7 +201,7 @@ def test_bounded_concurrency_429_with_retry_after(tmp_path: Path) -> None:
             assert gate.entered.acquire(timeout=60)  # both slots taken
         busy = c.post("/v1/plans", json=plan_body(time_budget_s=4), headers=AUTH)
         assert busy.status_code == 429 and 1 <= int(busy.headers["retry-after"]) <= 10
-        assert "2 plan slots" in busy.json()["detail"]
+        assert "2 plan slots and 0 queue places" in busy.json()["detail"]
         metrics = {f.name: f for f in text_string_to_metric_families(c.get("/metrics").text)}
         assert metrics["robopool_plans_in_flight"].samples[0].value == 2
         gate.opened.set()
@@ -234,3 +239,61 @@ def test_a_plan_left_running_is_failed_at_restart_and_plans_persist(tmp_path: Pa
         assert lost.status_code == 500 and "interrupted" in lost.json()["error"]
         assert c.get(f"/v1/plans/{done['plan_id']}").json() == done
         assert c.get("/v1/tables/t9/suggestions").json()["plan_id"] == done["plan_id"]
+
+
+def test_an_idempotency_key_plans_once_and_refuses_another_body(client: TestClient) -> None:
+    key = AUTH | {"Idempotency-Key": "robot-7-turn-12"}
+    first = client.post("/v1/plans", json=plan_body("idem", seed=5), headers=key)
+    again = client.post("/v1/plans", json=plan_body("idem", seed=5), headers=key)  # a retried POST
+    assert first.status_code == again.status_code == 200
+    assert again.json() == first.json()  # the same plan, not a second one
+    assert len(client.get("/v1/tables/idem/plans").json()) == 1
+    other = client.post("/v1/plans", json=plan_body("idem", seed=6), headers=key)
+    assert other.status_code == 409 and first.json()["plan_id"] in other.json()["detail"]
+    assert client.post("/v1/plans", json=plan_body("idem", seed=5), headers=AUTH).json()["plan_id"] != \
+        first.json()["plan_id"]  # without the key: a new plan
+
+
+def test_a_bounded_queue_then_429_with_the_expected_wait_and_delete_of_a_queued_plan(tmp_path: Path) -> None:
+    with make_client(tmp_path) as c:
+        gate = Gate()
+        gated(c, gate, limit=1, queue_limit=1)
+        running = c.post("/v1/plans", json=plan_body("q"), headers=AUTH | {"Prefer": "respond-async"})
+        assert gate.entered.acquire(timeout=60)
+        queued = c.post("/v1/plans", json=plan_body("q"), headers=AUTH | {"Prefer": "respond-async"})
+        assert running.status_code == queued.status_code == 202
+        assert c.get(queued.headers["location"]).json()["status"] == "queued"
+        full = c.post("/v1/plans", json=plan_body("q", time_budget_s=4), headers=AUTH)
+        assert full.status_code == 429 and "1 plan slots and 1 queue places" in full.json()["detail"]
+        assert 1 <= int(full.headers["retry-after"]) <= 10  # the running plan's expected end, not its budget alone
+        gone = c.delete(queued.headers["location"], headers=AUTH)
+        assert gone.status_code == 200 and gone.json()["status"] == "cancelled"
+        assert c.get(queued.headers["location"]).status_code == 410
+        assert c.delete(queued.headers["location"], headers=AUTH).status_code == 409
+        assert c.delete("/v1/plans/" + "0" * 32, headers=AUTH).status_code == 404
+        assert c.delete(queued.headers["location"]).status_code == 401
+        gate.opened.set()
+        deadline = time.monotonic() + 60
+        while (poll := c.get(running.headers["location"])).status_code == 202 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert poll.status_code == 200
+        history = c.get("/v1/tables/q/plans").json()
+        assert [p["status"] for p in history] == ["cancelled", "done"] and history[1]["kind"] is not None
+        assert c.get("/v1/tables").json()[0]["table_id"] == "q"
+
+
+def test_delete_stops_a_running_search(tmp_path: Path) -> None:
+    with make_client(tmp_path, plan_workers="threads") as c:  # the real planner, in this process
+        resp = c.post("/v1/plans", json=plan_body("stop", depth=3, time_budget_s=300),
+                      headers=AUTH | {"Prefer": "respond-async"})
+        location = resp.headers["location"]
+        deadline = time.monotonic() + 60
+        while c.get(location).json()["status"] != "running" and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(0.5)  # inside the search
+        started = time.monotonic()
+        stop = c.delete(location, headers=AUTH)
+        while c.get(location).status_code == 202 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert stop.status_code in (200, 202) and c.get(location).json()["status"] == "cancelled"
+        assert time.monotonic() - started < 30  # at its next chunk, not at the end of a depth-3 search
