@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# A game, planner against the simulated human, a picture per stroke (README: the five-minute tour).
 demo: $(STAMP)
 	$(BIN)/robopool demo
 
