@@ -165,3 +165,40 @@ def test_dashboard_loads_a_rack_plans_and_draws_the_stroke(server: str, browser)
 
     ARTIFACTS.mkdir(exist_ok=True)
     assert browser.save_screenshot(str(ARTIFACTS / "dashboard.png"))
+
+
+def test_a_plan_posted_by_another_client_appears_live(server: str, browser) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    balls = [{"id": b, "x": x, "y": y} for b, (x, y) in rack(TABLE, seed=3).to_dict().items()]
+    state = {"table": "8ft", "balls": balls, "groups": ["open", "open"], "to_move": 1, "is_break": True}
+    observed = {"observation_id": "o-1", "state": state | {"is_break": False}, "target_ball": 8, "pocket": 3,
+                "stroke": {"angle": 0.1, "impulse": 0.4}, "outcome": {"pocketed": [], "foul": False}}
+    assert httpx.post(f"{server}/v1/opponents/ann/observations", json=observed, headers=auth).status_code == 201
+    before = httpx.post(f"{server}/v1/plans", json={"table_id": "robot-1", "state": state}, headers=auth, timeout=WAIT_S)
+    assert before.status_code == 200
+
+    browser.get(server + "/")
+    wait_for(browser, "window.robopool && window.robopool.state")
+    browser.find_element(By.ID, "btn-tables").click()
+    wait_for(browser, "[...document.querySelectorAll('#follow-table option')].some(o => o.value === 'robot-1')")
+    Select(browser.find_element(By.ID, "follow-table")).select_by_value("robot-1")
+    wait_for(browser, "document.getElementById('follow-status').textContent.startsWith('Following robot-1')")
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#history li")) == 1
+
+    options = {"opponent_id": "ann", "kinematic_mode": "without-constraints", "time_budget_s": 10}
+    robot = httpx.post(f"{server}/v1/plans", json={"table_id": "robot-1", "state": state, "options": options},
+                       headers=auth, timeout=WAIT_S).json()  # another client: the robot
+    shown = wait_for(browser, f"window.robopool.followed && window.robopool.followed.plan_id === '{robot['plan_id']}' "
+                              "&& !window.robopool.animating && window.robopool.followed")
+    assert shown["stroke"] == robot["stroke"]
+    history = browser.find_elements(By.CSS_SELECTOR, "#history li")
+    assert [h.get_attribute("data-plan") for h in history] == [robot["plan_id"], before.json()["plan_id"]]
+    assert "opponent ann: default model, 1 observations" in browser.find_element(By.ID, "opponent").text
+    assert browser.find_elements(By.CSS_SELECTOR, "#layer-paths path.trajectory")  # the chosen stroke, simulated
+    events = browser.execute_script("return window.robopool.events.map(e => e.event)")
+    assert events[-3:] == ["queued", "started", "finished"]
+    ARTIFACTS.mkdir(exist_ok=True)
+    browser.save_screenshot(str(ARTIFACTS / "dashboard-follow.png"))

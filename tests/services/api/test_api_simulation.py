@@ -15,6 +15,7 @@ from api_client import (
     R,
     balls_of,
     errors,
+    make_client,
     observation,
     sim_body,
 )
@@ -132,3 +133,36 @@ def test_game_state_422_names_the_field(client: TestClient, change, loc, words) 
     body["state"] |= change
     detail = errors(client.post("/v1/opponents/ann/observations", json=body, headers=AUTH))
     assert any(d["loc"] == loc and words in d["msg"] for d in detail), detail
+
+
+def test_templates_are_formatted_and_huge_numbers_are_bounded(client: TestClient) -> None:
+    body = {"state": {"balls": CUE_AND_ONE, "groups": ["solids", "solids"]}, "stroke": {"angle": 0.0, "impulse": 0.3}}
+    plan = client.post("/v1/plans", json={"state": body["state"] | {"balls": [*CUE_AND_ONE, {"id": 8, "x": 1.0, "y": 0.3}]}},
+                       headers=AUTH)
+    assert errors(plan)[0]["msg"] == "both players have 'solids'"
+    preset = client.post("/v1/simulate", json={"state": {"table": "13ft", "balls": CUE_AND_ONE}, "stroke": body["stroke"]})
+    msg = errors(preset)[0]["msg"]
+    assert msg.startswith("unknown table preset '13ft'; choose one of ") and "{" not in msg and "8ft" in msg
+    huge_angle = client.post("/v1/simulate", json=sim_body(CUE_AND_ONE, angle=1e300))
+    assert errors(huge_angle)[0]["loc"] == ["body", "stroke", "angle"]
+    far = client.post("/v1/simulate", json=sim_body([{"id": 0, "x": 1e308, "y": 0.5}]))
+    assert errors(far)[0]["loc"] == ["body", "state", "balls", 0, "x"] and len(far.text) < 1000
+    assert "0" * 20 not in far.text  # never the 309-digit echo
+
+
+def test_simulate_rate_limit_and_request_ids(tmp_path) -> None:
+    with make_client(tmp_path, simulate_per_minute=2) as c:
+        ok = [c.post("/v1/simulate", json=sim_body(CUE_AND_ONE)) for _ in range(2)]
+        assert [r.status_code for r in ok] == [200, 200]
+        limited = c.post("/v1/simulate", json=sim_body(CUE_AND_ONE))
+        assert limited.status_code == 429 and 1 <= int(limited.headers["retry-after"]) <= 60
+        assert c.post("/v1/simulate", json=sim_body(CUE_AND_ONE), headers=AUTH).status_code == 200  # another client
+        assert c.get("/healthz", headers={"X-Request-ID": "robot-1.42"}).headers["x-request-id"] == "robot-1.42"
+        made = c.get("/healthz", headers={"X-Request-ID": "bad id with spaces"}).headers["x-request-id"]
+        assert len(made) == 32 and " " not in made  # an unsafe id is replaced, never echoed
+
+
+def test_an_undecodable_body_is_400_in_the_422_shape(client: TestClient) -> None:
+    resp = client.post("/v1/simulate", content=b"\xff\xfe{", headers={"Content-Type": "application/json"})
+    assert resp.status_code in (400, 422)
+    assert resp.json()["detail"][0]["loc"][0] == "body" and isinstance(resp.json()["detail"][0]["msg"], str)
