@@ -40,10 +40,33 @@ WRITE_ERRORS = {k: ERRORS[k] for k in (400, 401, 413, 422, 503)}  # a route with
 
 
 def add_error_handlers(app: FastAPI) -> None:
-    """The handlers of the module docstring."""
+    """The handlers of the module docstring, and the schema's 422s in their shape."""
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(FieldError, _field_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    plain = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            app.openapi_schema = _our_422s(plain())
+        return app.openapi_schema
+
+    app.openapi = openapi
+
+
+def _our_422s(schema: dict[str, Any]) -> dict[str, Any]:
+    """FastAPI's own 422 (``HTTPValidationError``, with ``input`` and ``ctx``) replaced by
+    what the handlers answer: ``ErrorsOut``."""
+    ours = {"$ref": "#/components/schemas/ErrorsOut"}
+    for item in schema.get("paths", {}).values():
+        for op in item.values():
+            answer = op.get("responses", {}).get("422")
+            if answer and answer["content"]["application/json"]["schema"] != ours:
+                answer.update(description=ERRORS[422]["description"], content={"application/json": {"schema": ours}})
+    components = schema.get("components", {}).get("schemas", {})
+    for name in ("HTTPValidationError", "ValidationError"):
+        components.pop(name, None)
+    return schema
 
 
 async def _http_error(request: Request, exc: Exception) -> JSONResponse:

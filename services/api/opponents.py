@@ -14,12 +14,20 @@ from fastapi.responses import JSONResponse
 from planner.human.model import HumanModel
 from services import schemas as s
 from services.api.deps import V1, PlansDep, SettingsDep, StorageDep
+from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS
 from services.auth import require_read, require_write
 from services.convert import human_model_out, observation_game, observation_out
 from services.opponents import NothingToFit, fit_job
 from services.storage import ObservationConflict
 
-router = APIRouter(prefix=V1, tags=["opponents"])
+router = APIRouter(prefix=V1, tags=["opponents"], responses=READ_ERRORS)
+OBSERVATION_EXAMPLE = {
+    "observation_id": "game1-stroke7",
+    "state": {"balls": [{"id": 0, "x": 0.40, "y": 0.30}, {"id": 3, "x": 1.60, "y": 0.80},
+                        {"id": 8, "x": 1.20, "y": 0.30}, {"id": 12, "x": 1.90, "y": 0.40}],
+              "groups": ["solids", "stripes"], "to_move": 1},
+    "target_ball": 12, "pocket": 2, "stroke": {"angle": -0.1, "impulse": 0.35},
+    "outcome": {"pocketed": [12], "foul": False}}
 OpponentId = Annotated[str, PathParam(pattern=s.ID_PATTERN, description="the human player's id")]
 
 
@@ -28,8 +36,9 @@ OpponentId = Annotated[str, PathParam(pattern=s.ID_PATTERN, description="the hum
     response_model=s.ObservationOut,
     status_code=status.HTTP_201_CREATED,
     dependencies=[Depends(require_write)],
-    responses={200: {"model": s.ObservationOut, "description": "already stored (same id, same body)"},
-               409: {"description": "the observation id already holds a different body"}},
+    openapi_extra={"requestBody": {"content": {"application/json": {"example": OBSERVATION_EXAMPLE}}}},
+    responses=WRITE_ERRORS | {200: {"model": s.ObservationOut, "description": "already stored (same id, same body)"},
+                              409: ERRORS[409] | {"description": "the observation id already holds a different body"}},
 )
 def add_observation(
     opponent_id: OpponentId, body: s.ObservationIn, storage: StorageDep, settings: SettingsDep
@@ -50,7 +59,7 @@ def add_observation(
 
 
 @router.get("/opponents/{opponent_id}/observations/{observation_id}", response_model=s.ObservationOut,
-            dependencies=[Depends(require_read)])
+            dependencies=[Depends(require_read)], responses={404: ERRORS[404] | {"description": "no such observation"}})
 def get_observation(opponent_id: OpponentId, observation_id: str, storage: StorageDep) -> s.ObservationOut:
     """One stored observation."""
     stored = storage.get_observation(opponent_id, observation_id)
@@ -76,7 +85,7 @@ def get_opponent(opponent_id: OpponentId, storage: StorageDep) -> s.OpponentOut:
     "/opponents/{opponent_id}/fit",
     response_model=s.OpponentOut,
     dependencies=[Depends(require_write)],
-    responses={422: {"description": "no stored observation of the opponent is a pot"}},
+    responses={422: ERRORS[422] | {"description": "invalid, or no stored observation of the opponent is a pot"}},
 )
 def fit_opponent_model(
     opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, runner: PlansDep

@@ -20,7 +20,7 @@ from starlette.concurrency import run_in_threadpool
 
 from services import schemas as s
 from services.api.deps import V1, EventsDep, PlansDep, SettingsDep, StorageDep
-from services.api.errors import ERRORS, retry
+from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS, retry
 from services.auth import require_read, require_write
 from services.convert import game_from_wire, plan_status_out
 from services.logs import bind_plan
@@ -34,7 +34,7 @@ from services.storage import (
     StoredPlan,
 )
 
-router = APIRouter(prefix=V1, tags=["plans"])
+router = APIRouter(prefix=V1, tags=["plans"], responses=READ_ERRORS)
 log = logging.getLogger("robopool.api")
 PLAN_ID_PATTERN = r"^[0-9a-f]{32}$"
 BACKEND_RETRY_AFTER_S = 5  # Retry-After of a 503 while the simulation backend is not ready
@@ -58,7 +58,7 @@ PLAN_EXAMPLE = {"table_id": "table-1", "state": {
     response_model=s.PlanOut,
     dependencies=[Depends(require_write)],
     openapi_extra={"requestBody": {"content": {"application/json": {"example": PLAN_EXAMPLE}}}},
-    responses={
+    responses=WRITE_ERRORS | {
         202: {"model": s.PlanStatusOut, "description": "accepted, queued or still running: poll the Location"},
         409: ERRORS[409] | {"description": "this Idempotency-Key already names a plan with another body"},
         429: ERRORS[429] | {"description": "every plan slot and queue place is busy: retry after Retry-After seconds"},

@@ -1,0 +1,129 @@
+"""Losing the Ray cluster under a running service: a real ``ray start`` head on 127.0.0.2,
+a real ``robopool serve`` planning on it; the cluster is SIGKILLed — the API lives on,
+/readyz answers 503, plans 503 with Retry-After, the log says why — and when a cluster is
+back at the address the service plans on it again."""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+from serve_helpers import AUTH, server
+from test_responsive import open_table
+
+TEMP = f"/tmp/rp-sv{os.getpid()}"
+HOST = "127.0.0.2"
+RAY_ENV = {"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32), "RAY_USAGE_STATS_ENABLED": "0"}
+
+
+def free_port(host: str) -> int:
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+def ray_head(port: int) -> None:
+    cmd = [sys.executable, "-m", "ray.scripts.scripts", "start", "--head", "--disable-usage-stats", "--num-cpus=2",
+           "--object-store-memory=100000000", f"--node-ip-address={HOST}", f"--port={port}", f"--temp-dir={TEMP}",
+           "--include-dashboard=false", f"--dashboard-port={free_port(HOST)}",
+           f"--dashboard-agent-listen-port={free_port(HOST)}"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False, env=os.environ | RAY_ENV)
+    assert done.returncode == 0, done.stderr[-3000:]
+
+
+def cluster_pids() -> set[int]:
+    """The cluster's processes: their command lines name its temp dir, or they descend from one."""
+    parents, marked = {}, set()
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        if fields[0] == "Z":
+            continue
+        parents[int(entry.name)] = int(fields[1])
+        if TEMP in cmdline:
+            marked.add(int(entry.name))
+    found = set(marked)
+    while kids := {pid for pid, parent in parents.items() if parent in found} - found:
+        found |= kids
+    return found - {os.getpid()}
+
+
+def kill_cluster() -> None:
+    for pid in cluster_pids():
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + 20
+    while cluster_pids() and time.monotonic() < deadline:
+        time.sleep(0.1)
+
+
+def until(check, seconds: float, what: str):
+    deadline = time.monotonic() + seconds
+    while not (value := check()):
+        assert time.monotonic() < deadline, what
+        time.sleep(0.2)
+    return value
+
+
+def planned(client: httpx.Client, body: dict) -> httpx.Response:
+    """POST a plan and poll its Location until it finishes (a worker's first plan connects
+    to Ray and warms its actors first)."""
+    resp = client.post("/v1/plans", json=body, headers=AUTH)
+    deadline = time.monotonic() + 180
+    while resp.status_code == 202 and time.monotonic() < deadline:
+        time.sleep(0.2)
+        resp = client.get(resp.headers["location"])
+    return resp
+
+
+@pytest.mark.slow
+def test_the_service_outlives_its_ray_cluster_and_reconnects(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    for name, value in RAY_ENV.items():
+        monkeypatch.setenv(name, value)
+    port = free_port(HOST)
+    log = tmp_path / "server.log"
+    plan = {"table_id": "ray", "state": open_table(),
+            "options": {"depth": 1, "time_budget_s": 10, "kinematic_mode": "without-constraints"}}
+    env = {"ROBOPOOL_BACKEND": "ray", "ROBOPOOL_RAY_ADDRESS": f"{HOST}:{port}", "ROBOPOOL_RAY_NUM_CPUS": "2"}
+    try:
+        ray_head(port)
+        with server(tmp_path / "data", log, env=env, log_level="info") as (proc, url), \
+                httpx.Client(base_url=url, timeout=120) as client:
+            first = planned(client, plan)
+            assert first.status_code == 200, first.text
+
+            kill_cluster()
+            until(lambda: client.get("/readyz").status_code == 503, 30, "/readyz stayed 200 without a cluster")
+            refused = client.post("/v1/plans", json=plan, headers=AUTH)
+            assert refused.status_code == 503 and int(refused.headers["retry-after"]) >= 1
+            assert client.get("/healthz").status_code == 200 and proc.poll() is None  # the API lives on
+
+            ray_head(port)
+            until(lambda: client.get("/readyz").status_code == 200, 60, "/readyz never came back")
+            again = until(lambda: (r := planned(client, plan)).status_code == 200 and r, 240,
+                          "no plan after the cluster came back")
+            assert (again.json()["stroke"], again.json()["q"]) == (first.json()["stroke"], first.json()["q"])
+    finally:
+        kill_cluster()
+        shutil.rmtree(TEMP, ignore_errors=True)
+    records = [json.loads(line) for line in log.read_text().splitlines() if line.startswith("{")]
+    assert any(r["level"] == "error" and "unreachable" in r["msg"] for r in records)
+    assert any("answers again" in r["msg"] for r in records)
