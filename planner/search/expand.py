@@ -124,6 +124,7 @@ def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
     r = ctx.robot
     w = ctx.cfg.w
     for node in live:
+        ctx.check_time()
         K = node.rows.shape[1]
         kids: list[Node | None] = [None] * node.rows.size
         for s, stance in enumerate(node.stances):

@@ -84,3 +84,27 @@ def test_cli_plan_on_a_private_ray_cluster_equals_local(state_file):
     assert on_ray == robopool("plan", *args, "--backend", "local", env=env)
     assert on_ray["stats"]["simulations"] > 5000
     assert not processes_of("/tmp/rp-ray") - before  # the private cluster is gone with the command
+
+
+def test_the_budget_and_the_stop_event_hold_on_ray(ray_backend):
+    """As in-process (tests/planner/search/test_deadline.py): a budget cuts the level in
+    progress at a chunk boundary and the answer is the deepest completed depth's plan; a
+    stop event cancels.  (A generous wall bound; the figures are in bench/RESULTS.md.)"""
+    from planner.search import PlanCancelled
+
+    game = GAMES["open-play"]
+    cfg = PlanConfig(depth=3, seed=4, kinematic_mode="without-constraints", time_budget=0.5)
+    began = time.perf_counter()
+    result = plan(game, cfg, ray_backend)
+    elapsed = time.perf_counter() - began
+    assert result.stats.depth < 3 and elapsed < 0.5 + 3.0
+    fixed = PlanConfig(depth=result.stats.depth, seed=4, kinematic_mode="without-constraints")
+    assert result.suggestions == plan(game, fixed, LOCAL).suggestions
+    stop = threading.Event()
+    timer = threading.Timer(0.3, stop.set)
+    timer.start()
+    try:
+        with pytest.raises(PlanCancelled):
+            plan(game, PlanConfig(depth=2, seed=4, kinematic_mode="without-constraints"), ray_backend, stop=stop)
+    finally:
+        timer.cancel()
