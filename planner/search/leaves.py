@@ -28,7 +28,7 @@ def _best_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, mas
     for lo in range(0, len(positions), LEAF_CHUNK):
         ctx.check_time()
         out[lo:lo + LEAF_CHUNK] = best_probability(judge, ctx.geom, positions[lo:lo + LEAF_CHUNK],
-                                                   masks[lo:lo + LEAF_CHUNK])
+                                                   masks[lo:lo + LEAF_CHUNK], ctx.threads)
     return out
 
 

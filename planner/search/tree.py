@@ -70,6 +70,9 @@ class SearchContext:
         self.deadline = deadline
         self.stop = stop
         self.rate: float | None = None  # strokes per second the backend has delivered
+        # the leaf grid runs in this process: on as many numba threads as an in-process
+        # backend was given (a remote backend's workers are elsewhere: one)
+        self.threads = max(1, int(getattr(backend, "threads", 1)))
         self.robot = game.to_move
         p = config.params
         self.table = game.table

@@ -256,14 +256,16 @@ def placement_spots(
     return owner[keep], spots[keep]
 
 
-def best_probability(judge: Judge, geom: GridGeometry, positions: np.ndarray, masks: np.ndarray) -> np.ndarray:
+def best_probability(
+    judge: Judge, geom: GridGeometry, positions: np.ndarray, masks: np.ndarray, threads: int = 1
+) -> np.ndarray:
     """(K,) the best pot probability of K positions for the given target masks, as the
     judge sees it (the leaf value (24)/(25) before its reward); reach checked for a
-    constrained robot."""
+    constrained robot; ``threads`` numba threads (the same numbers)."""
     if len(positions) == 0:
         return np.zeros(0)
     reach = np.full(len(positions), judge.constrained)
-    return best_shot(geom, positions, masks, reach, judge.kernel_code())
+    return best_shot(geom, positions, masks, reach, judge.kernel_code(), threads)
 
 
 def best_placements(

@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from physics import DEFAULT_PARAMS, N_BALLS, OVERLAP_TOL, Params, Table, outside_depth
 from planner.robot.reach import DEFAULT_PROFILE, RobotProfile
@@ -139,17 +139,22 @@ def shot_grid(
 
 
 def best_shot(
-    geom: GridGeometry, positions: np.ndarray, target_masks: np.ndarray, check_reach: np.ndarray, judge: np.ndarray
+    geom: GridGeometry, positions: np.ndarray, target_masks: np.ndarray, check_reach: np.ndarray, judge: np.ndarray,
+    threads: int = 1,
 ) -> np.ndarray:
     """(N,) the best pot probability of each state's shots, computed in the kernel
-    without materialising the grid; ``judge`` encodes the measure (see ``_best``)."""
+    without materialising the grid; ``judge`` encodes the measure (see ``_best``).
+    ``threads`` > 1 splits the states over numba threads (the same numbers)."""
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     out = np.empty(pos.shape[0])
-    _best(
-        pos, np.ascontiguousarray(target_masks, dtype=np.int64), np.ascontiguousarray(check_reach, dtype=np.bool_),
-        geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
-        geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out,
-    )
+    args = (pos, np.ascontiguousarray(target_masks, dtype=np.int64), np.ascontiguousarray(check_reach, dtype=np.bool_),
+            geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
+            geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out)
+    chunks = max(1, min(len(pos), threads))
+    if chunks == 1:
+        _best(*args)
+    else:
+        _best_parallel(*args, chunks)
     return out
 
 
@@ -380,3 +385,15 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                     v = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
                 best = max(best, v)
         out[s] = best
+
+
+@njit(cache=True, parallel=True)
+def _best_parallel(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut,
+                   reach, legal, judge, out, nchunks):
+    """``_best`` with the states split into ``nchunks`` ranges run on numba threads."""
+    n = pos_all.shape[0]
+    for c in prange(nchunks):
+        lo = c * n // nchunks
+        hi = (c + 1) * n // nchunks
+        _best(pos_all[lo:hi], masks[lo:hi], reach_flags[lo:hi], mouths, outward, jaws, jaw_clear, jaw_tip, R, length,
+              width, max_cut, reach, legal, judge, out[lo:hi])
