@@ -101,6 +101,8 @@ def test_best_probability_is_the_max_of_the_grid(states, judge):
     grid = shot_grid(geom, pos, masks, np.full(len(states), judge.constrained))
     expect = judge.grid_probability(grid).reshape(len(states), -1).max(axis=1)
     np.testing.assert_allclose(best_probability(judge, geom, pos, masks), expect, atol=1e-12)
+    for threads in (2, 3, 64):  # split over numba threads (more threads than states too): the same numbers
+        assert np.array_equal(best_probability(judge, geom, pos, masks, threads), best_probability(judge, geom, pos, masks))
 
 
 def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
