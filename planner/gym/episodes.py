@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics import CUE, DEFAULT_PARAMS, Params, Table, simulate_batch
-from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
 from planner.game.agent import Action, Agent
 from planner.game.rules import Foul, Verdict, apply_shot, foul_without_shot
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill, noisy_strokes
@@ -32,7 +32,7 @@ from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile, ad
 from planner.search import PlanConfig
 from planner.simulation import LocalBackend, SimulationBackend
 
-OPPONENTS = ("model-human", "greedy", "random", "planner")
+OPPONENTS = ("model-human", "human-like", "greedy", "random", "planner")
 REWARDS = ("spec", "win")
 SEED_BOUND = 2**31
 
@@ -50,12 +50,14 @@ def make_opponent(opponent: str | Agent, backend: SimulationBackend, params: Par
     """An opponent by name (``OPPONENTS``) or any robopool Agent as given.
 
     ``model-human``: the simulated human (``ModelHuman`` with the default ``HumanModel``);
-    ``greedy``; ``random`` (``RandomLegal``); ``planner``: the planner at depth 1 without
+    ``human-like``: the studies' opponent (``HumanLike``: it pots with its fp(κh)); ``greedy``; ``random`` (``RandomLegal``); ``planner``: the planner at depth 1 without
     reach constraints."""
     if not isinstance(opponent, str):
         return opponent
     if opponent == "model-human":
         return ModelHuman(HumanModel(), backend, params)
+    if opponent == "human-like":
+        return HumanLike(HumanModel(), backend, params)
     if opponent == "greedy":
         return Greedy(params=params)
     if opponent == "random":

@@ -169,3 +169,14 @@ def test_the_vector_env_plays_the_single_envs_games_in_one_batch(monkeypatch):
         if (term | trunc).any():
             break
     envs.close()
+
+
+def test_the_human_like_opponent_plays_reproducibly_by_name():
+    """The studies' opponent by name; its per-shot noise is the one executed (same seed,
+    same game — the matched σ* travels with its action)."""
+    actions = fixed_actions(6)
+    a_obs, a_rew, _ = play(EightBallEnv(opponent="human-like"), actions, seed=3)
+    b_obs, b_rew, _ = play(EightBallEnv(opponent="human-like"), actions, seed=3)
+    assert a_rew == b_rew and len(a_obs) == len(b_obs)
+    for x, y in zip(a_obs, b_obs, strict=True):
+        np.testing.assert_array_equal(x["balls"], y["balls"])
