@@ -1,10 +1,9 @@
 """Impulse models for ball–ball and ball–cushion contacts (SPEC §2.4), compiled.
 
 Both models apply a normal impulse with restitution, then a friction impulse in the
-tangent plane of the contact.  Friction is the impulse that would stop the contact slip
-(F* = −K⁻¹ s, K the contact's 2×2 inverse effective mass), scaled down to the Coulomb
-limit μ·Jn when it exceeds it.  Scaling the sticking impulse (rather than pushing along
-−ŝ) makes the energy change −λ(1 − λ/2)·sᵀK⁻¹s ≤ 0: no contact can add energy.
+tangent plane of the contact: Coulomb friction opposing the instantaneous contact slip,
+integrated over the impact in normal impulse until it is spent or the slip reaches zero
+(``friction.slip_friction``, which also states why no contact can add energy).
 
 The table is a rigid support: vertical components of linear impulses are absorbed by it
 (balls never leave the cloth), only their moments act on the spin.  With I = 2/5 m R²:
@@ -12,7 +11,10 @@ The table is a rigid support: vertical components of linear impulses are absorbe
   so the horizontal sticking impulse is m·|slip|/7 (SPEC §2.4), which yields throw.
 - cushion nose at height h, contact angle θ with sin θ = (h − R)/R: the normal impulse
   P = (1 + e_c) m v_n / cos θ reverses the horizontal normal speed times e_c exactly;
-  K = diag(7/2, 5/2 + sin²θ)/m in the (along-cushion, up-the-nose) basis.
+  K = diag(7/2, 5/2 + sin²θ)/m in the (along-cushion, up-the-nose) basis.  Through the
+  table's reaction the normal impulse also moves the up-the-nose slip (by sinθ cosθ/m per
+  unit); it is applied first, whole, and friction then integrates over the slip it leaves,
+  so the normal and friction parts each remove energy on their own.
 All functions mutate rows of ``vel`` and ``spin`` in place.
 """
 
@@ -22,6 +24,7 @@ import math
 
 from numba import njit
 
+from .friction import slip_friction
 from .params import (
     P_BB_MODEL,
     P_CUSH_MODEL,
@@ -103,15 +106,8 @@ def ball_ball(pos, vel, spin, i, j, prm) -> None:
     s1 = sx * tx + sy * ty  # along e1
     s2 = R * wh  # along ẑ
     smag = math.sqrt(s1 * s1 + s2 * s2)
-    if smag == 0.0:
-        return
     mu = prm[P_MU_B0] + prm[P_MU_B1] * math.exp(-prm[P_MU_B2] * smag)
-    f1 = -m * s1 / 7.0
-    f2 = -m * s2 / 5.0
-    fmag = math.sqrt(f1 * f1 + f2 * f2)
-    lam = min(1.0, mu * jn / fmag)
-    f1 *= lam
-    f2 *= lam
+    f1, f2 = slip_friction(s1, s2, 7.0 / m, 5.0 / m, mu, jn)
     # Force F = f1 e1 + f2 ẑ on i at +R n, −F on j at −R n.
     vel[i, 0] += f1 * tx / m
     vel[i, 1] += f1 * ty / m
@@ -205,12 +201,7 @@ def cushion(vel, spin, i, nx, ny, prm) -> None:
     s2 = -sn * (sx * nx + sy * ny) + cs * sz
     if s1 == 0.0 and s2 == 0.0:
         return
-    f1 = -m * s1 / 3.5
-    f2 = -m * s2 / (2.5 + sn * sn)
-    fmag = math.sqrt(f1 * f1 + f2 * f2)
-    lam = min(1.0, prm[P_F_C] * p / fmag)
-    f1 *= lam
-    f2 *= lam
+    f1, f2 = slip_friction(s1, s2, 3.5 / m, (2.5 + sn * sn) / m, prm[P_F_C], p)
     fx = -f1 * ny - f2 * sn * nx
     fy = f1 * nx - f2 * sn * ny
     fz = f2 * cs
