@@ -220,3 +220,86 @@ def test_10_frictionless_cushion_reflects_with_restitution(prm, incidence_deg):
     vx, vy = s[0, 2], s[0, 3]
     assert rel_close(vy, prm.e_cushion * v * math.cos(a), 1e-6)
     assert abs(vx - v * math.sin(a)) <= 1e-6 * v
+
+
+def contact_throw(cut_deg: float, v: float, top: float = 0.0, side: float = 0.0) -> float:
+    """Throw (degrees) of a resting object ball hit by a cue ball at speed v along +x whose
+    spin is what SPEC §2.5's stroke offsets (side, top) give at that speed; the line of
+    centres makes cut_deg with +x.  Measured at the contact kernel, so v is the speed at
+    contact (no cloth travel before it)."""
+    phi = math.radians(cut_deg)
+    pos, vel, spin = np.zeros((16, 2)), np.zeros((16, 2)), np.zeros((16, 3))
+    n = np.array([math.cos(phi), math.sin(phi)])
+    pos[1] = 2 * R * n
+    vel[0] = (v, 0.0)
+    spin[0] = (0.0, 2.5 * v * top / R, 2.5 * v * side / R)  # ω = (5v/2R)(b ẑ×x̂ + a ẑ)
+    ball_ball(pos, vel, spin, 0, 1, P.to_array())
+    vo = vel[1]
+    return math.degrees(math.atan2(n[0] * vo[1] - n[1] * vo[0], n @ vo))
+
+
+@pytest.mark.parametrize(
+    "cut_deg, v, top, throw_deg",
+    [(30.0, 0.5, 0.4, 1.97), (45.0, 0.5, 0.4, 2.86), (30.0, 1.0, 0.4, 1.29), (20.0, 1.0, -0.4, 0.87), (30.0, 0.5, 0.0, 4.84)],
+    ids=["30deg-0.5-rolling", "45deg-0.5-rolling", "30deg-1.0-rolling", "20deg-1.0-draw", "30deg-0.5-stun"],
+)
+def test_11_throw_with_top_and_bottom_spin(cut_deg, v, top, throw_deg):
+    """SPEC §2.7 fact 11.  A rolling (top = 0.4) or drawing (−0.4) cue ball adds a vertical
+    slip ∓v cos φ to the horizontal v sin φ; friction opposing the turning slip throughout
+    the impact (SPEC §2.4) throws less than a stun shot, which sticks at 30°, 0.5 m/s.
+    The object ball is thrown away from the cut side (negative angle for a positive cut)."""
+    assert abs(contact_throw(cut_deg, v, top)) == pytest.approx(throw_deg, rel=0.03)
+    assert contact_throw(cut_deg, v, top) < 0
+
+
+@pytest.mark.parametrize("cut_deg, v", [(15.0, 1.0), (30.0, 0.5), (45.0, 2.0)])
+def test_11b_outside_english_at_the_gearing_amount_gives_no_throw(cut_deg, v):
+    """The cue ball's contact point slides across the object ball at v sin φ (along
+    ẑ × n, against it); outside english ωz = v sin φ / R (side offset a = 0.4 sin φ,
+    SPEC §2.5) turns it back at R ωz: there is no slip, so no friction and no throw."""
+    side = 0.4 * math.sin(math.radians(cut_deg))
+    assert abs(contact_throw(cut_deg, v, side=side)) < 1e-12
+    assert abs(contact_throw(cut_deg, v)) > 1.0  # without it, a degree or more
+
+
+@pytest.mark.parametrize("incidence_deg", [30.0, 45.0, 60.0])
+def test_12_running_english_rebounds_wider(incidence_deg):
+    """A stun ball (no horizontal spin) meets the cushion nose (height h, sin θ = (h − R)/R)
+    at incidence β from the normal, speed v.  The normal impulse reverses the horizontal
+    normal speed times e_c and leaves the up-the-nose slip s2 = e_c sin θ v cos β.  Running
+    english at the gearing amount, ωz = −v sin β / (R cos θ), zeroes the along-cushion slip,
+    so friction acts along the nose only; with f_c = 0.2 it sticks (s2 needs the impulse
+    m s2 / (5/2 + sin²θ), well under f_c P).  Its horizontal part pulls the ball back by
+    e_c v cos β sin²θ / (5/2 + sin²θ), the along-cushion speed is untouched, and
+
+        tan β' = tan β (5/2 + sin²θ) / (5/2 · e_c)       (β' = 50.45° at β = 45°).
+
+    Without spin the along-cushion slip v sin β is resisted too.  Where the contact sticks
+    (β = 30°, 45°) the along-cushion speed drops to 5/7 of itself (K11 = 7/2m) and
+
+        tan β' = (5/7) tan β (5/2 + sin²θ) / (5/2 · e_c)  (26.53°, 40.85°);
+
+    at 60° it slides throughout and the model leaves at 58.33°.  English: 34.96°, 50.45°,
+    64.5° — wider than the incidence and than without spin.
+    """
+    from physics.collide import cushion
+
+    beta = math.radians(incidence_deg)
+    sn = (P.nose_height - R) / R
+    cs = math.sqrt(1 - sn * sn)
+    out = {}
+    for english in (False, True):
+        vel, spin = np.zeros((16, 2)), np.zeros((16, 3))
+        vel[0] = (math.sin(beta), -math.cos(beta))  # towards the bottom cushion, n = −ŷ
+        if english:
+            # e1 = ẑ × n = (1, 0): along-cushion slip vt + ωz R cos θ
+            spin[0, 2] = -math.sin(beta) / (R * cs)
+        cushion(vel, spin, 0, 0.0, -1.0, P.to_array())
+        out[english] = math.degrees(math.atan2(vel[0, 0], vel[0, 1]))
+    gain = (2.5 + sn * sn) / (2.5 * P.e_cushion)
+    assert out[True] == pytest.approx(math.degrees(math.atan(math.tan(beta) * gain)), rel=1e-9)
+    assert out[True] > incidence_deg > out[False]
+    if incidence_deg < 50.0:
+        assert out[False] == pytest.approx(math.degrees(math.atan(5 / 7 * math.tan(beta) * gain)), rel=1e-9)
+    else:
+        assert out[False] == pytest.approx(58.33, abs=0.01)
