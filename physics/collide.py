@@ -93,8 +93,21 @@ def ball_ball(pos, vel, spin, i, j, prm) -> None:
     vel[i, 1] -= jn / m * ny
     vel[j, 0] += jn / m * nx
     vel[j, 1] += jn / m * ny
-    if prm[P_BB_MODEL] != 0:
-        return
+    if prm[P_BB_MODEL] == 0:
+        pair_friction(pos, vel, spin, i, j, jn, prm)
+
+
+@njit(cache=True)
+def pair_friction(pos, vel, spin, i, j, jn, prm) -> None:
+    """Friction of the touching balls i and j over an impact of normal impulse ``jn`` (N·s):
+    the slip at the contact, μb at its speed, ``slip_friction`` over K = diag(7, 5)/m."""
+    R = prm[P_RADIUS]
+    m = prm[P_MASS]
+    nx = pos[j, 0] - pos[i, 0]
+    ny = pos[j, 1] - pos[i, 1]
+    d = math.sqrt(nx * nx + ny * ny)
+    nx /= d
+    ny /= d
     # Contact slip of i relative to j; contact at +R n on i, −R n on j.
     # v + ω × r for r = ±R n (n horizontal): (ω × n) = (−ωz ny, ωz nx, ωx ny − ωy nx).
     tx = -ny  # horizontal tangent e1 = ẑ × n

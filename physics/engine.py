@@ -14,7 +14,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .collide import ball_ball, cushion, cushion_normal, jaw_normal, rail_stick, tandem
+from .cluster import cluster_impact, cluster_members
+from .collide import ball_ball, cushion, cushion_normal, jaw_normal, pair_approach, rail_stick, tandem
 from .events import (
     CONTACT_PRESSED,
     EV_BALL,
@@ -39,7 +40,7 @@ from .motion import (
     end_segment,
     segment_duration,
 )
-from .params import P_MASS, P_RADIUS
+from .params import P_CONTACT_TIME, P_MASS, P_RADIUS
 from .roots import INF
 from .table import SEG_AXIS, SEG_HI, SEG_LO, SEG_NOSE, SEG_SIGN
 
@@ -267,9 +268,12 @@ def run_shot(
                 n_changed = pressed_group(pos, vel, spin, motion, active, n_active, ea, eb, prm, group)
                 tandem(vel, spin, group, n_changed)
             else:
-                ball_ball(pos, vel, spin, ea, eb, prm)
-                group[1] = eb
-                n_changed = 2
+                reach = pair_approach(pos, vel, ea, eb) / (2.0 * R) * prm[P_CONTACT_TIME]
+                n_changed = cluster_members(pos, active, n_active, ea, eb, reach, R, group)
+                if n_changed > 2:
+                    cluster_impact(pos, vel, spin, group, n_changed, prm)
+                else:
+                    ball_ball(pos, vel, spin, ea, eb, prm)
             for k in range(n_changed):
                 classify(vel, spin, motion, group[k], R)
             if first < 0 and ea == 0:

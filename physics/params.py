@@ -32,8 +32,8 @@ class CushionModel(IntEnum):
 # Indices into the kernel parameter array.
 P_MASS, P_RADIUS, P_G, P_MU_S, P_MU_R, P_MU_SP = 0, 1, 2, 3, 4, 5
 P_E_B, P_MU_B0, P_MU_B1, P_MU_B2, P_E_C, P_F_C, P_H = 6, 7, 8, 9, 10, 11, 12
-P_BB_MODEL, P_CUSH_MODEL = 13, 14
-N_PARAMS = 15
+P_BB_MODEL, P_CUSH_MODEL, P_CONTACT_TIME = 13, 14, 15
+N_PARAMS = 16
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,9 @@ class Params:
     The moment of inertia is that of a solid sphere, I = 2/5 m R² (built into the kernels).
     ``mu_ball`` gives μb = c0 + c1·exp(−c2·v_slip) (v_slip in m/s).
     ``cushion_height`` None means 0.635 · 2R.
+    ``contact_time`` is how long two balls stay in contact in an impact (s; ≈ 0.2 ms for
+    pool balls): balls closer than the closing speed times it are hit within the same
+    impact, which ``cluster.cluster_impact`` resolves as one (a frozen rack).
     """
 
     mass: float = 0.170
@@ -58,10 +61,11 @@ class Params:
     cushion_height: float | None = None
     ball_ball: BallBallModel = BallBallModel.FRICTIONAL
     cushion: CushionModel = CushionModel.NOSE_IMPULSE
+    contact_time: float = 2e-4
     event_cap: int = 10_000
 
     def __post_init__(self) -> None:
-        positive = ("mass", "radius", "g", "mu_slide", "mu_roll", "mu_spin")
+        positive = ("mass", "radius", "g", "mu_slide", "mu_roll", "mu_spin", "contact_time")
         for name in positive:
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
@@ -98,6 +102,7 @@ class Params:
         a[P_MU_B0], a[P_MU_B1], a[P_MU_B2] = self.mu_ball
         a[P_E_C], a[P_F_C], a[P_H] = self.e_cushion, self.f_cushion, self.nose_height
         a[P_BB_MODEL], a[P_CUSH_MODEL] = int(self.ball_ball), int(self.cushion)
+        a[P_CONTACT_TIME] = self.contact_time
         return a
 
 
