@@ -104,13 +104,6 @@ def test_captured_cap_shots_now_finish(shot):
     assert (np.diff(times) == 0).sum() < 40
 
 
-def test_pushed_row_comes_to_rest_in_contact():
-    balls, stroke = BREAK_ROW
-    res = simulate(TABLE, TableState.from_positions(balls), Stroke(*stroke))
-    f = res.final.positions
-    assert abs(np.hypot(*(f[1] - f[9])) - 2 * R) <= 1e-9  # the row stopped together
-
-
 def _pair(v_i, w_i, v_j=(0.0, 0.0), w_j=(0.0, 0.0, 0.0)):
     """Ball 0 at the origin side of ball 1, touching along +x; returns the state arrays."""
     pos = np.full((16, 2), np.nan)

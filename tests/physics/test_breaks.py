@@ -1,0 +1,63 @@
+"""SPEC §2.7 fact 12: a centre-ball break at 8 m/s opens the rack, and the frozen-rack
+impact it starts is resolved as one (physics.cluster)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physics import Params, Table, break_stroke, rack, simulate_batch
+from physics.cluster import cluster_impact
+
+P = Params()
+R = P.radius
+
+
+@pytest.mark.parametrize("preset", ["7ft", "8ft"])
+def test_12_an_8_mps_break_is_legal_in_95_percent_of_racks(preset):
+    """Legal: at least 4 object balls reach a cushion (or jaw), or one is pocketed."""
+    table = Table.preset(preset)
+    racks = [rack(table, seed=s) for s in range(100)]
+    starts = np.stack([r.positions for r in racks])
+    strokes = np.stack([break_stroke(table, r).as_array() for r in racks])
+    batch = simulate_batch(table, starts, strokes, start_index=np.arange(100), check=True)
+    to_cushion = np.array([int(m & 0xFFFE).bit_count() for m in batch.cushion_before | batch.cushion_after])
+    legal = (to_cushion >= 4) | batch.pocketed[:, 1:].any(axis=1)
+    assert legal.mean() >= 0.95
+    assert (batch.violations[:, 2] <= 1e-12).all()
+
+
+def frozen_row(n: int, gap: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    pos = np.full((16, 2), np.nan)
+    for k in range(n):
+        pos[k] = (0.5 + k * (2 * R + gap), 0.5)
+    vel = np.zeros((16, 2))
+    vel[0] = (2.0, 0.0)
+    return pos, vel, np.zeros((16, 3))
+
+
+def test_cluster_impact_conserves_momentum_and_removes_energy():
+    rng = np.random.default_rng(0)
+    prm = P.to_array()
+    for _ in range(50):
+        pos, vel, spin = frozen_row(5, gap=1e-5)
+        pos[1:5, 1] += rng.uniform(-0.3, 0.3, 4) * R  # a bent row
+        vel[:5] += rng.normal(0, 0.2, (5, 2))
+        spin[:5] = rng.normal(0, 30, (5, 3))
+        p0 = vel[:5].sum(axis=0)
+        inertia = 0.4 * P.mass * R**2
+        e0 = 0.5 * P.mass * (vel[:5] ** 2).sum() + 0.5 * inertia * (spin[:5] ** 2).sum()
+        cluster_impact(pos, vel, spin, np.arange(5), 5, prm)
+        e1 = 0.5 * P.mass * (vel[:5] ** 2).sum() + 0.5 * inertia * (spin[:5] ** 2).sum()
+        assert np.allclose(vel[:5].sum(axis=0), p0, rtol=0, atol=1e-12)
+        assert e1 <= e0 * (1 + 1e-12)
+
+
+def test_a_frozen_row_passes_the_impulse_to_its_last_ball():
+    """Newton's cradle: the wave runs through the row and the last ball leaves with nearly
+    all of the speed (linear springs spread it a little), the others nearly at rest."""
+    pos, vel, spin = frozen_row(4)
+    cluster_impact(pos, vel, spin, np.arange(4), 4, P.replace(ball_ball=1).to_array())
+    assert vel[3, 0] > 0.8 * 2.0
+    assert (np.abs(vel[:3, 0]) < 0.3 * 2.0).all()
+    assert np.allclose(vel[:4, 1], 0.0)
