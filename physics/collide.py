@@ -77,7 +77,6 @@ def cushion_normal(cushions, s):
 @njit(cache=True)
 def ball_ball(pos, vel, spin, i, j, prm) -> None:
     """Resolve the contact of touching balls i and j (i hits j along their line of centres)."""
-    R = prm[P_RADIUS]
     m = prm[P_MASS]
     approach = pair_approach(pos, vel, i, j)
     if approach <= 0.0:

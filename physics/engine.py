@@ -15,7 +15,15 @@ import numpy as np
 from numba import njit, prange
 
 from .cluster import cluster_impact, cluster_members
-from .collide import ball_ball, cushion, cushion_normal, jaw_normal, pair_approach, rail_stick, tandem
+from .collide import (
+    ball_ball,
+    cushion,
+    cushion_normal,
+    jaw_normal,
+    pair_approach,
+    rail_stick,
+    tandem,
+)
 from .events import (
     CONTACT_PRESSED,
     EV_BALL,
