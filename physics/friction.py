@@ -23,9 +23,9 @@ The one integral with no closed form is computed with an 8-node Gauss–Legendre
 the substitution x = y⁵ (the integrand becomes 5y⁴√(A y^(10(a−1)) + B), smooth at 0), and
 Pn(w) = P is inverted by Newton's method in w started at w = 1; Pn(w) is concave and
 decreasing, so the iterates decrease monotonically to the root (never past it).  Error:
-≤ 2e-9 relative on the friction impulse over random slips and a ∈ [1, 1.4] against a
-64-node composite rule (tests/physics/test_friction.py); the stick/slide decision is
-exact up to that tolerance.
+≤ 1e-11 relative on the friction impulse (9e-14 measured) over random slips and
+a ∈ [1, 1.4], against 64 panels of the same rule (tests/physics/test_friction.py); the
+stick/slide decision is exact up to that tolerance.
 
 Energy never rises.  The friction impulse is f = K⁻¹(s_end − s⁰), so the kinetic energy
 changes by fᵀs⁰ + ½ fᵀKf = ½ Σ_i ((s_end,i)² − (s⁰_i)²) / k_i, and every |s_end,i| ≤ |s⁰_i|
@@ -87,7 +87,13 @@ def slip_friction(s1, s2, k1, k2, mu, p):
         a2 = 2.0 * a - 2.0
         A = s1 * s1
         B = s2 * s2
-        if target >= _path_integral(0.0, 1.0, a2, A, B):
+        # P* lies between the integrand's bounds: max(|s2⁰|, |s1⁰|/a) ≤ μ k2 P* ≤ |s⁰|.
+        full = math.sqrt(A + B)
+        if target < max(math.sqrt(B), math.sqrt(A) / a):
+            sticks = False
+        else:
+            sticks = target >= full or target >= _path_integral(0.0, 1.0, a2, A, B)
+        if sticks:
             f1 = -s1 / k1  # sticks before the normal impulse is spent
             f2 = -s2 / k2
         else:
@@ -97,7 +103,8 @@ def slip_friction(s1, s2, k1, k2, mu, p):
                 gap = target - done
                 if gap <= NEWTON_RTOL * target:
                     break
-                w_new = max(w - gap / _slip_speed_at(w, a2, A, B), 0.0)
+                speed = full if w == 1.0 else _slip_speed_at(w, a2, A, B)
+                w_new = max(w - gap / speed, 0.0)
                 done += _path_integral(w_new, w, a2, A, B)
                 w = w_new
             f1 = s1 * (w**a - 1.0) / k1

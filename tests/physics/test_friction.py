@@ -70,13 +70,13 @@ def random_cases(n, seed=0):
         yield s1, s2, a * k2, k2, mu, p
 
 
-def test_matches_the_closed_form_path_to_2e_9():
+def test_matches_the_closed_form_path_to_1e_11():
     worst = 0.0
     for s1, s2, k1, k2, mu, p in random_cases(300):
         got = np.array(slip_friction(s1, s2, k1, k2, mu, p))
         want = np.array(reference(s1, s2, k1, k2, mu, p))
         worst = max(worst, np.linalg.norm(got - want) / np.linalg.norm(want))
-    assert worst <= 2e-9
+    assert worst <= 1e-11
 
 
 @pytest.mark.parametrize("s1, s2", [(0.25, -0.433), (0.7, 0.1), (-0.02, 0.9)])
