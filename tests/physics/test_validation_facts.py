@@ -263,7 +263,7 @@ def test_11b_outside_english_at_the_gearing_amount_gives_no_throw(cut_deg, v):
 
 
 @pytest.mark.parametrize("incidence_deg", [30.0, 45.0, 60.0])
-def test_12_running_english_rebounds_wider(incidence_deg):
+def test_10b_running_english_rebounds_wider(incidence_deg):
     """A stun ball (no horizontal spin) meets the cushion nose (height h, sin θ = (h − R)/R)
     at incidence β from the normal, speed v.  The normal impulse reverses the horizontal
     normal speed times e_c and leaves the up-the-nose slip s2 = e_c sin θ v cos β.  Running
