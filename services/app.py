@@ -3,8 +3,8 @@ wire; GitHub issue 6).
 
 The lifespan owns what lives as long as the process: the SQLite repository, the plan
 runner and where its plans run (``services.pool``: worker processes, each with its own
-simulation backend, or this process's backend for a private Ray cluster).  Nothing
-happens at import.
+simulation backend, or this process's backend for a private Ray cluster), and the
+opponents' online models (``services.online``).  Nothing happens at import.
 
 Routes (``services.api``, one router per resource): the versioned API under /v1, probes
 (/healthz, /readyz), /metrics, the OpenAPI page at /docs, and the operator dashboard at /.
@@ -25,6 +25,7 @@ from services.auth import RateLimiter
 from services.events import PlanEvents
 from services.logs import RequestIdMiddleware
 from services.metrics import Metrics, MetricsMiddleware
+from services.online import OpponentModels
 from services.plans import PlanRunner
 from services.pool import BackendSpec, Executor, ProcessExecutor, ThreadExecutor
 from services.settings import Settings
@@ -65,6 +66,7 @@ def create_app(settings: Settings) -> FastAPI:
         runner = PlanRunner(executor, storage, metrics, events, settings.max_queued_plans,
                             on_lost=getattr(executor, "lost", None))
         app.state.storage, app.state.plans = storage, runner
+        app.state.opponents = OpponentModels(storage, executor, settings.table)
         try:
             yield
         finally:

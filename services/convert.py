@@ -171,8 +171,10 @@ def suggestion_out(sg: Suggestion) -> s.SuggestionOut:
     )
 
 
-def plan_out(plan_id: str, request: s.PlanRequest, table: str, result: PlanResult, created_at: datetime) -> s.PlanOut:
-    """The wire form of a finished plan (``table``: the preset it was planned on)."""
+def plan_out(plan_id: str, request: s.PlanRequest, table: str, result: PlanResult, created_at: datetime,
+             opponent: s.OpponentModelOut | None = None) -> s.PlanOut:
+    """The wire form of a finished plan (``table``: the preset it was planned on;
+    ``opponent``: the human model it used and its source)."""
     st = result.stats
     return s.PlanOut(
         **suggestion_out(result.best).model_dump(), plan_id=plan_id, table_id=request.table_id, status="done",
@@ -182,6 +184,7 @@ def plan_out(plan_id: str, request: s.PlanRequest, table: str, result: PlanResul
         suggestions=[suggestion_out(sg) for sg in result.suggestions],
         stats=s.PlanStats(nodes=st.nodes, simulations=st.simulations, batches=st.batches, seconds=st.seconds,
                           depth=st.depth),
+        opponent_model=opponent,
     )
 
 

@@ -1,5 +1,5 @@
-"""Opponents' human models on the service (SPEC §7): the model a plan uses for an opponent,
-and fitting it from the observations the service stored (``POST /v1/opponents/{id}/fit``).
+"""Fitting an opponent's human model offline (SPEC §7) from the observations the service
+stored (``POST /v1/opponents/{id}/fit``); the model a plan uses is ``services.online``'s.
 The fitting is ``planner.human.fit.fit_human_model``'s; this module only turns observations
 into its stroke log and its result into the stored model and report.
 
@@ -26,20 +26,12 @@ from planner.human.model import HumanModel
 from planner.shots.candidates import candidate_shots
 from planner.simulation import SimulationBackend
 from services import schemas as s
-from services.convert import human_model_from, observation_game
-from services.storage import Storage, StoredObservation
+from services.convert import observation_game
+from services.storage import StoredObservation
 
 
 class NothingToFit(ValueError):
     """No stored observation of the opponent is a pot."""
-
-
-def opponent_model(storage: Storage, opponent_id: str | None) -> HumanModel:
-    """The human model a plan uses for ``opponent_id``: its fitted model, else the default."""
-    fitted = None if opponent_id is None else storage.get_opponent_model(opponent_id)
-    if fitted is None:
-        return HumanModel()
-    return human_model_from(s.HumanModelWire.model_validate(fitted.model["model"]))
 
 
 def stroke_record(opponent_id: str, obs: s.ObservationIn, default_table: str) -> StrokeRecord | None:

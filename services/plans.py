@@ -98,9 +98,11 @@ class PlanRunner:
     # ------------------------------------------------------------ admission
 
     def submit(self, plan_id: str, request: s.PlanRequest, game: GameState, human: HumanModel,
-               idempotency_key: str | None = None) -> tuple[StoredPlan, Future[StoredPlan]]:
-        """Admit and queue a plan (``game``: its checked state): ``(stored plan, future of
-        the finished plan)``.  An idempotency key already stored gives back that plan.
+               idempotency_key: str | None = None, opponent: s.OpponentModelOut | None = None,
+               ) -> tuple[StoredPlan, Future[StoredPlan]]:
+        """Admit and queue a plan (``game``: its checked state; ``human``: the opponent's
+        model, described on the wire by ``opponent``): ``(stored plan, future of the
+        finished plan)``.  An idempotency key already stored gives back that plan.
         Raises PlanBusy when full, ``storage.IdempotencyConflict`` for a reused key."""
         body = request.model_dump(mode="json")
         if idempotency_key is not None:
@@ -123,7 +125,7 @@ class PlanRunner:
             return self._replay(idempotency_key, body)
         self._metrics.plans_in_flight.inc()
         self._publish("queued", stored)
-        self._pool.submit(self._run, plan_id, request, game, human, entry)
+        self._pool.submit(self._run, plan_id, request, game, human, opponent, entry)
         return stored, entry.future
 
     def _replay(self, key: str, body: dict) -> tuple[StoredPlan, Future[StoredPlan]] | None:
@@ -167,7 +169,8 @@ class PlanRunner:
 
     # ------------------------------------------------------------ running
 
-    def _run(self, plan_id: str, request: s.PlanRequest, game: GameState, human: HumanModel, entry: _Entry) -> None:
+    def _run(self, plan_id: str, request: s.PlanRequest, game: GameState, human: HumanModel,
+             opponent: s.OpponentModelOut | None, entry: _Entry) -> None:
         started = time.perf_counter()
         with self._lock:
             if entry.cancelled:
@@ -191,7 +194,7 @@ class PlanRunner:
                     self._on_lost(str(err))
             else:
                 created = self._storage.get_plan(plan_id).created_at
-                response = plan_out(plan_id, request, game.table.name, result, created).model_dump(mode="json")
+                response = plan_out(plan_id, request, game.table.name, result, created, opponent).model_dump(mode="json")
                 stored = self._storage.finish_plan(plan_id, response=response)
                 self._metrics.simulations.inc(result.stats.simulations)
                 self._learn(time.perf_counter() - started)

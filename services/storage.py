@@ -197,12 +197,15 @@ class Storage:
             return None
         return StoredObservation(opponent_id, observation_id, json.loads(row[0]), datetime.fromisoformat(row[1]))
 
-    def list_observations(self, opponent_id: str) -> list[StoredObservation]:
-        """All observations of one opponent in the order they were received (fitting data)."""
+    def list_observations(self, opponent_id: str, start: int = 0) -> list[StoredObservation]:
+        """The observations of one opponent in the order they were received (fitting data),
+        from the ``start``-th on (0: all; observations are only ever appended, so a count
+        seen earlier is a valid start)."""
         with self._lock:
             rows = self._conn.execute(
-                "SELECT observation_id, body, received_at FROM observations WHERE opponent_id = ? ORDER BY rowid",
-                (opponent_id,),
+                "SELECT observation_id, body, received_at FROM observations WHERE opponent_id = ? ORDER BY rowid "
+                "LIMIT -1 OFFSET ?",
+                (opponent_id, start),
             ).fetchall()
         return [StoredObservation(opponent_id, oid, json.loads(b), datetime.fromisoformat(t)) for oid, b, t in rows]
 

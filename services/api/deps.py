@@ -1,9 +1,10 @@
 """The typed FastAPI dependencies of the routes: what the app's lifespan owns (settings,
-storage, plan runner — and through it where plans and fits run —, metrics, plan events),
+storage, plan runner — and through it where plans and fits run —, opponents' models, metrics,
+plan events),
 read from ``app.state`` in one place.
 
 ``create_app`` sets ``app.state.settings``, ``.metrics`` and ``.events`` when it builds the
-app and the lifespan sets ``.storage`` and ``.plans`` when it starts; a test may replace
+app and the lifespan sets ``.storage``, ``.plans`` and ``.opponents`` when it starts; a test may replace
 any of them on ``app.state`` and every route sees the replacement.
 """
 
@@ -15,6 +16,7 @@ from fastapi import Depends, Request
 
 from services.events import PlanEvents
 from services.metrics import Metrics
+from services.online import OpponentModels
 from services.plans import PlanRunner
 from services.settings import Settings
 from services.storage import Storage
@@ -34,6 +36,10 @@ def get_plans(request: Request) -> PlanRunner:
     return request.app.state.plans
 
 
+def get_opponents(request: Request) -> OpponentModels:
+    return request.app.state.opponents
+
+
 def get_metrics(request: Request) -> Metrics:
     return request.app.state.metrics
 
@@ -45,5 +51,6 @@ def get_events(request: Request) -> PlanEvents:
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 StorageDep = Annotated[Storage, Depends(get_storage)]
 PlansDep = Annotated[PlanRunner, Depends(get_plans)]
+OpponentsDep = Annotated[OpponentModels, Depends(get_opponents)]
 MetricsDep = Annotated[Metrics, Depends(get_metrics)]
 EventsDep = Annotated[PlanEvents, Depends(get_events)]

@@ -1,5 +1,6 @@
-"""Routes of opponents (SPEC §7): record an observed human stroke, read it back, read an
-opponent's human model and fit it from the stored observations."""
+"""Routes of opponents (SPEC §7): record an observed human stroke, read it back, read the
+model plans use for an opponent (learnt online), and fit it explicitly from the stored
+observations."""
 
 from __future__ import annotations
 
@@ -11,9 +12,8 @@ from fastapi import Path as PathParam
 from fastapi.encoders import jsonable_encoder
 from fastapi.responses import JSONResponse
 
-from planner.human.model import HumanModel
 from services import schemas as s
-from services.api.deps import V1, PlansDep, SettingsDep, StorageDep
+from services.api.deps import V1, OpponentsDep, PlansDep, SettingsDep, StorageDep
 from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS
 from services.auth import require_read, require_write
 from services.convert import human_model_out, observation_game, observation_out
@@ -69,16 +69,17 @@ def get_observation(opponent_id: OpponentId, observation_id: str, storage: Stora
 
 
 @router.get("/opponents/{opponent_id}", response_model=s.OpponentOut, dependencies=[Depends(require_read)])
-def get_opponent(opponent_id: OpponentId, storage: StorageDep) -> s.OpponentOut:
-    """The opponent's fitted human model, or the shipped default model (SPEC §7) while
-    none is fitted; with the number of observations stored for the opponent."""
-    n = storage.count_observations(opponent_id)
+def get_opponent(opponent_id: OpponentId, storage: StorageDep, opponents: OpponentsDep) -> s.OpponentOut:
+    """The human model plans naming this opponent use now (SPEC §7): learnt online from
+    their stored observations, the explicit fit while it has seen every observation, or
+    the shipped default while none is stored; with the observations seen and the last
+    fit's report."""
+    current = opponents.current(opponent_id)
     fitted = storage.get_opponent_model(opponent_id)
-    if fitted is None:
-        return s.OpponentOut(opponent_id=opponent_id, source="default", fitted_at=None, n_observations=n,
-                             model=human_model_out(HumanModel()))
-    return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=fitted.fitted_at, n_observations=n,
-                         model=fitted.model["model"], fit=fitted.model.get("fit"))
+    return s.OpponentOut(opponent_id=opponent_id, source=current.source,
+                         fitted_at=None if fitted is None else fitted.fitted_at,
+                         n_observations=storage.count_observations(opponent_id), n_pots=current.n_pots,
+                         model=human_model_out(current.model), fit=None if fitted is None else fitted.model.get("fit"))
 
 
 @router.post(
@@ -91,7 +92,8 @@ def fit_opponent_model(
     opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, runner: PlansDep
 ) -> s.OpponentOut:
     """Fit the opponent's human model (fp and γh, SPEC §7) from every observation stored
-    for them, store it, and use it in the plans that name this opponent from now on.
+    for them, store it, and use it in the plans that name this opponent until the next
+    observation arrives (then the online model, built from all of them, takes over).
     The answer carries the fit's report: strokes used, Pearson's r per difficulty
     measure, the γh likelihood curve."""
     observations = storage.list_observations(opponent_id)
@@ -101,4 +103,5 @@ def fit_opponent_model(
         raise s.FieldError(("path", "opponent_id"), str(err)) from None
     stored = storage.save_opponent_model(opponent_id, {"model": human_model_out(model).model_dump(), "fit": report})
     return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=stored.fitted_at,
-                         n_observations=len(observations), model=stored.model["model"], fit=report)
+                         n_observations=len(observations), n_pots=report.get("n_pots", 0),
+                         model=stored.model["model"], fit=report)

@@ -19,12 +19,11 @@ from fastapi.responses import JSONResponse, Response, StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from services import schemas as s
-from services.api.deps import V1, EventsDep, PlansDep, SettingsDep, StorageDep
+from services.api.deps import V1, EventsDep, OpponentsDep, PlansDep, SettingsDep, StorageDep
 from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS, retry
 from services.auth import require_read, require_write
 from services.convert import game_from_wire, plan_status_out
 from services.logs import bind_plan
-from services.opponents import opponent_model
 from services.plans import PlanBusy
 from services.storage import (
     PLAN_CANCELLED,
@@ -72,6 +71,7 @@ async def create_plan(
     settings: SettingsDep,
     storage: StorageDep,
     runner: PlansDep,
+    opponents: OpponentsDep,
     prefer: Annotated[str | None, Header(description="`respond-async`: answer 202 at once")] = None,
     idempotency_key: IdempotencyKey = None,
 ) -> Response:
@@ -86,10 +86,11 @@ async def create_plan(
     game = game_from_wire(body.state, settings.table)  # 422 before anything runs
     if not await run_in_threadpool(runner.executor.ready):
         return retry(status.HTTP_503_SERVICE_UNAVAILABLE, "the simulation backend is not ready", BACKEND_RETRY_AFTER_S)
-    human = await run_in_threadpool(opponent_model, storage, body.options.opponent_id)
+    current = await run_in_threadpool(opponents.current, body.options.opponent_id)
     plan_id = uuid.uuid4().hex
     try:
-        stored, future = await run_in_threadpool(runner.submit, plan_id, body, game, human, idempotency_key)
+        stored, future = await run_in_threadpool(runner.submit, plan_id, body, game, current.model, idempotency_key,
+                                                 current.out(body.options.opponent_id))
     except PlanBusy as busy:
         return retry(status.HTTP_429_TOO_MANY_REQUESTS, str(busy), busy.retry_after)
     except IdempotencyConflict as conflict:

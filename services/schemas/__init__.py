@@ -30,8 +30,10 @@ from services.schemas.common import (
 from services.schemas.opponents import (
     DifficultyCoeffsWire,
     HumanModelWire,
+    ModelSource,
     ObservationIn,
     ObservationOut,
+    OpponentModelOut,
     OpponentOut,
     Outcome,
     PocketMapWire,
@@ -66,8 +68,9 @@ from services.schemas.state import Ball, GameStateIn, StrokeIn, TableIn
 __all__ = [
     "GROUP_CODES", "ID_PATTERN", "N_POCKETS", "PRESET_NAMES", "TRAJECTORY_MAX_SAMPLES",
     "Ball", "BallPath", "Circle", "DifficultyCoeffsWire", "ErrorItem", "ErrorsOut", "EventOut", "FieldError", "GameStateIn",
-    "GeometryResponse", "GroupName", "HumanModelWire", "KinematicModeName", "MessageOut", "ObjectId", "ObservationIn",
-    "ObservationOut", "OpponentModeName", "OpponentOut", "Outcome", "PlanOptions", "PlanOut", "PlanRequest",
+    "GeometryResponse", "GroupName", "HumanModelWire", "KinematicModeName", "MessageOut", "ModelSource", "ObjectId",
+    "ObservationIn", "ObservationOut", "OpponentModeName", "OpponentModelOut", "OpponentOut", "Outcome", "PlanOptions",
+    "PlanOut", "PlanRequest",
     "PlanStats", "PlanStatus", "PlanStatusOut", "PlanSummaryOut", "PocketMapWire", "Pocketed", "ReadyResponse", "Segment",
     "SimulateRequest", "SimulateResponse", "StrokeIn", "SuggestionKind", "SuggestionOut", "SuggestionsOut",
     "TableIn", "TableOut", "Trajectory", "Wire",

@@ -79,12 +79,30 @@ class HumanModelWire(Wire):
     coeffs: DifficultyCoeffsWire
 
 
+ModelSource = Literal["default", "fitted", "online"]
+
+
+class OpponentModelOut(Wire):
+    """The human model a plan used for its opponent (SPEC §7) and where it came from:
+    ``default`` (no opponent, or none of their strokes seen), ``fitted`` (the explicit fit,
+    while it has seen every stored observation) or ``online`` (learnt from every stored
+    observation, the default model as the prior)."""
+
+    opponent_id: str | None = Field(description="options.opponent_id")
+    source: ModelSource
+    n_observations: int = Field(ge=0, description="observations the model has seen (safeties included)")
+    n_pots: int = Field(ge=0, description="pot observations among them: the strokes fp was fitted on")
+    model: HumanModelWire
+
+
 class OpponentOut(BaseModel):
-    """An opponent's human model (SPEC §7): fitted, or the shipped defaults."""
+    """An opponent's human model (SPEC §7): the one plans naming them use now — online,
+    fitted, or the shipped defaults."""
 
     opponent_id: str
-    source: Literal["default", "fitted"]
-    fitted_at: datetime | None
-    n_observations: int
+    source: ModelSource = Field(description="which model plans use now: see OpponentModelOut")
+    fitted_at: datetime | None = Field(description="when the last explicit fit ran (none: never)")
+    n_observations: int = Field(description="observations stored for the opponent")
+    n_pots: int = Field(0, description="pot observations the model has seen")
     model: HumanModelWire
-    fit: dict[str, Any] | None = Field(None, description="what the fit reported (data used, likelihoods, ...)")
+    fit: dict[str, Any] | None = Field(None, description="what the last explicit fit reported (data used, likelihoods, ...)")

@@ -9,6 +9,7 @@ from typing import Literal
 from pydantic import BaseModel, Field
 
 from services.schemas.common import N_POCKETS, KinematicModeName, ObjectId, OpponentModeName, Wire
+from services.schemas.opponents import OpponentModelOut
 from services.schemas.state import GameStateIn, StrokeIn
 
 SuggestionKind = Literal["pot", "safety", "break", "foul"]
@@ -19,7 +20,7 @@ class PlanOptions(Wire):
     """How to plan.  Defaults: the paper's set-up at depth 1 against the minimax opponent."""
 
     depth: int = Field(1, ge=0, le=3, description="planning depth n of the tree (19)/(20)")
-    opponent_id: ObjectId | None = Field(None, description="whose fitted human model to use; none: the default model")
+    opponent_id: ObjectId | None = Field(None, description="the human opponent: plans use their current model (online or fitted); none: the default model")
     opponent_mode: OpponentModeName = Field("minimax", description="how human nodes choose (SPEC §8)")
     kinematic_mode: KinematicModeName = Field("without-repositioning", description="robot reach handling (SPEC §6)")
     time_budget_s: float = Field(10.0, gt=0, le=300, description="wall-clock budget of the plan, s")
@@ -70,8 +71,8 @@ class PlanStatusOut(BaseModel):
 class PlanOut(Wire):
     """A finished plan: the chosen stroke (the fields of ``suggestions[0]``, flattened at the
     top level), the ranked suggestions (best Q first), the planned state and options, and the
-    tree's statistics.  ``foul``: the robot reaches no stroke (the turn is lost);
-    ``repositioned``: where ``with-repositioning`` moved the cue ball first."""
+    tree's statistics, and the opponent's model it planned with.  ``foul``: the robot reaches
+    no stroke (the turn is lost); ``repositioned``: where ``with-repositioning`` moved the cue ball first."""
 
     stroke: StrokeIn
     q: float = Field(description="Q of the chosen stroke, (26)")
@@ -91,6 +92,8 @@ class PlanOut(Wire):
     repositioned: list[float] | None = Field(None, min_length=2, max_length=2)
     suggestions: list[SuggestionOut]
     stats: PlanStats
+    opponent_model: OpponentModelOut | None = Field(
+        None, description="the human model the plan used for its opponent: source, observations seen, γh and fp")
 
 
 class SuggestionsOut(BaseModel):
