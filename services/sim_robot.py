@@ -11,7 +11,11 @@ The game is ``planner.game.runner.play_game`` between two agents that live at th
   human (``planner.agents.ModelHuman``, SPEC §7) and the human's noise.
 
 ``Camera`` publishes ``PerceptionState`` messages (seq from 0, a new stream per run), and
-``GameOver`` once the game ends.  Same seed, same bridge configuration: the same game.
+``GameOver`` once the game ends.  It also reports each human stroke it saw
+(``services.observations.StrokeWatcher``) on the observation key, just before the table
+that followed it, so a bridge with an opponent id records it and its next plans use the
+opponent's updated model.  Observation ids are ``{table}-game{seed}-{stroke}``: a replayed
+game reports the same observations.  Same seed, same bridge configuration: the same game.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ from services.bridge.wire import (
     encode,
 )
 from services.convert import game_to_wire, stroke_from
+from services.observations import StrokeWatcher
 
 log = logging.getLogger("robopool.sim_robot")
 
@@ -73,10 +78,13 @@ class SimRobotConfig:
 
 
 class Camera:
-    """Publishes what the table looks like on the perception key."""
+    """Publishes what the table looks like on the perception key, and the human's strokes
+    that ``watcher`` saw on the observation key."""
 
-    def __init__(self, session: Any, keys: Keys) -> None:
+    def __init__(self, session: Any, keys: Keys, watcher: StrokeWatcher) -> None:
         self._pub = session.declare_publisher(keys.state)
+        self._observations = session.declare_publisher(keys.observation)
+        self.watcher = watcher
         self._seq = 0
 
     def wait_for_subscriber(self, timeout_s: float) -> None:
@@ -92,15 +100,25 @@ class Camera:
         self._pub.put(encode(PerceptionState(seq=seq, stamp=time.time(), **content)))
         return seq
 
+    def _report(self, game: GameState) -> None:
+        """Publish the watched human stroke that led to ``game``, if any."""
+        observation = self.watcher.settle(game)
+        if observation is not None:
+            self._observations.put(encode(observation))
+
     def show(self, game: GameState) -> int:
-        """Publish the game in progress; returns the message's seq."""
+        """Report the human stroke that led here, then publish the game in progress;
+        returns the state message's seq."""
+        self._report(game)
         return self._publish(state=game_to_wire(game))
 
     def show_end(self, record: GameRecord) -> int:
+        self._report(record.final)
         return self._publish(over=GameOver(winner=record.winner, draw=record.draw, strokes=len(record.strokes)))
 
     def close(self) -> None:
         self._pub.undeclare()
+        self._observations.undeclare()
 
 
 class Actuation:
@@ -169,7 +187,8 @@ class RemoteRobot:
 
 @dataclass
 class WatchedHuman:
-    """The model human, seen by the camera before each of its strokes."""
+    """The model human, seen by the camera before each of its strokes (and the stroke
+    itself: the camera reports it with the table that follows)."""
 
     camera: Camera
     human: ModelHuman
@@ -185,7 +204,9 @@ class WatchedHuman:
 
     def act(self, game: GameState, seed: int) -> Action:
         self.camera.show(game)
-        return self.human.act(game, seed)
+        action = self.human.act(game, seed)
+        self.camera.watcher.watch(game, action)
+        return action
 
 
 def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -> GameRecord:
@@ -193,7 +214,7 @@ def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -
     owns the session and the backend, which the model human's choices use)."""
     keys = Keys.of(config.table_id)
     actuation = Actuation(session, keys)  # declared first: the bridge knows it before any state
-    camera = Camera(session, keys)
+    camera = Camera(session, keys, StrokeWatcher(f"{config.table_id}-game{config.seed}"))
     try:
         camera.wait_for_subscriber(config.connect_timeout_s)
         robot = RemoteRobot(camera, actuation, config.robot, config.kinematic_mode, config.stroke_timeout_s)

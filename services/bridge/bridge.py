@@ -10,6 +10,10 @@ One ``Bridge`` owns the declarations of one table on one Zenoh session (STYLE pr
   plan runs replaces the waiting one; a plan whose state was superseded is dropped), and
   publishes the ``StrokeCommand`` on the actuation key.  The same state seen again (the
   camera repeats itself) gets the same command again without a new plan;
+- subscriber on the observation key: ``on_observation`` records each human stroke the
+  camera saw for the bridge's opponent (``options.opponent_id``) with the planner client's
+  ``record`` (REST: the service stores it; in-process: the client's online model), so the
+  next plans use the opponent's updated model;
 - queryable on the plan key: ``on_plan_query`` plans the ``PlanRequest`` in the query on a
   small pool (at most ``max_queries`` at once; beyond that an immediate ``busy`` error reply);
 - every decision and error is published on the events key; the bridge keeps running.
@@ -45,6 +49,7 @@ from services.convert import game_from_wire
 from services.settings import BridgeSettings
 
 log = logging.getLogger("robopool.bridge")
+WARNINGS = ("state_rejected", "plan_failed", "query_rejected", "query_failed", "observation_rejected")
 
 
 class Bridge:
@@ -80,6 +85,7 @@ class Bridge:
         self._declared = [
             self._events_pub, self._stroke_pub,
             self.session.declare_subscriber(self.keys.state, self.on_state),
+            self.session.declare_subscriber(self.keys.observation, self.on_observation),
             self.session.declare_queryable(self.keys.plan, self.on_plan_query),
         ]
         self._worker.start()
@@ -104,7 +110,7 @@ class Bridge:
         with self._counter_lock:
             seq, self._events = self._events, self._events + 1
         event = BridgeEvent(seq=seq, stamp=time.time(), table_id=self.keys.table_id, kind=kind, message=message, **fields)
-        level = logging.WARNING if kind in ("state_rejected", "plan_failed", "query_rejected", "query_failed") else logging.INFO
+        level = logging.WARNING if kind in WARNINGS else logging.INFO
         log.log(level, "%s: %s%s", kind, message, "".join(f"\n  {'.'.join(map(str, e.loc))}: {e.msg}" for e in event.errors))
         self._events_pub.put(encode(event))
 
@@ -136,6 +142,25 @@ class Bridge:
         else:
             self.emit("state_accepted", f"player {msg.state.to_move} (the robot) to move: planning", state_seq=msg.seq)
             self._turns.put(msg)
+
+    def on_observation(self, sample: Any) -> None:
+        """Subscriber callback: decode a human stroke and record it for the opponent."""
+        try:
+            obs = decode(s.ObservationIn, sample.payload.to_bytes())
+        except MessageError as err:
+            self.emit("observation_rejected", f"{err.reason} observation rejected", errors=err.errors)
+            return
+        opponent, record = self.options.opponent_id, getattr(self.planner, "record", None)
+        if opponent is None or record is None:
+            self.emit("observation_ignored", f"observation {obs.observation_id}: no opponent_id to record it for")
+            return
+        try:
+            record(opponent, obs)
+        except PlanFailed as err:
+            self.emit("observation_rejected", f"observation {obs.observation_id} not recorded: {err.reason}",
+                      errors=err.errors)
+            return
+        self.emit("observation_recorded", f"observation {obs.observation_id} recorded for opponent {opponent!r}")
 
     def _domain_error(self, state: s.GameStateIn) -> ErrorItem | None:
         try:

@@ -1,12 +1,19 @@
 """The planner clients the bridge plans with: ``InProcessPlanner`` (``planner.search.plan``
 in this process on a simulation backend) and ``RestPlanner`` (``POST /v1/plans`` on the REST
 service, polling a 202, honouring Retry-After); both are a ``PlannerClient``, a callable
-from a ``PlanRequest`` to a ``PlanOut`` that raises ``PlanFailed``."""
+from a ``PlanRequest`` to a ``PlanOut`` that raises ``PlanFailed``.
+
+Both also ``record(opponent_id, observation)`` a human stroke seen at the table: the REST
+client posts it to ``/v1/opponents/{id}/observations`` (the service's plans then use the
+opponent's online model, ``services.online``); the in-process one feeds its own online
+model of the opponent with the same ``services.online.observe``, and plans naming that
+opponent use it."""
 
 from __future__ import annotations
 
 import json
 import logging
+import threading
 import time
 import urllib.error
 import urllib.request
@@ -19,11 +26,13 @@ from pydantic import ValidationError
 
 from physics import DEFAULT_PRESET
 from planner.human.model import HumanModel
+from planner.human.online import OnlineHumanModel
 from planner.search import plan
 from planner.simulation import SimulationBackend
 from services import schemas as s
 from services.bridge.wire import ErrorItem, validation_items
-from services.convert import game_from_wire, plan_config_from, plan_out
+from services.convert import game_from_wire, observation_game, plan_config_from, plan_out
+from services.online import DEFAULT, ONLINE, CurrentModel, observe
 from services.settings import IN_PROCESS, BridgeSettings
 from services.storage import utc_now
 
@@ -60,15 +69,44 @@ class InProcessPlanner:
     human: HumanModel = field(default_factory=HumanModel)
     name: str = IN_PROCESS
 
+    def __post_init__(self) -> None:
+        self._lock = threading.Lock()
+        self._online: dict[str, tuple[OnlineHumanModel, set[str]]] = {}  # per opponent: model, observation ids
+
     def __call__(self, request: s.PlanRequest) -> s.PlanOut:
         try:
             game = game_from_wire(request.state, self.preset)
         except s.FieldError as err:
             raise PlanFailed("invalid", [field_error_item(err)]) from None
-        config = replace(plan_config_from(request.options, self.human), **self.tuning)
+        current = self.current(request.options.opponent_id)
+        config = replace(plan_config_from(request.options, current.model), **self.tuning)
         created = utc_now()
         result = plan(game, config, self.backend)
-        return plan_out(uuid.uuid4().hex, request, game.table.name, result, created)
+        return plan_out(uuid.uuid4().hex, request, game.table.name, result, created,
+                        current.out(request.options.opponent_id))
+
+    def current(self, opponent_id: str | None) -> CurrentModel:
+        """The model plans naming ``opponent_id`` use: its online model once a stroke of
+        theirs was recorded, else ``human``."""
+        with self._lock:
+            entry = self._online.get(opponent_id) if opponent_id is not None else None
+            if entry is None:
+                return CurrentModel(DEFAULT, self.human, 0, 0)
+            online, seen = entry
+            return CurrentModel(ONLINE, online.model(), len(seen), len(online.kappa_seen))
+
+    def record(self, opponent_id: str, observation: s.ObservationIn) -> None:
+        """Feed a human stroke to the opponent's online model (starting from ``human``);
+        an observation id seen before is skipped (a camera that repeats itself)."""
+        try:
+            observation_game(observation, self.preset)
+        except s.FieldError as err:
+            raise PlanFailed("invalid", [field_error_item(err)]) from None
+        with self._lock:
+            online, seen = self._online.setdefault(opponent_id, (OnlineHumanModel(self.human, self.backend), set()))
+            if observation.observation_id not in seen:
+                observe(online, observation, self.preset)
+                seen.add(observation.observation_id)
 
 
 @dataclass
@@ -106,6 +144,16 @@ class RestPlanner:
                 kind = "busy" if code in (429, 503) else "failed"
                 raise PlanFailed(kind, [ErrorItem(type="timeout", msg=f"{self.url}: no plan before the deadline (last answer {code})")])
             time.sleep(pause)
+
+    def record(self, opponent_id: str, observation: s.ObservationIn) -> None:
+        """``POST /v1/opponents/{opponent_id}/observations`` (idempotent by id)."""
+        path = f"/v1/opponents/{opponent_id}/observations"
+        code, _, text = self._http("POST", path, observation.model_dump_json().encode(),
+                                   time.monotonic() + self.timeout_s)
+        if code == 422:
+            raise PlanFailed("invalid", _detail_items(text))
+        if code not in (200, 201):
+            raise PlanFailed("failed", [ErrorItem(type="http_status", msg=f"{self.url}{path} answered {code}: {text[:500]!r}")])
 
     def _http(self, method: str, path: str, body: bytes | None, deadline: float) -> tuple[int, Any, bytes]:
         headers = {"Content-Type": "application/json", "Accept": "application/json"}

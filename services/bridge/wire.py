@@ -8,6 +8,10 @@ never holds ``/``, ``*`` or ``$``):
 - ``robopool/{table}/perception/state`` — the camera publishes ``PerceptionState``: the
   game state it sees (``services.schemas.GameStateIn``, the REST API's schema), or the end
   of the game (``GameOver``), numbered by ``seq`` and stamped with ``stamp``.
+- ``robopool/{table}/perception/stroke`` — the camera publishes each human stroke it saw as
+  an ``services.schemas.ObservationIn`` (the REST API's observation: the table before the
+  stroke, the ball and pocket played, the stroke, the outcome); the bridge records it for
+  its opponent (``--opponent-id``), so the opponent's model learns during the game.
 - ``robopool/{table}/actuation/stroke`` — the bridge publishes ``StrokeCommand`` when the
   robot is to move: the plan (``services.schemas.PlanOut``) for the state ``state_seq``.
 - ``robopool/{table}/planner/plan`` — the bridge's queryable: a ``services.schemas.PlanRequest``
@@ -35,6 +39,7 @@ from pydantic_core import PydanticCustomError
 from services.schemas import ID_PATTERN, GameStateIn, ObjectId, PlanOut, Wire
 
 STATE_KEY = "robopool/{table}/perception/state"
+OBSERVATION_KEY = "robopool/{table}/perception/stroke"
 STROKE_KEY = "robopool/{table}/actuation/stroke"
 PLAN_KEY = "robopool/{table}/planner/plan"
 EVENTS_KEY = "robopool/{table}/events"
@@ -44,19 +49,20 @@ M = TypeVar("M", bound=BaseModel)
 
 @dataclass(frozen=True)
 class Keys:
-    """The four key expressions of one table."""
+    """The key expressions of one table."""
 
     table_id: str
     state: str
     stroke: str
     plan: str
     events: str
+    observation: str
 
     @classmethod
     def of(cls, table_id: str) -> Keys:
         if not re.fullmatch(ID_PATTERN, table_id):
             raise ValueError(f"table id {table_id!r}: use letters, digits, '_', '.', '-' (at most 64), no '/'")
-        return cls(table_id, *(k.format(table=table_id) for k in (STATE_KEY, STROKE_KEY, PLAN_KEY, EVENTS_KEY)))
+        return cls(table_id, *(k.format(table=table_id) for k in (STATE_KEY, STROKE_KEY, PLAN_KEY, EVENTS_KEY, OBSERVATION_KEY)))
 
 
 # ---------------------------------------------------------------- messages
@@ -122,6 +128,7 @@ EventKind = Literal[
     "state_accepted", "state_rejected", "game_over",
     "stroke_published", "plan_superseded", "plan_failed",
     "query_answered", "query_rejected", "query_failed",
+    "observation_recorded", "observation_rejected", "observation_ignored",
 ]
 
 

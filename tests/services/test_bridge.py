@@ -28,7 +28,9 @@ from bridge_peers import (
     wait_matching,
     warm_kernels,
 )
+from human_games import human_like_observations
 
+from planner.human.model import HumanModel
 from planner.search import PlanConfig, PlanResult, plan
 from services import schemas as s
 from services.app import create_app
@@ -43,8 +45,11 @@ from services.bridge import (
     RestPlanner,
     StrokeCommand,
 )
+from services.convert import human_model_out
 from services.io import game_from_file
+from services.online import update_job
 from services.settings import Settings
+from services.sim_robot import SimRobotConfig, run_game
 from workers import LocalBackend
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -276,3 +281,72 @@ def test_settings_come_from_the_environment_and_name_bad_fields(monkeypatch: pyt
             BridgeSettings(**{field: value})
     with pytest.raises(ValueError, match="table id"):
         Keys.of("robopool/*")
+
+
+# ---------------------------------------------------------------- the human's strokes
+
+
+@pytest.fixture(scope="module")
+def seen_strokes() -> list[s.ObservationIn]:
+    """A few strokes of a human-like player, as a camera reports them."""
+    return human_like_observations(HumanModel(), 3, LocalBackend(), prefix="bridge")
+
+
+def observe(r: Rig, payload: bytes) -> BridgeEvent:
+    """Publish one observation; its event (every observation gets exactly one)."""
+    kinds = ("observation_recorded", "observation_rejected", "observation_ignored")
+    n = len([e for e in r.events.snapshot() if e.kind in kinds])
+    r.client.put(r.keys.observation, payload)
+    return r.events.wait_for(lambda e: e.kind in kinds, nth=n)
+
+
+def test_an_in_process_bridge_learns_its_opponent_from_the_strokes_the_camera_reports(
+        seen_strokes: list[s.ObservationIn]) -> None:
+    pot = next(o for o in seen_strokes if o.target_ball is not None)
+    options = OPTIONS.model_copy(update={"opponent_id": "person"})
+    planner = InProcessPlanner(LocalBackend(), tuning=TINY_TUNING)
+    with rig(planner, options=options) as r:
+        before, _ = r.query(json.dumps({"state": state(), "options": options.model_dump()}).encode())
+        assert s.PlanOut.model_validate_json(before).opponent_model.source == "default"
+        for _ in range(2):  # the camera repeats itself: recorded once
+            assert observe(r, pot.model_dump_json().encode()).kind == "observation_recorded"
+        bad = json.loads(pot.model_dump_json()) | {"pocket": 9}
+        rejected = observe(r, json.dumps(bad).encode())
+        assert rejected.kind == "observation_rejected" and rejected.errors[0].loc == ["pocket"]
+        after, _ = r.query(json.dumps({"state": state(), "options": options.model_dump()}).encode())
+    used = s.PlanOut.model_validate_json(after).opponent_model
+    assert (used.opponent_id, used.source, used.n_observations, used.n_pots) == ("person", "online", 1, 1)
+    direct = update_job(LocalBackend(), None, None, [pot.model_dump(mode="json")], "8ft").model()
+    assert used.model == human_model_out(direct)
+
+
+def test_a_bridge_without_an_opponent_ignores_the_strokes(local: Rig, seen_strokes: list[s.ObservationIn]) -> None:
+    assert observe(local, seen_strokes[0].model_dump_json().encode()).kind == "observation_ignored"
+
+
+def test_a_bridge_game_leaves_observations_and_the_next_plan_uses_the_online_model(rest_server: str) -> None:
+    import httpx
+
+    options = s.PlanOptions(depth=0, seed=3, time_budget_s=10.0, opponent_id="sim-person")
+    config = SimRobotConfig(table_id=TABLE_ID, seed=5, stroke_cap=16, kinematic_mode="without-constraints")
+    with rig(RestPlanner(rest_server, TOKEN), options=options) as r:
+        record = run_game(r.client, config, LocalBackend())
+        human = [t for t in record.strokes if t.player != config.robot_player and t.number > 0 and t.planned]
+        assert human, "the human never played"
+        recorded = r.events.wait_for(lambda e: e.kind == "observation_recorded", nth=len(human) - 1)
+        assert recorded.message.startswith(f"observation {TABLE_ID}-game5-")
+        assert not [e for e in r.events.snapshot() if e.kind == "observation_rejected"]
+    with httpx.Client(base_url=rest_server, timeout=120) as client:
+        shown = client.get("/v1/opponents/sim-person").json()
+        assert shown["source"] == "online" and shown["n_observations"] == len(human)
+        assert shown["n_pots"] == sum(t.ball is not None for t in human)
+        history = client.get(f"/v1/tables/{TABLE_ID}/plans", params={"limit": 200}).json()
+        game_plans = [client.get(f"/v1/plans/{p['plan_id']}").json() for p in reversed(history)
+                      if p["options"].get("opponent_id") == "sim-person"]
+        seen = [p["opponent_model"]["n_observations"] for p in game_plans]
+        assert seen == sorted(seen) and seen[-1] > 0  # the robot's plans learnt as the game went on
+        assert {p["opponent_model"]["source"] for p in game_plans if p["opponent_model"]["n_observations"]} == {"online"}
+        body = {"table_id": TABLE_ID, "state": state(), "options": options.model_dump()}
+        nxt = client.post("/v1/plans", json=body, headers={"Authorization": f"Bearer {TOKEN}"}).json()
+    assert nxt["opponent_model"] == {"opponent_id": "sim-person", "source": "online", "n_observations": len(human),
+                                     "n_pots": shown["n_pots"], "model": shown["model"]}
