@@ -35,12 +35,16 @@ class NothingToFit(ValueError):
 
 
 def stroke_record(opponent_id: str, obs: s.ObservationIn, default_table: str) -> StrokeRecord | None:
-    """The stroke record of a pot observation; None for a safety."""
+    """The stroke record of a pot observation; None for a safety (or a pot whose shot has
+    no ghost-ball geometry: no difficulty to learn from)."""
     if obs.target_ball is None or obs.pocket is None:
         return None
     game = observation_game(obs, default_table)
     shots = candidate_shots(game.table, game.balls, [obs.target_ball])
-    (row,) = [k for k in range(len(shots)) if shots.pocket[k] == obs.pocket]
+    rows = [k for k in range(len(shots)) if shots.pocket[k] == obs.pocket]
+    if not rows:
+        return None
+    row = rows[0]
     d1, d2, cut = float(shots.d1[row]), float(shots.d2[row]), float(shots.cut_angle[row])
     if not all(math.isfinite(v) for v in (d1, d2, cut)):
         return None

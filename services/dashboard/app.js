@@ -391,16 +391,23 @@
     return plans;
   }
 
+  // The model the plan used for its opponent (online: learnt from the observations so far),
+  // and the opponent's model now, which the next plan uses.
   async function showOpponent(plan) {
     const id = plan.options && plan.options.opponent_id;
     if (!id) {
       $("opponent").textContent = `opponent: the default human model (${plan.options.opponent_mode})`;
       return;
     }
+    const model = (m) => `γh ${fmt(m.gamma, 2)}, fp ${fmt(m.fp.slope, 2)}·κh + ${fmt(m.fp.intercept, 2)}`;
+    const used = plan.opponent_model;
     const o = await api("GET", `/v1/opponents/${encodeURIComponent(id)}`);
-    $("opponent").textContent =
-      `opponent ${o.opponent_id}: ${o.source} model, ${o.n_observations} observations, ` +
-      `γh ${fmt(o.model.gamma, 2)}, fp ${fmt(o.model.fp.slope, 2)}·κh + ${fmt(o.model.fp.intercept, 2)}`;
+    const planned = used
+      ? `${used.source} model, ${used.n_observations} observations (${used.n_pots} pots), ${model(used.model)}`
+      : `${o.source} model, ${o.n_observations} observations, ${model(o.model)}`;
+    const now = used && (o.source !== used.source || o.n_observations !== used.n_observations)
+      ? `; now ${o.source}, ${o.n_observations} observations, ${model(o.model)}` : "";
+    $("opponent").textContent = `opponent ${o.opponent_id}: ${planned}${now}`;
   }
 
   // Show a stored plan, its opponent, and animate the chosen stroke's simulated trajectory.

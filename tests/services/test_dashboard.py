@@ -196,7 +196,8 @@ def test_a_plan_posted_by_another_client_appears_live(server: str, browser) -> N
     assert shown["stroke"] == robot["stroke"]
     history = browser.find_elements(By.CSS_SELECTOR, "#history li")
     assert [h.get_attribute("data-plan") for h in history] == [robot["plan_id"], before.json()["plan_id"]]
-    assert "opponent ann: default model, 1 observations" in browser.find_element(By.ID, "opponent").text
+    shown_opponent = browser.find_element(By.ID, "opponent").text
+    assert "opponent ann: online model, 1 observations (1 pots)" in shown_opponent, shown_opponent  # learnt, no fit
     assert browser.find_elements(By.CSS_SELECTOR, "#layer-paths path.trajectory")  # the chosen stroke, simulated
     events = browser.execute_script("return window.robopool.events.map(e => e.event)")
     assert events[-3:] == ["queued", "started", "finished"]

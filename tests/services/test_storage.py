@@ -43,6 +43,8 @@ def test_observation_idempotency(db: Path) -> None:
     store.put_observation("bob", "o-1", {"a": 1})  # ids are per opponent
     store.put_observation("ann", "o-0", {"a": 2})
     assert [o.observation_id for o in store.list_observations("ann")] == ["o-1", "o-0"]  # order received
+    assert [o.observation_id for o in store.list_observations("ann", start=1)] == ["o-0"]  # the ones after a count
+    assert store.list_observations("ann", start=2) == []
     assert store.count_observations("ann") == 2 and store.count_observations("carl") == 0
     assert store.get_observation("ann", "o-9") is None
     with pytest.raises(ValueError):
