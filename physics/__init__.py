@@ -1,9 +1,13 @@
 """robopool physics: an event-based pool simulator (SPEC §2).
 
+Every compiled kernel releases the GIL (numba ``nogil``): a thread of the service can
+answer while another simulates.
+
     from physics import Table, TableState, Stroke, simulate, simulate_batch, rack
 """
 
 from .engine import N_BALLS, outside_depth
+from .friction import slip_friction
 from .params import DEFAULT_PARAMS, BallBallModel, CushionModel, Params
 from .rack import break_stroke, rack
 from .simulate import BatchResult, ShotResult, simulate, simulate_batch
@@ -47,6 +51,7 @@ __all__ = [
     "rack",
     "simulate",
     "simulate_batch",
+    "slip_friction",
     "validate_state",
     "validate_stroke_values",
 ]

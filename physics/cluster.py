@@ -38,7 +38,7 @@ STEPS_PER_CONTACT = 40
 MAX_CONTACT_TIMES = 60  # the integration stops after this many contact times at most
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def cluster_members(pos, active, n_active, i, j, gap, R, group) -> int:
     """Balls i and j and every ball on the table linked to them through centre distances
     ≤ 2R + gap; writes their ids to ``group`` (i, j first) and returns how many."""
@@ -63,7 +63,7 @@ def cluster_members(pos, active, n_active, i, j, gap, R, group) -> int:
     return n
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def cluster_impact(pos, vel, spin, group, n, prm) -> None:
     """Resolve the impact of the n balls ``group[:n]`` as one (module docstring).
     Mutates their rows of ``vel`` and ``spin``; positions are unchanged."""
@@ -128,7 +128,7 @@ def cluster_impact(pos, vel, spin, group, n, prm) -> None:
                     pair_friction(pos, vel, spin, group[a], group[b], pn[a, b], prm)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _about_to_meet(x, v, n, R, T) -> bool:
     """Some pair closes in and would touch within one contact time."""
     for a in range(n):
@@ -142,7 +142,7 @@ def _about_to_meet(x, v, n, R, T) -> bool:
     return False
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _cap_energy(v, n, m, e0) -> None:
     """Scale the velocities relative to their mean so the energy is at most e0."""
     e1 = 0.0

@@ -40,7 +40,7 @@ from .params import (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def pair_approach(pos, vel, i, j) -> float:
     """(v_i − v_j)·(r_j − r_i): positive while balls i and j close in (unnormalised).
 
@@ -50,13 +50,13 @@ def pair_approach(pos, vel, i, j) -> float:
     return (vel[i, 0] - vel[j, 0]) * (pos[j, 0] - pos[i, 0]) + (vel[i, 1] - vel[j, 1]) * (pos[j, 1] - pos[i, 1])
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def normal_speed(vel, i, nx, ny) -> float:
     """Speed of ball i towards a cushion or jaw lying in direction (nx, ny)."""
     return vel[i, 0] * nx + vel[i, 1] * ny
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def jaw_normal(pos, i, ox, oy):
     """Unit vector from ball i's centre towards a jaw centre (ox, oy)."""
     nx = ox - pos[i, 0]
@@ -65,7 +65,7 @@ def jaw_normal(pos, i, ox, oy):
     return nx / d, ny / d
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def cushion_normal(cushions, s):
     """Unit vector from a ball towards cushion segment s (against its inward sign)."""
     sgn = cushions[s, 4]
@@ -74,7 +74,7 @@ def cushion_normal(cushions, s):
     return 0.0, -sgn
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def ball_ball(pos, vel, spin, i, j, prm) -> None:
     """Resolve the contact of touching balls i and j (i hits j along their line of centres)."""
     m = prm[P_MASS]
@@ -96,7 +96,7 @@ def ball_ball(pos, vel, spin, i, j, prm) -> None:
         pair_friction(pos, vel, spin, i, j, jn, prm)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def pair_friction(pos, vel, spin, i, j, jn, prm) -> None:
     """Friction of the touching balls i and j over an impact of normal impulse ``jn`` (N·s):
     the slip at the contact, μb at its speed, ``slip_friction`` over K = diag(7, 5)/m."""
@@ -134,7 +134,7 @@ def pair_friction(pos, vel, spin, i, j, jn, prm) -> None:
         spin[b, 1] -= sgn * k * f2 * nx
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def tandem(vel, spin, group, n) -> None:
     """Resolve a sustained (pressed, resting) contact: the n balls ``group[:n]`` held
     together continue with their mean velocity and mean horizontal spin, so their cloth
@@ -159,7 +159,7 @@ def tandem(vel, spin, group, n) -> None:
             spin[group[k], c] = w
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def rail_stick(vel, spin, i, nx, ny) -> None:
     """Resolve a sustained (pressed, resting) contact of ball i with a cushion or jaw lying
     in direction (nx, ny): the rail holds the ball, so its normal velocity goes to zero and
@@ -177,7 +177,7 @@ def rail_stick(vel, spin, i, nx, ny) -> None:
     spin[i, 1] = wn * ny
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def cushion(vel, spin, i, nx, ny, prm) -> None:
     """Rebound of ball i from a cushion (or jaw) lying in the horizontal direction (nx, ny).
 

@@ -64,7 +64,7 @@ REC_COLS = 8  # x, y, vx, vy, wx, wy, wz, motion
 V_OVERLAP, V_OUTSIDE, V_ENERGY, V_NONFINITE = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
     """How far (m) a ball centre at (x, y) lies outside the region a ball may occupy.
 
@@ -94,7 +94,7 @@ def outside_depth(x, y, R, length, width, cushions, jaws, mouths) -> float:
     return d
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def kinetic_energy(vel, spin, motion, prm) -> float:
     m = prm[P_MASS]
     inertia = 0.4 * m * prm[P_RADIUS] ** 2
@@ -106,14 +106,14 @@ def kinetic_energy(vel, spin, motion, prm) -> float:
     return e
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _moves(motion, i) -> bool:
     """Ball i travels (slides or rolls): only such balls start pair events.  Checked before
     the (inlined, large) pair-time call, which is costly even when it returns at once."""
     return motion[i] == SLIDING or motion[i] == ROLLING
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx):
     """Recompute every cached event time that involves ball b (pair_t is symmetric)."""
     seg_end[b] = now + segment_duration(vel, spin, motion, b, prm)
@@ -132,7 +132,7 @@ def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, ja
             pair_t[k, b] = t
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _record(n, t, kind, a, b, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, rec_state):
     rec_t[n] = t
     rec_kind[n] = kind
@@ -149,7 +149,7 @@ def _record(n, t, kind, a, b, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, r
         rec_state[n, i, 7] = motion[i]
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _check(pos, vel, spin, motion, prm, length, width, cushions, jaws, mouths, viol):
     R = prm[P_RADIUS]
     for i in range(N_BALLS):
@@ -169,7 +169,7 @@ def _check(pos, vel, spin, motion, prm, length, width, cushions, jaws, mouths, v
                 viol[V_OVERLAP] = max(viol[V_OVERLAP], 2.0 * R - gap)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def run_shot(
     pos, vel, spin, motion, prm, cushions, jaws, pockets, mouths, length, width, cap,
     seg_end, pair_t, rail_t, rail_kind, rail_idx, pocket_of, order,
@@ -336,7 +336,7 @@ def run_shot(
     return n_events, first, before, after, capped
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def strike(pos, vel, spin, motion, angle, impulse, side, top, prm) -> None:
     """Put the cue ball (id 0) in motion: SPEC §2.5, ω = (5 v0 / 2R)(b (ẑ × d̂) + a ẑ)."""
     R = prm[P_RADIUS]
@@ -352,7 +352,7 @@ def strike(pos, vel, spin, motion, angle, impulse, side, top, prm) -> None:
     classify(vel, spin, motion, 0, R)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def load_start(start, pos, vel, spin, motion) -> None:
     """Place balls at rest from a (16, 2) position array (NaN: not on the table)."""
     for i in range(N_BALLS):
@@ -365,7 +365,7 @@ def load_start(start, pos, vel, spin, motion) -> None:
         motion[i] = POCKETED if math.isnan(start[i, 0]) else STATIONARY
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _outputs(K):
     return (
         np.empty((K, N_BALLS, 2)),  # final positions
@@ -380,7 +380,7 @@ def _outputs(K):
     )
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _batch_range(lo, hi, starts, start_idx, strokes, prm, cushions, jaws, pockets, mouths, length, width, cap, check, out):
     """Simulate strokes lo..hi−1 into the output arrays ``out`` (see ``_outputs``)."""
     final, pocket_of, order, first, before, after, n_events, capped, viol = out
@@ -419,7 +419,7 @@ def _batch_range(lo, hi, starts, start_idx, strokes, prm, cushions, jaws, pocket
         capped[k] = cp
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def batch_serial(starts, start_idx, strokes, prm, cushions, jaws, pockets, mouths, length, width, cap, check, nchunks):
     """K strokes, each from ``starts[start_idx[k]]``; returns the ``_outputs`` arrays."""
     out = _outputs(strokes.shape[0])
@@ -427,7 +427,7 @@ def batch_serial(starts, start_idx, strokes, prm, cushions, jaws, pockets, mouth
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(nogil=True, cache=True, parallel=True)
 def batch_parallel(starts, start_idx, strokes, prm, cushions, jaws, pockets, mouths, length, width, cap, check, nchunks):
     """``batch_serial`` with the strokes split into ``nchunks`` ranges run on numba threads."""
     K = strokes.shape[0]
@@ -437,7 +437,7 @@ def batch_parallel(starts, start_idx, strokes, prm, cushions, jaws, pockets, mou
     return out
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def shot_recorded(start, stroke, prm, cushions, jaws, pockets, mouths, length, width, cap, rec_rows):
     """One stroke with every event recorded (for trajectories and the dashboard)."""
     pos = np.empty((N_BALLS, 2))
@@ -462,7 +462,7 @@ def shot_recorded(start, stroke, prm, cushions, jaws, pockets, mouths, length, w
     return pos, pk, od, ne, fc, bm, am, cp, viol, rec_t, rec_kind, rec_ab, rec_state
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def sample_states(rec_t, rec_state, n_rec, times, prm):
     """Ball positions at the given times (sorted), from a recorded shot: (T, 16, 2)."""
     out = np.full((times.shape[0], N_BALLS, 2), np.nan)

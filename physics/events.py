@@ -47,12 +47,12 @@ EVENT_NAMES = (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _moving(motion, i) -> bool:
     return motion[i] == SLIDING or motion[i] == ROLLING
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _axis_range(a, b, c, T):
     """Range of c + b τ + a τ² over τ in [0, T]."""
     e = c + (b + a * T) * T
@@ -67,7 +67,7 @@ def _axis_range(a, b, c, T):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def path_box(ax, ay, bx, by, cx, cy, T):
     """Bounding box (x0, x1, y0, y1) of a ball centre's path over the next T seconds."""
     x0, x1 = _axis_range(ax, bx, cx, T)
@@ -75,7 +75,7 @@ def path_box(ax, ay, bx, by, cx, cy, T):
     return x0, x1, y0, y1
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _box_gap(x0, x1, y0, y1, u0, u1, v0, v1) -> float:
     """Distance between two axis-aligned boxes (0 if they overlap)."""
     dx = max(u0 - x1, x0 - u1, 0.0)
@@ -83,7 +83,7 @@ def _box_gap(x0, x1, y0, y1, u0, u1, v0, v1) -> float:
     return math.sqrt(dx * dx + dy * dy)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _circle_time(ax, ay, bx, by, cx, cy, ox, oy, rad, horizon, drift=True) -> float:
     """First τ at which the centre, coming from outside, enters a circle.
 
@@ -104,7 +104,7 @@ def _circle_time(ax, ay, bx, by, cx, cy, ox, oy, rad, horizon, drift=True) -> fl
     )
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def contact_class(closing, press, centripetal) -> int:
     """Classify a touching contact from its kinematics along the contact normal.
 
@@ -125,7 +125,7 @@ def contact_class(closing, press, centripetal) -> int:
     return CONTACT_NONE
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
     """Classify the contact of touching balls i and j (``contact_class``); detection and
     resolution share it.  CONTACT_RIGID: both move on identical trajectories (a tandem
@@ -146,7 +146,7 @@ def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
     return contact_class(closing, -2.0 * (ax * cx + ay * cy) / d, (bx * bx + by * by) / d)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def rail_contact(pos, vel, spin, motion, i, nx, ny, curvature, prm) -> int:
     """Classify ball i's contact with a cushion (curvature 0) or a jaw arc (curvature
     1/(R + ρ)) lying in direction (nx, ny) from its centre (``contact_class``).  A
@@ -156,7 +156,7 @@ def rail_contact(pos, vel, spin, motion, i, nx, ny, curvature, prm) -> int:
     return contact_class(normal_speed(vel, i, nx, ny), 2.0 * (ax * nx + ay * ny), curvature * (bx * bx + by * by))
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def touching(pos, i, j, R) -> bool:
     """Centres of balls i and j within 2R + TOUCH."""
     dx = pos[i, 0] - pos[j, 0]
@@ -164,7 +164,7 @@ def touching(pos, i, j, R) -> bool:
     return dx * dx + dy * dy <= (2.0 * R + TOUCH) ** 2
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) -> int:
     """The balls held together with the pressed pair (i, j): every ball reachable from it
     through touching pairs that are CONTACT_PRESSED or CONTACT_RIGID (a ball pushing a
@@ -193,7 +193,7 @@ def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) ->
     return n
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm) -> float:
     """Next contact of balls i and j: |r_i(τ) − r_j(τ)|² = (2R)², a quartic in τ."""
     if motion[i] == POCKETED or motion[j] == POCKETED:
@@ -230,7 +230,7 @@ def ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm) -> float:
     return now + t
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pockets):
     """Next cushion, jaw or pocket event of ball i: returns (time, kind, index)."""
     best = INF

@@ -45,13 +45,13 @@ NEWTON_ITERATIONS = 60
 NEWTON_RTOL = 1e-13
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _slip_speed_at(w, a2, A, B) -> float:
     """√(A w^(2a−2) + B): |ds2/dw|-weighted slip speed along the path, per unit s2⁰ scale."""
     return math.sqrt(A * w**a2 + B) if w > 0.0 else math.sqrt(B)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _path_integral(w_lo, w_hi, a2, A, B) -> float:
     """∫_{w_lo}^{w_hi} √(A x^(2a−2) + B) dx with x = y⁵ and 8-node Gauss–Legendre in y."""
     lo = w_lo**0.2
@@ -66,7 +66,7 @@ def _path_integral(w_lo, w_hi, a2, A, B) -> float:
     return half * acc
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def slip_friction(s1, s2, k1, k2, mu, p):
     """Friction impulse (f1, f2) of a contact with slip (s1, s2) (m/s), inverse effective
     mass diag(k1, k2) (1/kg), Coulomb coefficient mu and total normal impulse p (N·s),

@@ -27,18 +27,18 @@ SPIN_EPS = 1e-10
 INF = math.inf
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def slip(vel, spin, i, R):
     """Contact slip velocity (ux, uy) of ball i on the cloth."""
     return vel[i, 0] - R * spin[i, 1], vel[i, 1] + R * spin[i, 0]
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def spin_decel(prm) -> float:
     return 2.5 * prm[P_MU_SP] * prm[P_G] / prm[P_RADIUS]
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def segment_duration(vel, spin, motion, i, prm) -> float:
     """Time until ball i's next motion transition (INF when stationary or pocketed)."""
     m = motion[i]
@@ -53,7 +53,7 @@ def segment_duration(vel, spin, motion, i, prm) -> float:
     return INF
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def trajectory(pos, vel, spin, motion, i, prm):
     """Ball i's centre as r(τ) = c + b τ + a τ² for the current segment.
 
@@ -83,7 +83,7 @@ def trajectory(pos, vel, spin, motion, i, prm):
     return ax, ay, bx, by, pos[i, 0], pos[i, 1]
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def advance(pos, vel, spin, motion, i, dt, prm) -> None:
     """Move ball i forward by dt ≥ 0 within its current segment (in place)."""
     m = motion[i]
@@ -123,7 +123,7 @@ def advance(pos, vel, spin, motion, i, dt, prm) -> None:
         spin[i, 2] = max(w - d, 0.0) if w > 0.0 else min(w + d, 0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def lock_roll(vel, spin, i, R) -> None:
     """End ball i's slip the way cloth friction does: the angular momentum about the contact
     point is kept, v' = v − (2/7) u = (5 v + 2 R ω × ẑ)/7, and ω_xy locks to v'.  This is
@@ -136,7 +136,7 @@ def lock_roll(vel, spin, i, R) -> None:
     spin[i, 1] = vel[i, 0] / R
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def classify(vel, spin, motion, i, R) -> None:
     """Set ball i's motion state from its velocities (after an impulse or transition).
 
@@ -164,7 +164,7 @@ def classify(vel, spin, motion, i, R) -> None:
         motion[i] = STATIONARY
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def end_segment(vel, spin, motion, i, R) -> int:
     """Apply the transition that ends ball i's segment; returns the event kind code."""
     m = motion[i]

@@ -19,17 +19,17 @@ from numba import njit
 INF = math.inf
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def poly4(a4: float, a3: float, a2: float, a1: float, a0: float, t: float) -> float:
     return (((a4 * t + a3) * t + a2) * t + a1) * t + a0
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def dpoly4(a4: float, a3: float, a2: float, a1: float, t: float) -> float:
     return ((4.0 * a4 * t + 3.0 * a3) * t + 2.0 * a2) * t + a1
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def quadratic_roots(a: float, b: float, c: float, lo: float, hi: float):
     """Real roots of a t² + b t + c inside (lo, hi), sorted; returns (n, r1, r2).
 
@@ -72,7 +72,7 @@ def quadratic_roots(a: float, b: float, c: float, lo: float, hi: float):
     return n, o1, o2
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def bracket_root(a4, a3, a2, a1, a0, lo, hi, flo):
     """Root of f on [lo, hi] where f is monotone and changes sign; flo = f(lo) ≠ 0.
 
@@ -99,7 +99,7 @@ def bracket_root(a4, a3, a2, a1, a0, lo, hi, flo):
     return t
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _cubic_roots(b3, b2, b1, b0, T):
     """Sign-changing roots of g = b3 t³ + b2 t² + b1 t + b0 in (0, T), sorted (up to 3)."""
     nq, q1, q2 = quadratic_roots(3.0 * b3, 2.0 * b2, b1, 0.0, T)
@@ -130,7 +130,7 @@ def _cubic_roots(b3, b2, b1, b0, T):
     return n, out1, out2, out3
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def first_entry(a4: float, a3: float, a2: float, a1: float, a0: float, T: float) -> float:
     """Smallest t in [0, T] at which f(t) = Σ a_k t^k enters f ≤ 0 while decreasing.
 

@@ -70,6 +70,10 @@ class ShotResult:
 
     @property
     def duration(self) -> float:
+        """Seconds from the stroke until the last ball came to rest (the last event).
+        Only a recorded shot knows it: raises ValueError otherwise (it used to read 0)."""
+        if self._rec is None:
+            raise ValueError("duration needs a result simulated with record=True")
         return self.events[-1].time if self.events else 0.0
 
     def trajectory(self, dt: float = 0.02) -> tuple[np.ndarray, np.ndarray]:

@@ -21,8 +21,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from physics import CUE, DEFAULT_PARAMS, MAX_IMPULSE, BallBallModel, Params, Table, TableState
+from physics import (
+    CUE,
+    DEFAULT_PARAMS,
+    MAX_IMPULSE,
+    BallBallModel,
+    Params,
+    Table,
+    TableState,
+    slip_friction,
+)
 from planner.game.skill import PlayerSkill
 from planner.shots.candidates import ShotCandidates, jaw_window, wrap_angle
 from planner.shots.probability import pocket_probability, pocket_probability_within
@@ -118,9 +128,10 @@ def default_impulse(
 def throw_angle(v0: np.ndarray, travel: np.ndarray, cut: np.ndarray, params: Params = DEFAULT_PARAMS) -> np.ndarray:
     """Throw (rad, ≥ 0) of a struck ball: how far its direction turns from the line of
     centres towards the striker's direction.  The striker set off without spin at ``v0``
-    (m/s) and travelled ``travel`` (m) to the contact, cut angle ``cut``.  Mirrors the
-    physics' ball–ball friction (sticking impulse K⁻¹·slip scaled to μb·Jn, SPEC §2.4);
-    0 for the frictionless model."""
+    (m/s) and travelled ``travel`` (m) to the contact, cut angle ``cut``.  The physics'
+    own ball–ball friction (``physics.slip_friction``: Coulomb friction opposing the slip,
+    integrated over the impact, K = diag(7, 5)/m, SPEC §2.4) on the slip the striker
+    arrives with; 0 for the frictionless model."""
     v0, travel, cut = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (v0, travel, cut)))
     if params.ball_ball == BallBallModel.FRICTIONLESS:
         return np.zeros(v0.shape)
@@ -134,15 +145,24 @@ def throw_angle(v0: np.ndarray, travel: np.ndarray, cut: np.ndarray, params: Par
     r_omega = np.where(sliding, 2.5 * mg * t, v_roll)
     s1 = v * np.sin(cut)
     s2 = r_omega * np.cos(cut)
-    smag = np.hypot(s1, s2)
     c0, c1, c2 = params.mu_ball
-    mu = c0 + c1 * np.exp(-c2 * smag)
-    jn = 0.5 * (1.0 + params.e_ball) * v * np.cos(cut)  # per unit mass
-    fmag = np.hypot(s1 / 7.0, s2 / 5.0)
+    mu = c0 + c1 * np.exp(-c2 * np.hypot(s1, s2))
+    jn = 0.5 * (1.0 + params.e_ball) * v * np.cos(cut)  # normal impulse per unit mass
+    m = params.mass
+    f1 = _tangential_impulses(s1.ravel(), s2.ravel(), mu.ravel(), (jn * m).ravel(), 7.0 / m, 5.0 / m).reshape(v0.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
-        lam = np.minimum(1.0, mu * jn / fmag)
-        tan = np.where((jn > 0) & (fmag > 0), lam * s1 / 7.0 / jn, 0.0)
+        tan = np.where(jn > 0, -f1 / (m * jn), 0.0)
     return np.arctan(tan)
+
+
+@njit(nogil=True, cache=True)
+def _tangential_impulses(s1, s2, mu, p, k1, k2):
+    """The horizontal friction impulse of each contact (``slip_friction``'s f1), (n,)."""
+    out = np.zeros(s1.shape[0])
+    for i in range(s1.shape[0]):
+        if p[i] > 0.0:
+            out[i] = slip_friction(s1[i], s2[i], k1, k2, mu[i], p[i])[0]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -158,7 +158,7 @@ def best_shot(
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _seg_clear(pos, ax, ay, bx, by, skip1, skip2, clearance) -> bool:
     """No ball centre (other than skip1, skip2) closer than clearance to segment a→b."""
     sx = bx - ax
@@ -181,7 +181,7 @@ def _seg_clear(pos, ax, ay, bx, by, skip1, skip2, clearance) -> bool:
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _stroke_angle(cx, cy, ox, oy, phi, R) -> float:
     """Stroke angle that sends the object ball at (ox, oy) along phi (frictionless)."""
     gx = ox - 2.0 * R * math.cos(phi)
@@ -189,14 +189,14 @@ def _stroke_angle(cx, cy, ox, oy, phi, R) -> float:
     return math.atan2(gy - cy, gx - cx)
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _window(a0, a1, dj0, dj1, clear):
     """The directions between two jaw arcs (centres at angles a0 < a1, distances dj0, dj1)
     that pass each centre at ``clear`` (as ``shots.jaw_window``); open when hi > lo."""
     return a0 + math.asin(min(1.0, clear / dj0)), a1 - math.asin(min(1.0, clear / dj1))
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _may_stand(x, y, R, length, width, legal) -> bool:
     """A ball centre may stand at (x, y) (``shots._legal_positions``: inside the rectangle
     shrunk by R without asking when no jaw reaches into it, else ``outside_depth``)."""
@@ -205,7 +205,7 @@ def _may_stand(x, y, R, length, width, legal) -> bool:
     return outside_depth(x, y, R, length, width, legal[0], legal[1], legal[2]) <= OVERLAP_TOL
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal) -> bool:
     """``shots`` ghost legality: a ball may stand at the ghost (gx, gy), or at the ghost of
     an edge of the jaw window without overlap (a0, a1: the jaw-centre angles around phi0 at
@@ -222,12 +222,12 @@ def _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal
     return False
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _wrap(a) -> float:
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _reachable(pos, theta, length, width, reach, jaws, jaw_tip, R) -> bool:
     """kinematics.admissible for one angle: robot distance to the cushion along −θ in
     [l_min, l_max] and the cue segment behind the ball clear of balls and jaws."""
@@ -263,7 +263,7 @@ def _reachable(pos, theta, length, width, reach, jaws, jaw_tip, R) -> bool:
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always")
 def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
           res):
     """Shot of ball b into pocket p (see the module docstring); fills res[0:6] = aim, lo,
@@ -333,7 +333,7 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
     return True
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
           out):
     res = np.empty(6)
@@ -352,7 +352,7 @@ def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                         out[1 + c, s, b, p] = res[c]
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach,
           legal, judge, out):
     """out[s] = the best pot probability of state s under the kernel code ``judge``
@@ -387,7 +387,7 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
         out[s] = best
 
 
-@njit(cache=True, parallel=True)
+@njit(nogil=True, cache=True, parallel=True)
 def _best_parallel(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut,
                    reach, legal, judge, out, nchunks):
     """``_best`` with the states split into ``nchunks`` ranges run on numba threads."""

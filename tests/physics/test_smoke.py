@@ -1,6 +1,7 @@
 """The public surface of physics/ works as the README shows."""
 
 import numpy as np
+import pytest
 
 from physics import Stroke, Table, TableState, rack, simulate, simulate_batch
 
@@ -20,3 +21,15 @@ def test_batch_of_one_rack():
     state = rack(table, seed=1)
     batch = simulate_batch(table, state, np.array([[0.0, 0.5, 0.0, 0.0]]))
     assert batch.final_positions.shape == (1, 16, 2)
+
+
+def test_duration_is_known_only_for_a_recorded_shot():
+    """An unrecorded shot has no events, so it cannot say how long it lasted (it used to
+    answer 0.00 s); a recorded one ends at its last event, after the stroke."""
+    table = Table.preset("8ft")
+    state = rack(table, seed=1)
+    stroke = Stroke(0.02, 0.3)
+    with pytest.raises(ValueError, match="record=True"):
+        _ = simulate(table, state, stroke).duration
+    recorded = simulate(table, state, stroke, record=True)
+    assert recorded.duration == recorded.events[-1].time > 0
