@@ -143,6 +143,9 @@ def fit_capped_line(x, y, weights=None) -> tuple[float, float]:
     return float(best.x[0]), float(best.x[1])
 
 
+MLE_RESTARTS = 20  # Nelder–Mead runs at most, each from the last one's best point
+
+
 def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None) -> tuple[float, float]:
     """Maximum likelihood of P(hit) = clip(slope · x + intercept, 0, 1) over the raw
     strokes (Bernoulli; ``hit`` may be fractional, ``weights`` count strokes), from
@@ -157,9 +160,16 @@ def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None) -> tup
         q = np.clip(p[0] * x + p[1], eps, 1.0 - eps)
         return float(-(w * (y * np.log(q) + (1.0 - y) * np.log1p(-q))).sum())
 
-    best = minimize(nll, np.asarray(start, dtype=np.float64), method="Nelder-Mead",
-                    options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
-    return float(best.x[0]), float(best.x[1])
+    # The cap makes the likelihood kinked and flat along ridges, where one Nelder–Mead run
+    # stops short (the same strokes from two starts gave 0.335/0.335 and 0.284/0.387):
+    # restart from the best point with a fresh simplex until the cost stops falling.
+    x0, cost = np.asarray(start, dtype=np.float64), math.inf
+    for _ in range(MLE_RESTARTS):
+        best = minimize(nll, x0, method="Nelder-Mead", options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+        if best.fun >= cost - 1e-10:
+            break
+        x0, cost = best.x, float(best.fun)
+    return float(x0[0]), float(x0[1])
 
 
 @dataclass(frozen=True)

@@ -332,3 +332,15 @@ def test_fit_command_bad_input_writes_nothing(tmp_path, capsys):
     (tmp_path / "taken").write_text("a file, not a folder")
     assert main(["fit", "--strokes", str(good_file), "--out", str(tmp_path / "taken"), "--no-gamma"]) == 2
     assert "cannot create the output folder" in capsys.readouterr().err
+
+
+def test_capped_line_mle_does_not_depend_on_its_start():
+    """The capped line's likelihood is kinked at the cap and flat along ridges; the fit
+    restarts until the cost stops falling, so any reasonable start lands on one optimum."""
+    from planner.human.pocket_fit import fit_capped_line_mle
+
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.6, 2.3, 300)
+    y = rng.random(300) < np.clip(0.30 * x + 0.35, 0, 1)
+    fits = [fit_capped_line_mle(x, y, start) for start in ((0.36, 0.27), (0.2, 0.5), (0.5, 0.1), (0.3, 0.35))]
+    assert np.allclose(fits, fits[0], atol=1e-4)
