@@ -101,7 +101,9 @@ def test_the_service_outlives_its_ray_cluster_and_reconnects(tmp_path: Path, mon
     port = free_port(HOST)
     log = tmp_path / "server.log"
     plan = {"table_id": "ray", "state": open_table(),
-            "options": {"depth": 1, "time_budget_s": 10, "kinematic_mode": "without-constraints"}}
+            # a budget no cold start can exhaust: the plan is always the completed depth 1
+            # (a tight budget would cut a level still waiting for the workers' kernels)
+            "options": {"depth": 1, "time_budget_s": 300, "kinematic_mode": "without-constraints"}}
     env = {"ROBOPOOL_BACKEND": "ray", "ROBOPOOL_RAY_ADDRESS": f"{HOST}:{port}", "ROBOPOOL_RAY_NUM_CPUS": "2"}
     try:
         ray_head(port)
@@ -120,6 +122,7 @@ def test_the_service_outlives_its_ray_cluster_and_reconnects(tmp_path: Path, mon
             until(lambda: client.get("/readyz").status_code == 200, 60, "/readyz never came back")
             again = until(lambda: (r := planned(client, plan)).status_code == 200 and r, 240,
                           "no plan after the cluster came back")
+            assert again.json()["stats"]["depth"] == first.json()["stats"]["depth"] == 1
             assert (again.json()["stroke"], again.json()["q"]) == (first.json()["stroke"], first.json()["q"])
     finally:
         kill_cluster()

@@ -55,7 +55,7 @@ from workers import LocalBackend
 ROOT = Path(__file__).resolve().parents[2]
 TABLE_ID = "t1"
 BALLS = {0: (0.30, 0.56), 1: (1.40, 0.35), 9: (1.60, 0.80), 8: (1.90, 0.55)}
-OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=20.0)
+OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=120.0)  # depth 1 always completes: a cut level would change the plan
 STATE_KINDS = ("state_accepted", "state_rejected", "game_over")
 TOKEN = "bridge-test-token"
 

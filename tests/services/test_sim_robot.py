@@ -51,7 +51,7 @@ ROOT = Path(__file__).resolve().parents[2]
 TABLE_ID = "sim-1"
 SEED = 2
 CAP = 40  # strokes before a draw
-OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=30.0)
+OPTIONS = s.PlanOptions(depth=1, seed=7, time_budget_s=120.0)  # depth 1 always completes: a cut level would change the plan
 GAME_TIMEOUT_S = 240.0
 
 
