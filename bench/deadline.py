@@ -15,31 +15,12 @@ from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from physics import Table, break_stroke, simulate
-from planner.game.rules import apply_shot
-from planner.game.state import new_game, place_cue_ball
 from planner.search import PlanConfig, plan
 from planner.simulation import LocalBackend
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
+from bench.planner import states as post_break  # the planner bench's post-break racks
 from bench.report import emit
-
-
-def post_break(n: int) -> list:
-    """The first ``n`` racks (seeds 1, 2, …) after a full break that neither ends the game
-    nor leaves ball in hand unplaced (the cue ball goes to the head spot)."""
-    table = Table.preset("8ft")
-    out, seed = [], 0
-    while len(out) < n:
-        seed += 1
-        game = new_game(table, seed)
-        game, _ = apply_shot(game, simulate(table, game.balls, break_stroke(table, game.balls)))
-        if game.over:
-            continue
-        if game.ball_in_hand:
-            game = place_cue_ball(game, (table.length / 4, table.width / 2))
-        out.append(game)
-    return out
 
 
 def measure(backend, games: list, budget: float, depth: int, kinematics: str) -> dict:

@@ -26,9 +26,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from physics import Table, break_stroke, simulate  # noqa: E402
-from planner.game.rules import apply_shot  # noqa: E402
-from planner.game.state import new_game  # noqa: E402
+from physics import Table, break_stroke, simulate
+from planner.game.rules import apply_shot
+from planner.game.state import new_game
 
 TOKEN = "bench-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
