@@ -8,12 +8,14 @@ overlap / outside (> 1e-9 m after some event), energy_rise (> 1e-12 relative bet
 events), nonfinite, event_cap (the shot reached Params.event_cap events) and stall (the
 zero-time backstop ended it: STALL_EVENTS events within STALL_TIME).  ``--dump FILE``
 writes every failing shot (start positions and stroke) as JSON, to replay with
-``physics.simulate(..., record=True)``.
+``physics.simulate(..., record=True)``.  ``--digest`` adds the sha1 of every result
+(``result_digest``): a pure speed change of the simulator must leave it unchanged.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -70,6 +72,18 @@ def random_strokes(rng: np.random.Generator, k: int) -> np.ndarray:
     )
 
 
+def result_digest(h, batch, violations: bool = True) -> None:
+    """Feed every output of a ``BatchResult`` (final positions, pockets and their order,
+    first contact, cushion masks, event counts, caps and, with ``violations``, the checked
+    invariants) into the hash ``h`` byte for byte."""
+    parts = [batch.final_positions, batch.pocket_of, batch.pocket_order, batch.first_contact,
+             batch.cushion_before, batch.cushion_after, batch.n_events, batch.capped]
+    if violations:
+        parts.append(batch.violations)
+    for a in parts:
+        h.update(np.ascontiguousarray(a).tobytes())
+
+
 def failures(batch) -> dict[str, np.ndarray]:
     """Per failure kind, a (K,) bool array of the strokes that show it."""
     v = batch.violations
@@ -112,10 +126,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--dump", type=Path, help="write the failing shots to this JSON file")
+    ap.add_argument("--digest", action="store_true", help="print the sha1 of all results (result_digest)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     counts = dict.fromkeys(KINDS, 0) | {"max_overlap_m": 0.0, "max_outside_m": 0.0, "max_events": 0, "events": 0}
     dump: list = []
+    h = hashlib.sha1()
     t0 = time.perf_counter()
     chunk, per_state = 50_000, 50
     done = 0
@@ -126,6 +142,7 @@ def main() -> None:
         strokes = random_strokes(rng, k)
         batch = simulate_batch(TABLE, starts, strokes, start_index=idx, check=True, threads=args.threads, validate=False)
         tally(batch, counts, starts, idx, strokes, dump)
+        result_digest(h, batch)
         done += k
     for b in range(args.breaks):
         state = rack(TABLE, seed=args.seed * 1_000_003 + b)
@@ -133,7 +150,9 @@ def main() -> None:
         s[0, 0] += rng.normal(0, 0.01)
         s[0, 1] *= rng.uniform(0.6, 1.4)
         s[0, 2:] = rng.uniform(-0.3, 0.3, 2)
-        tally(simulate_batch(TABLE, state, s, check=True), counts, state.positions[None], np.zeros(1, int), s, dump)
+        batch = simulate_batch(TABLE, state, s, check=True)
+        tally(batch, counts, state.positions[None], np.zeros(1, int), s, dump)
+        result_digest(h, batch)
     total = args.shots + args.breaks
     out = {
         "shots": args.shots,
@@ -148,6 +167,8 @@ def main() -> None:
         "seconds": round(time.perf_counter() - t0, 1),
         "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_version()}",
     }
+    if args.digest:
+        out["digest"] = h.hexdigest()
     if args.dump is not None:
         args.dump.write_text(json.dumps(dump, indent=1))
         out["dumped"] = str(args.dump)

@@ -20,6 +20,9 @@ break median ≤ 3 ms and max ≤ 30 ms).  Prints one JSON object:
                                  cold_compile_cpu_s its CPU seconds (robust to a busy machine)
     warm_first_call_s            the same with the cache filled (a newcomer's second start);
                                  warm_first_call_cpu_s likewise
+    digest                       sha1 of every result of the three stroke sets (straight pot,
+                                 mid-game, breaks; each thread count) — a pure speed change
+                                 of the simulator leaves it unchanged
 
 Run: ``python bench/physics.py [--repeats 5] [--cold 2]`` (``make bench``).  The machine is
 shared; the load average at the start and end is printed with the figures.
@@ -28,6 +31,7 @@ shared; the load average at the start and end is printed with the figures.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import os
 import platform
@@ -43,6 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from bench.fuzz_physics import result_digest
 from bench.report import emit
 from physics import (
     CUE,
@@ -164,11 +169,13 @@ def main(argv: list[str] | None = None) -> None:
     for threads in (1, 2):
         simulate_batch(TABLE, state, pot[:10], threads=threads)
 
+    h = hashlib.sha1()
     pot_us, pot_cpu = {}, {}
     for threads in (1, 2):
         sec, cpu, batch = timed(lambda t=threads: simulate_batch(TABLE, state, pot, threads=t), args.repeats)
         pot_us[threads] = round(1e6 * sec / len(pot), 3)
         pot_cpu[threads] = round(1e6 * cpu / len(pot), 3)
+        result_digest(h, batch, violations=False)
     pot_rate = float(batch.pocketed[:, 1].mean())
 
     starts = broken_racks(20)
@@ -180,6 +187,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         mid_us[threads] = round(1e6 * sec / len(strokes), 3)
         mid_cpu[threads] = round(1e6 * cpu / len(strokes), 3)
+        result_digest(h, batch, violations=False)
     mid_events = float(batch.n_events.mean())
 
     break_s, break_cpu, break_events = [], [], []
@@ -190,6 +198,7 @@ def main(argv: list[str] | None = None) -> None:
         break_s.append(sec)
         break_cpu.append(cpu)
         break_events.append(int(res.n_events[0]))
+        result_digest(h, res, violations=False)
     break_ms = 1e3 * np.array(break_s)
     break_cpu_ms = 1e3 * np.array(break_cpu)
 
@@ -215,6 +224,7 @@ def main(argv: list[str] | None = None) -> None:
         "cold_compile_cpu_s": _round(cold_cpu, 2),
         "warm_first_call_s": _round(warm_wall, 3),
         "warm_first_call_cpu_s": _round(warm_cpu, 3),
+        "digest": h.hexdigest(),
         "repeats": args.repeats,
         "racks": args.racks,
         "machine": f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
