@@ -33,6 +33,7 @@ from .events import (
     EV_POCKET,
     EV_STROKE,
     ball_pair_time,
+    out_of_reach,
     pair_contact,
     pressed_group,
     rail_contact,
@@ -47,6 +48,7 @@ from .motion import (
     classify,
     end_segment,
     segment_duration,
+    speed_bound,
 )
 from .params import P_CONTACT_TIME, P_MASS, P_RADIUS
 from .roots import INF
@@ -114,20 +116,42 @@ def _moves(motion, i) -> bool:
 
 
 @njit(nogil=True, cache=True)
-def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx):
-    """Recompute every cached event time that involves ball b (pair_t is symmetric)."""
+def _ball_times(b, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds):
+    """Recompute ball b's own cached event times (segment end, next rail event) and its
+    ``bounds`` column: the time of its next own event, when every pair time involving b is
+    recomputed anyway, and a bound on its speed until then."""
     seg_end[b] = now + segment_duration(vel, spin, motion, b, prm)
     t, kind, idx = rail_time(pos, vel, spin, motion, seg_end, b, now, prm, cushions, jaws, pockets)
     rail_t[b] = t
     rail_kind[b] = kind
     rail_idx[b] = idx
+    bounds[0, b] = min(seg_end[b], t)
+    bounds[1, b] = speed_bound(vel, spin, motion, b, seg_end[b] - now, prm)
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _pair_time(pos, vel, spin, motion, seg_end, bounds, i, j, now, prm) -> float:
+    """``ball_pair_time`` of balls i < j (at least one travels), or INF straight away when
+    they cannot touch before the earlier of their next own events: a contact after that is
+    never the earliest event, as both rows are recomputed by then, so the skip changes no
+    result (REACH_MARGIN covers the rounding of the bound)."""
+    T = min(bounds[0, i], bounds[0, j]) - now
+    if out_of_reach(pos, i, j, (bounds[1, i] + bounds[1, j]) * T, prm[P_RADIUS]):
+        return INF
+    return ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm)
+
+
+@njit(nogil=True, cache=True)
+def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx, bounds):
+    """Recompute every cached event time that involves ball b (pair_t is symmetric)."""
+    _ball_times(b, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds)
     b_moves = _moves(motion, b)
     for n in range(n_active):
         k = active[n]
         if k != b:
             t = INF
             if b_moves or _moves(motion, k):
-                t = ball_pair_time(pos, vel, spin, motion, seg_end, min(b, k), max(b, k), now, prm)
+                t = _pair_time(pos, vel, spin, motion, seg_end, bounds, min(b, k), max(b, k), now, prm)
             pair_t[b, k] = t
             pair_t[k, b] = t
 
@@ -198,20 +222,16 @@ def run_shot(
     for i in range(N_BALLS):
         for j in range(N_BALLS):
             pair_t[i, j] = INF
+    bounds = np.empty((2, N_BALLS))  # per ball: time of its next own event, speed bound
+    for n in range(n_active):
+        _ball_times(active[n], pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds)
     for n in range(n_active):
         i = active[n]
-        seg_end[i] = segment_duration(vel, spin, motion, i, prm)
-    for n in range(n_active):
-        i = active[n]
-        t, kind, idx = rail_time(pos, vel, spin, motion, seg_end, i, now, prm, cushions, jaws, pockets)
-        rail_t[i] = t
-        rail_kind[i] = kind
-        rail_idx[i] = idx
         i_moves = _moves(motion, i)
         for m in range(n + 1, n_active):
             j = active[m]
             if i_moves or _moves(motion, j):  # resting pairs have no event (pair_t is INF)
-                t = ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm)
+                t = _pair_time(pos, vel, spin, motion, seg_end, bounds, i, j, now, prm)
                 pair_t[i, j] = t
                 pair_t[j, i] = t
     recording = rec_t.shape[0] > 1
@@ -324,7 +344,7 @@ def run_shot(
             kind = end_segment(vel, spin, motion, ea, R)
         if ek != EV_POCKET:
             for k in range(n_changed):
-                _refresh(group[k], active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx)
+                _refresh(group[k], active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx, bounds)
         n_events += 1
         if recording and n_events < rec_t.shape[0]:
             _record(n_events, now, kind, ea, eb, pos, vel, spin, motion, rec_t, rec_kind, rec_ab, rec_state)

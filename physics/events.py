@@ -31,6 +31,9 @@ RESTING_APPROACH = 1e-9
 RESTING_GAP = 1e-6
 # Pressing below RESTING_PRESS (m/s²) is rounding noise (the cloth pulls at ≥ μr g).
 RESTING_PRESS = 1e-9
+# Distance margin (m) of ``out_of_reach``: far above the rounding of positions and of the
+# travel bounds, far below any gap that matters.
+REACH_MARGIN = 1e-7
 # How a touching pair meets (``pair_contact``).
 CONTACT_NONE, CONTACT_CLOSING, CONTACT_PRESSED, CONTACT_RIGID = 0, 1, 2, 3
 EV_NONE, EV_BALL, EV_CUSHION, EV_JAW, EV_POCKET, EV_ROLL, EV_STOP, EV_SPIN_STOP, EV_STROKE = range(9)
@@ -191,6 +194,16 @@ def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) ->
                 group[n] = b
                 n += 1
     return n
+
+
+@njit(nogil=True, cache=True, inline="always")
+def out_of_reach(pos, i, j, travel, R) -> bool:
+    """Balls i and j cannot touch while together they travel at most ``travel`` (m): their
+    centres are more than 2R + travel (+ REACH_MARGIN) apart.  No square root."""
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    lim = 2.0 * R + REACH_MARGIN + travel
+    return dx * dx + dy * dy > lim * lim
 
 
 @njit(nogil=True, cache=True, inline="always")

@@ -54,6 +54,27 @@ def segment_duration(vel, spin, motion, i, prm) -> float:
 
 
 @njit(nogil=True, cache=True, inline="always")
+def speed_bound(vel, spin, motion, i, T, prm) -> float:
+    """An upper bound (m/s) of ball i's speed over the next T ≤ segment-duration seconds.
+
+    The velocity is linear in time within a segment, so its norm is convex and peaks at an
+    end: |v| while rolling (it only slows), max(|v(0)|, |v(T)|) while sliding (a slip
+    against the motion can speed the ball up), 0 when it does not travel."""
+    m = motion[i]
+    sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+    if m == ROLLING:
+        return sp
+    if m == SLIDING:
+        ux, uy = slip(vel, spin, i, prm[P_RADIUS])
+        un = math.sqrt(ux * ux + uy * uy)
+        if un > 0.0:
+            k = prm[P_MU_S] * prm[P_G] * T / un
+            return max(sp, math.hypot(vel[i, 0] - k * ux, vel[i, 1] - k * uy))
+        return sp
+    return 0.0
+
+
+@njit(nogil=True, cache=True, inline="always")
 def trajectory(pos, vel, spin, motion, i, prm):
     """Ball i's centre as r(τ) = c + b τ + a τ² for the current segment.
 
