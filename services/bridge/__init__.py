@@ -17,9 +17,9 @@ from services.bridge.clients import (
     make_planner,
 )
 from services.bridge.wire import (
+    BridgeError,
+    BridgeErrorsOut,
     BridgeEvent,
-    ErrorItem,
-    ErrorOut,
     GameOver,
     Keys,
     MessageError,
@@ -31,7 +31,25 @@ from services.bridge.wire import (
 from services.settings import IN_PROCESS, BridgeSettings, PlanTuning, ZenohSettings
 
 __all__ = [
-    "IN_PROCESS", "Bridge", "BridgeEvent", "BridgeSettings", "ErrorItem", "ErrorOut", "GameOver", "InProcessPlanner",
-    "Keys", "MessageError", "PerceptionState", "PlanFailed", "PlanTuning", "PlannerClient", "RestPlanner",
-    "StrokeCommand", "ZenohSettings", "decode", "encode", "make_planner", "serve_bridge",
+    "IN_PROCESS",
+    "Bridge",
+    "BridgeError",
+    "BridgeErrorsOut",
+    "BridgeEvent",
+    "BridgeSettings",
+    "GameOver",
+    "InProcessPlanner",
+    "Keys",
+    "MessageError",
+    "PerceptionState",
+    "PlanFailed",
+    "PlanTuning",
+    "PlannerClient",
+    "RestPlanner",
+    "StrokeCommand",
+    "ZenohSettings",
+    "decode",
+    "encode",
+    "make_planner",
+    "serve_bridge",
 ]

@@ -35,9 +35,9 @@ from services import schemas as s
 from services.bridge.clients import PlanFailed, PlannerClient, field_error_item
 from services.bridge.mailbox import Freshness, Latest
 from services.bridge.wire import (
+    BridgeError,
+    BridgeErrorsOut,
     BridgeEvent,
-    ErrorItem,
-    ErrorOut,
     Keys,
     MessageError,
     PerceptionState,
@@ -162,7 +162,7 @@ class Bridge:
             return
         self.emit("observation_recorded", f"observation {obs.observation_id} recorded for opponent {opponent!r}")
 
-    def _domain_error(self, state: s.GameStateIn) -> ErrorItem | None:
+    def _domain_error(self, state: s.GameStateIn) -> BridgeError | None:
         try:
             game_from_wire(state, self.preset)
         except s.FieldError as err:
@@ -176,7 +176,7 @@ class Bridge:
             except Exception as err:  # the bridge keeps running whatever one turn does
                 log.exception("turn %s failed", msg.seq)
                 self.emit("plan_failed", f"turn {msg.seq}: {type(err).__name__}: {err}", state_seq=msg.seq,
-                          errors=[ErrorItem(type="internal", msg=str(err))])
+                          errors=[BridgeError(type="internal", msg=str(err))])
 
     def play_turn(self, msg: PerceptionState) -> None:
         """Plan the robot's stroke for ``msg`` and publish it, unless superseded."""
@@ -213,7 +213,7 @@ class Bridge:
         """Queryable callback: hand the query to the pool, or refuse it at once when busy."""
         if not self._queries.acquire(blocking=False):
             with query:
-                self._reply_error(query, [ErrorItem(type="busy", msg="every plan slot of the bridge is busy: retry later")])
+                self._reply_error(query, [BridgeError(type="busy", msg="every plan slot of the bridge is busy: retry later")])
             self.emit("query_rejected", "plan query refused: busy")
             return
         try:
@@ -221,7 +221,7 @@ class Bridge:
         except RuntimeError:  # shutting down
             self._queries.release()
             with query:
-                self._reply_error(query, [ErrorItem(type="busy", msg="the bridge is stopping")])
+                self._reply_error(query, [BridgeError(type="busy", msg="the bridge is stopping")])
 
     def _answer_query(self, query: Any) -> None:
         try:
@@ -231,7 +231,7 @@ class Bridge:
             self._queries.release()
 
     def answer_query(self, query: Any) -> None:
-        """Decode the PlanRequest, plan, reply the PlanOut (or an ErrorOut)."""
+        """Decode the PlanRequest, plan, reply the PlanOut (or an BridgeErrorsOut)."""
         started = time.perf_counter()
         try:
             response = self.planner(self.plan_request(query))
@@ -242,7 +242,7 @@ class Bridge:
             return
         except Exception as err:
             log.exception("plan query failed")
-            errors = [ErrorItem(type="internal", msg=f"{type(err).__name__}: {err}")]
+            errors = [BridgeError(type="internal", msg=f"{type(err).__name__}: {err}")]
             self._reply_error(query, errors)
             self.emit("query_failed", "plan query failed", errors=errors)
             return
@@ -261,13 +261,13 @@ class Bridge:
         if "table_id" not in request.model_fields_set:
             return request.model_copy(update={"table_id": self.keys.table_id})
         if request.table_id != self.keys.table_id:
-            raise PlanFailed("invalid", [ErrorItem(
+            raise PlanFailed("invalid", [BridgeError(
                 type="value_error", loc=["table_id"],
                 msg=f"this bridge plans for table {self.keys.table_id!r}, not {request.table_id!r}")])
         return request
 
-    def _reply_error(self, query: Any, errors: list[ErrorItem]) -> None:
-        query.reply_err(encode(ErrorOut(detail=errors)))
+    def _reply_error(self, query: Any, errors: list[BridgeError]) -> None:
+        query.reply_err(encode(BridgeErrorsOut(detail=errors)))
 
 
 def serve_bridge(

@@ -30,7 +30,7 @@ from planner.human.online import OnlineHumanModel
 from planner.search import plan
 from planner.simulation import SimulationBackend
 from services import schemas as s
-from services.bridge.wire import ErrorItem, validation_items
+from services.bridge.wire import BridgeError, validation_items
 from services.convert import game_from_wire, observation_game, plan_config_from, plan_out
 from services.online import DEFAULT, ONLINE, CurrentModel, observe
 from services.settings import IN_PROCESS, BridgeSettings
@@ -40,16 +40,16 @@ log = logging.getLogger("robopool.bridge")
 REST_POLL_MAX_S = 5.0  # longest pause between polls of a running REST plan
 
 
-def field_error_item(err: s.FieldError) -> ErrorItem:
+def field_error_item(err: s.FieldError) -> BridgeError:
     """A domain check's error as an error item."""
-    return ErrorItem(type="value_error", loc=list(err.loc), msg=err.msg)
+    return BridgeError(type="value_error", loc=list(err.loc), msg=err.msg)
 
 
 class PlanFailed(Exception):
     """A plan request that could not be answered: ``reason`` ``invalid`` (the request's
     fault), ``busy`` (try later) or ``failed``; ``errors`` says why."""
 
-    def __init__(self, reason: str, errors: list[ErrorItem]) -> None:
+    def __init__(self, reason: str, errors: list[BridgeError]) -> None:
         super().__init__("; ".join(e.msg for e in errors))
         self.reason = reason
         self.errors = errors
@@ -138,11 +138,11 @@ class RestPlanner:
             elif code == 422:
                 raise PlanFailed("invalid", _detail_items(text))
             else:
-                raise PlanFailed("failed", [ErrorItem(type="http_status", msg=f"{self.url}{path} answered {code}: {text[:500]!r}")])
+                raise PlanFailed("failed", [BridgeError(type="http_status", msg=f"{self.url}{path} answered {code}: {text[:500]!r}")])
             pause = min(_retry_after(headers), REST_POLL_MAX_S)
             if time.monotonic() + pause > deadline:
                 kind = "busy" if code in (429, 503) else "failed"
-                raise PlanFailed(kind, [ErrorItem(type="timeout", msg=f"{self.url}: no plan before the deadline (last answer {code})")])
+                raise PlanFailed(kind, [BridgeError(type="timeout", msg=f"{self.url}: no plan before the deadline (last answer {code})")])
             time.sleep(pause)
 
     def record(self, opponent_id: str, observation: s.ObservationIn) -> None:
@@ -153,7 +153,7 @@ class RestPlanner:
         if code == 422:
             raise PlanFailed("invalid", _detail_items(text))
         if code not in (200, 201):
-            raise PlanFailed("failed", [ErrorItem(type="http_status", msg=f"{self.url}{path} answered {code}: {text[:500]!r}")])
+            raise PlanFailed("failed", [BridgeError(type="http_status", msg=f"{self.url}{path} answered {code}: {text[:500]!r}")])
 
     def _http(self, method: str, path: str, body: bytes | None, deadline: float) -> tuple[int, Any, bytes]:
         headers = {"Content-Type": "application/json", "Accept": "application/json"}
@@ -167,7 +167,7 @@ class RestPlanner:
         except urllib.error.HTTPError as err:
             return err.code, err.headers, err.read()
         except (urllib.error.URLError, TimeoutError, OSError) as err:
-            raise PlanFailed("failed", [ErrorItem(type="unreachable", msg=f"{self.url}{path}: {err}")]) from None
+            raise PlanFailed("failed", [BridgeError(type="unreachable", msg=f"{self.url}{path}: {err}")]) from None
 
 
 def _retry_after(headers: Any) -> float:
@@ -177,15 +177,15 @@ def _retry_after(headers: Any) -> float:
         return 1.0
 
 
-def _detail_items(text: bytes) -> list[ErrorItem]:
+def _detail_items(text: bytes) -> list[BridgeError]:
     """The REST API's error body as error items (``detail``: a list of entries or a string)."""
     try:
         detail = json.loads(text)["detail"]
         if isinstance(detail, str):
-            return [ErrorItem(type="value_error", msg=detail)]
-        return [ErrorItem(type=d["type"], loc=[x for x in d["loc"] if x != "body"], msg=d["msg"]) for d in detail]
+            return [BridgeError(type="value_error", msg=detail)]
+        return [BridgeError(type=d["type"], loc=[x for x in d["loc"] if x != "body"], msg=d["msg"]) for d in detail]
     except (ValueError, KeyError, TypeError):
-        return [ErrorItem(type="value_error", msg=text[:500].decode(errors="replace"))]
+        return [BridgeError(type="value_error", msg=text[:500].decode(errors="replace"))]
 
 
 def make_planner(settings: BridgeSettings, backend: SimulationBackend | None = None) -> PlannerClient:

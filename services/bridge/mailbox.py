@@ -6,7 +6,7 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-from services.bridge.wire import ErrorItem, PerceptionState
+from services.bridge.wire import BridgeError, PerceptionState
 
 
 @dataclass
@@ -16,16 +16,16 @@ class Freshness:
     seq: int | None = None
     stamp: float | None = None
 
-    def stale(self, seq: int, stamp: float) -> ErrorItem | None:
+    def stale(self, seq: int, stamp: float) -> BridgeError | None:
         """Why (seq, stamp) is stale, or None."""
         if self.seq is None:
             return None
         if stamp < self.stamp:
-            return ErrorItem(type="stale", loc=["stamp"], msg=f"stamp {stamp!r} is older than the last accepted {self.stamp!r}")
+            return BridgeError(type="stale", loc=["stamp"], msg=f"stamp {stamp!r} is older than the last accepted {self.stamp!r}")
         if seq == 0 and stamp == self.stamp:
-            return ErrorItem(type="stale", loc=["stamp"], msg=f"a new stream (seq 0) needs a stamp newer than {self.stamp!r}")
+            return BridgeError(type="stale", loc=["stamp"], msg=f"a new stream (seq 0) needs a stamp newer than {self.stamp!r}")
         if seq != 0 and seq <= self.seq:
-            return ErrorItem(type="stale", loc=["seq"], msg=f"seq {seq} is not above the last accepted {self.seq}")
+            return BridgeError(type="stale", loc=["seq"], msg=f"seq {seq} is not above the last accepted {self.seq}")
         return None
 
     def accept(self, seq: int, stamp: float) -> None:

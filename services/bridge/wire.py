@@ -15,7 +15,7 @@ never holds ``/``, ``*`` or ``$``):
 - ``robopool/{table}/actuation/stroke`` — the bridge publishes ``StrokeCommand`` when the
   robot is to move: the plan (``services.schemas.PlanOut``) for the state ``state_seq``.
 - ``robopool/{table}/planner/plan`` — the bridge's queryable: a ``services.schemas.PlanRequest``
-  in the query payload, a ``PlanOut`` in the reply, or an ``ErrorOut`` as the error reply.
+  in the query payload, a ``PlanOut`` in the reply, or an ``BridgeErrorsOut`` as the error reply.
 - ``robopool/{table}/events`` — the bridge publishes ``BridgeEvent``: what it did, errors
   included.
 
@@ -109,7 +109,7 @@ class StrokeCommand(Wire):
     plan: PlanOut
 
 
-class ErrorItem(BaseModel):
+class BridgeError(BaseModel):
     """One problem, shaped as the REST API's 422 entries."""
 
     type: str
@@ -117,10 +117,10 @@ class ErrorItem(BaseModel):
     msg: str
 
 
-class ErrorOut(BaseModel):
+class BridgeErrorsOut(BaseModel):
     """The error reply of the plan queryable (the REST API's error body)."""
 
-    detail: list[ErrorItem]
+    detail: list[BridgeError]
 
 
 EventKind = Literal[
@@ -144,14 +144,14 @@ class BridgeEvent(BaseModel):
     state_seq: int | None = None
     plan_id: str | None = None
     seconds: float | None = Field(None, description="planning time of a published stroke or answered query, s")
-    errors: list[ErrorItem] = Field(default_factory=list)
+    errors: list[BridgeError] = Field(default_factory=list)
 
 
 class MessageError(ValueError):
     """A payload that is not a valid message; ``reason`` is ``malformed`` (not JSON) or
     ``invalid`` (JSON that breaks the schema), ``errors`` names the fields."""
 
-    def __init__(self, reason: str, errors: list[ErrorItem]) -> None:
+    def __init__(self, reason: str, errors: list[BridgeError]) -> None:
         super().__init__("; ".join(f"{'.'.join(map(str, e.loc)) or '(message)'}: {e.msg}" for e in errors))
         self.reason = reason
         self.errors = errors
@@ -167,9 +167,9 @@ def decode(model: type[M], payload: bytes) -> M:
         raise MessageError("malformed" if malformed else "invalid", items) from None
 
 
-def validation_items(err: ValidationError) -> list[ErrorItem]:
+def validation_items(err: ValidationError) -> list[BridgeError]:
     """Pydantic's errors without the offending input (it may be large)."""
-    return [ErrorItem(type=e["type"], loc=list(e["loc"]), msg=e["msg"]) for e in err.errors()]
+    return [BridgeError(type=e["type"], loc=list(e["loc"]), msg=e["msg"]) for e in err.errors()]
 
 
 def encode(message: BaseModel) -> bytes:

@@ -87,7 +87,7 @@ def planned(client: httpx.Client, body: dict) -> httpx.Response:
     """POST a plan and poll its Location until it finishes (a worker's first plan connects
     to Ray and warms its actors first)."""
     resp = client.post("/v1/plans", json=body, headers=AUTH)
-    deadline = time.monotonic() + 180
+    deadline = time.monotonic() + 600  # a cold cluster compiles its workers' kernels first
     while resp.status_code == 202 and time.monotonic() < deadline:
         time.sleep(0.2)
         resp = client.get(resp.headers["location"])

@@ -36,9 +36,9 @@ from services import schemas as s
 from services.app import create_app
 from services.bridge import (
     Bridge,
+    BridgeErrorsOut,
     BridgeEvent,
     BridgeSettings,
-    ErrorOut,
     InProcessPlanner,
     Keys,
     PlanFailed,
@@ -221,7 +221,7 @@ def test_bad_plan_queries_get_error_replies_naming_the_field(local: Rig) -> None
     for payload, error_type, loc in cases:
         ok, err = local.query(payload)
         assert ok is None
-        detail = ErrorOut.model_validate_json(err).detail
+        detail = BridgeErrorsOut.model_validate_json(err).detail
         assert (detail[0].type, detail[0].loc) == (error_type, loc), (payload, detail)
     rejected = local.events.wait_for(lambda e: e.kind == "query_rejected", nth=len(cases) - 1)
     assert rejected.errors[0].loc == ["state", "balls", 2]
