@@ -10,6 +10,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import schemathesis  # in the test extras: the run never skips
+import schemathesis.specs.openapi.checks as openapi_checks
 import uvicorn
 from api_client import AUTH, TOKEN, make_client
 from hypothesis import HealthCheck, given, settings
@@ -17,12 +19,10 @@ from hypothesis import HealthCheck, given, settings
 from services.app import create_app
 from services.settings import Settings
 
-schemathesis = pytest.importorskip("schemathesis", reason="schemathesis is in the test extras")
 EXAMPLES = 3  # per operation: a smoke run, not a fuzz campaign
 # What the schema promises: no 5xx, only documented statuses, headers and bodies.  Not
 # positive_data_acceptance: a schema-valid state may still break physics' own checks (a
 # ball inside a pocket), which the schema cannot express — those answer a documented 422.
-openapi_checks = pytest.importorskip("schemathesis.specs.openapi.checks")
 CHECKS = [schemathesis.checks.not_a_server_error, *(getattr(openapi_checks, name) for name in (
     "status_code_conformance", "content_type_conformance", "response_schema_conformance",
     "response_headers_conformance", "negative_data_rejection"))]
