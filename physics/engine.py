@@ -5,6 +5,9 @@ or is pocketed.  Event times are cached per ball (segment end, next rail event) 
 ball pair; after an event only the rows of the balls it changed are recomputed.
 ``batch`` runs K strokes, each from one of S start positions, without returning to Python;
 its parallel twin splits the strokes over numba threads (results are identical).
+
+One cohesive compiled kernel (≈ 500 lines): the loop, its event caches and their refresh
+share every array and are inlined into each other, so they stay in one module.
 """
 
 from __future__ import annotations

@@ -41,7 +41,9 @@ Current Ray's traps, handled here (docs/ray.md has the operator's side):
   connect, then Ray's own health check in a subprocess) within ``connect_timeout``.
 
 Ray is imported only inside this module's functions: importing ``workers`` never imports
-Ray, and nothing here runs at import time.
+Ray, and nothing here runs at import time.  Ray lives in this one module (STYLE.md,
+principle 7), which is why it runs past 500 lines: connecting, the actor pool and the
+chunked runs share the one connection's state.
 """
 
 from __future__ import annotations
