@@ -63,7 +63,7 @@ def cluster_members(pos, active, n_active, i, j, gap, R, group) -> int:
     return n
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, _nrt=True)
 def cluster_impact(pos, vel, spin, group, n, prm) -> None:
     """Resolve the impact of the n balls ``group[:n]`` as one (module docstring).
     Mutates their rows of ``vel`` and ``spin``; positions are unchanged."""
@@ -142,7 +142,7 @@ def _about_to_meet(x, v, n, R, T) -> bool:
     return False
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, _nrt=True)
 def _cap_energy(v, n, m, e0) -> None:
     """Scale the velocities relative to their mean so the energy is at most e0."""
     e1 = 0.0

@@ -6,6 +6,12 @@ ball pair; after an event only the rows of the balls it changed are recomputed.
 ``batch`` runs K strokes, each from one of S start positions, without returning to Python;
 its parallel twin splits the strokes over numba threads (results are identical).
 
+``run_shot`` is compiled without numba's reference counting (``_nrt=False``; its callers
+allocate its workspaces): numba counts an array's references atomically each time an
+inlined function receives it, and in this loop that was 40 % of a mid-game stroke's time
+(measured with perf; bench/RESULTS.md).  Nothing in it allocates, so nothing needs the count;
+the few callees that do allocate (``cluster.cluster_impact``) say ``_nrt=True`` themselves.
+
 One cohesive compiled kernel (≈ 500 lines): the loop, its event caches and their refresh
 share every array and are inlined into each other, so they stay in one module.
 """
@@ -118,7 +124,7 @@ def _moves(motion, i) -> bool:
     return motion[i] == SLIDING or motion[i] == ROLLING
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, inline="always")
 def _ball_times(b, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds):
     """Recompute ball b's own cached event times (segment end, next rail event) and its
     ``bounds`` column: the time of its next own event, when every pair time involving b is
@@ -144,7 +150,7 @@ def _pair_time(pos, vel, spin, motion, seg_end, bounds, i, j, now, prm) -> float
     return ball_pair_time(pos, vel, spin, motion, seg_end, i, j, now, prm)
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, inline="always")
 def _refresh(b, active, n_active, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, pair_t, rail_t, rail_kind, rail_idx, bounds):
     """Recompute every cached event time that involves ball b (pair_t is symmetric)."""
     _ball_times(b, pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds)
@@ -196,10 +202,10 @@ def _check(pos, vel, spin, motion, prm, length, width, cushions, jaws, mouths, v
                 viol[V_OVERLAP] = max(viol[V_OVERLAP], 2.0 * R - gap)
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, _nrt=False)
 def run_shot(
     pos, vel, spin, motion, prm, cushions, jaws, pockets, mouths, length, width, cap,
-    seg_end, pair_t, rail_t, rail_kind, rail_idx, pocket_of, order,
+    seg_end, pair_t, rail_t, rail_kind, rail_idx, pocket_of, order, active, group, bounds,
     rec_t, rec_kind, rec_ab, rec_state, check, viol,
 ):
     """Simulate from the given state (balls already struck) until all rest.
@@ -212,8 +218,7 @@ def run_shot(
     """
     R = prm[P_RADIUS]
     now = 0.0
-    active = np.empty(N_BALLS, np.int64)  # balls on the table, in id order until one drops
-    n_active = 0
+    n_active = 0  # active[:n_active]: balls on the table, in id order until one drops
     for i in range(N_BALLS):
         pocket_of[i] = -1
         order[i] = -1
@@ -225,7 +230,7 @@ def run_shot(
     for i in range(N_BALLS):
         for j in range(N_BALLS):
             pair_t[i, j] = INF
-    bounds = np.empty((2, N_BALLS))  # per ball: time of its next own event, speed bound
+    # bounds[:, i]: the time of ball i's next own event and a bound on its speed until then
     for n in range(n_active):
         _ball_times(active[n], pos, vel, spin, motion, now, prm, cushions, jaws, pockets, seg_end, rail_t, rail_kind, rail_idx, bounds)
     for n in range(n_active):
@@ -249,7 +254,6 @@ def run_shot(
     capped = 0
     still = 0  # consecutive events within STALL_TIME of t_still
     t_still = 0.0
-    group = np.empty(N_BALLS, np.int64)
     while True:
         tmin = INF
         ek = EV_NONE
@@ -418,6 +422,9 @@ def _batch_range(lo, hi, starts, start_idx, strokes, prm, cushions, jaws, pocket
     rail_idx = np.empty(N_BALLS, np.int64)
     pk = np.empty(N_BALLS, np.int64)
     od = np.empty(N_BALLS, np.int64)
+    active = np.empty(N_BALLS, np.int64)
+    group = np.empty(N_BALLS, np.int64)
+    bounds = np.empty((2, N_BALLS))
     rec_t = np.empty(1)
     rec_kind = np.empty(1, np.int64)
     rec_ab = np.empty((1, 2), np.int64)
@@ -427,7 +434,7 @@ def _batch_range(lo, hi, starts, start_idx, strokes, prm, cushions, jaws, pocket
         strike(pos, vel, spin, motion, strokes[k, 0], strokes[k, 1], strokes[k, 2], strokes[k, 3], prm)
         ne, fc, bm, am, cp = run_shot(
             pos, vel, spin, motion, prm, cushions, jaws, pockets, mouths, length, width, cap,
-            seg_end, pair_t, rail_t, rail_kind, rail_idx, pk, od,
+            seg_end, pair_t, rail_t, rail_kind, rail_idx, pk, od, active, group, bounds,
             rec_t, rec_kind, rec_ab, rec_state, check, viol[k],
         )
         for i in range(N_BALLS):
@@ -480,6 +487,7 @@ def shot_recorded(start, stroke, prm, cushions, jaws, pockets, mouths, length, w
         pos, vel, spin, motion, prm, cushions, jaws, pockets, mouths, length, width, cap,
         np.empty(N_BALLS), np.empty((N_BALLS, N_BALLS)), np.empty(N_BALLS),
         np.empty(N_BALLS, np.int64), np.empty(N_BALLS, np.int64), pk, od,
+        np.empty(N_BALLS, np.int64), np.empty(N_BALLS, np.int64), np.empty((2, N_BALLS)),
         rec_t, rec_kind, rec_ab, rec_state, True, viol,
     )
     return pos, pk, od, ne, fc, bm, am, cp, viol, rec_t, rec_kind, rec_ab, rec_state

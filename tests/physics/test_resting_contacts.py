@@ -194,7 +194,7 @@ def _run(pos, vel, spin):
     motion = np.where(np.isnan(pos[:, 0]), POCKETED, STATIONARY).astype(np.int64)
     for b in np.flatnonzero(motion != POCKETED):
         classify(vel, spin, motion, b, R)
-    ws = [np.empty(16), np.empty((16, 16)), np.empty(16), *(np.empty(16, np.int64) for _ in range(4))]
+    ws = [np.empty(16), np.empty((16, 16)), np.empty(16), *(np.empty(16, np.int64) for _ in range(6)), np.empty((2, 16))]
     rec = [np.empty(1), np.empty(1, np.int64), np.empty((1, 2), np.int64), np.empty((1, 16, 8))]
     viol = np.zeros(4)
     out = run_shot(pos, vel, spin, motion, P.to_array(), *_geometry_args(TABLE, P), P.event_cap, *ws, *rec, True, viol)
