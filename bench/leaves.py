@@ -11,13 +11,20 @@ targets are the solids (a typical group).  Prints one JSON object:
     ok_shots_per_leaf           feasible target × pocket shots per leaf (shot_grid)
     mean_best_robot             mean best Ps (a check figure: it changes only when the
                                 geometry rules change)
+    digest                      sha1 of both judges' values of every leaf (and the grid): a
+                                pure speed change of the kernel leaves it unchanged
 
-Run: ``.venv/bin/python bench/leaves.py [--leaves 90000] [--repeat 7]``.
+``--targets open`` plays every object ball but the 8 (the open table after a break, where
+a leaf has 14 × 6 candidate shots; the planner's post-break trees), ``solids`` (default)
+the seven solids.
+
+Run: ``.venv/bin/python bench/leaves.py [--leaves 90000] [--repeat 7] [--targets open]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 import time
 from pathlib import Path
@@ -70,17 +77,24 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=200, help="distinct positions (tiled to --leaves)")
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--targets", choices=("solids", "open"), default="solids")
     args = ap.parse_args()
     table = Table.preset("8ft")
     base = positions(table, args.states, args.seed)
     pos = np.ascontiguousarray(np.tile(base, (-(-args.leaves // len(base)), 1, 1))[: args.leaves])
-    masks = np.full(len(pos), sum(1 << b for b in SOLIDS), np.int64)
+    targets = SOLIDS if args.targets == "solids" else [b for b in range(1, 16) if b != 8]
+    masks = np.full(len(pos), sum(1 << b for b in targets), np.int64)
     geom = GridGeometry.build(table)
     robot = Judge(JudgeKind.ROBOT, ROBOT_DEFAULT)
     human = Judge(JudgeKind.HUMAN, HUMAN_DEFAULT, HumanModel())
     robot_s = timed(lambda: best_probability(robot, geom, pos, masks), args.repeat)
     human_s = timed(lambda: best_probability(human, geom, pos, masks), args.repeat)
     grid = shot_grid(geom, base, masks[: len(base)])
+    h = hashlib.sha1()
+    for judge in (robot, human):
+        h.update(best_probability(judge, geom, pos, masks).tobytes())
+    for field in (grid.ok, grid.aim, grid.lo, grid.hi, grid.cut, grid.d1, grid.d2):
+        h.update(np.ascontiguousarray(field).tobytes())
     emit({
         "leaves": len(pos),
         "robot_s": round(robot_s, 4),
@@ -89,6 +103,7 @@ def main() -> None:
         "human_us_per_leaf": round(human_s / len(pos) * 1e6, 3),
         "ok_shots_per_leaf": round(float(grid.ok.sum()) / len(base), 2),
         "mean_best_robot": round(float(best_probability(robot, geom, base, masks[: len(base)]).mean()), 6),
+        "digest": h.hexdigest(),
     }, args)
 
 
