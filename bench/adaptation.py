@@ -13,8 +13,10 @@ human's predicted choice is where γh enters the tree) with a reduced tree.
 
 Prints JSON (win rates with Wilson 95 % intervals, McNemar's exact test of each arm
 against ``default`` on the paired games).  Resumable: rows go to a checkpoint file.
+``--opponent human-like`` plays the human-like opponent (SPEC §10: its pots carry the
+noise that matches its fp) instead of the model human, with the same γh.
 Usage: python bench/adaptation.py [--gamma 0.0] [--sessions 15] [--games-per-session 10]
-       [--jobs 2] [--out bench/out/adaptation-g0.jsonl]
+       [--jobs 2] [--opponent model-human] [--out bench/out/adaptation-g0.jsonl]
 """
 
 from __future__ import annotations
@@ -51,11 +53,12 @@ class Session:
     arm: str
     gamma: float
     seeds: tuple[tuple[int, int], ...]
+    opponent: str = "model-human"
 
     def run(self, backend) -> dict:
         prior = HumanModel(gamma=self.gamma) if self.arm == "oracle-gamma" else HumanModel()
         return play_session(robot_config(), HumanModel(gamma=self.gamma), backend, list(self.seeds),
-                            adapt=ARMS[self.arm], prior=prior)
+                            adapt=ARMS[self.arm], prior=prior, opponent=self.opponent)
 
 
 def main() -> None:
@@ -66,6 +69,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1, help="first rack seed")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--arms", default=",".join(ARMS))
+    ap.add_argument("--opponent", choices=("model-human", "human-like"), default="model-human")
     ap.add_argument("--out", default=None, help="checkpoint (JSON lines)")
     args = ap.parse_args()
     arms = args.arms.split(",")
@@ -77,8 +81,9 @@ def main() -> None:
     for s in range(args.sessions):
         seeds = tuple((args.seed + s * g + k, k % 2) for k in range(g))
         for arm in arms:
-            tasks.append(Task(f"{arm}/{s}", arm, s, Session(arm, args.gamma, seeds)))
-    out = Path(args.out or f"bench/out/adaptation-g{args.gamma:g}.jsonl")
+            tasks.append(Task(f"{arm}/{s}", arm, s, Session(arm, args.gamma, seeds, args.opponent)))
+    suffix = "" if args.opponent == "model-human" else f"-{args.opponent}"
+    out = Path(args.out or f"bench/out/adaptation-g{args.gamma:g}{suffix}.jsonl")
     report = run_tasks(tasks, out, LocalBackend, jobs=args.jobs, label="adaptation")
     by_arm: dict[str, list[dict]] = {a: [] for a in arms}
     for key in sorted(report.rows, key=lambda k: (k.split("/")[0], int(k.split("/")[1]))):
@@ -97,7 +102,7 @@ def main() -> None:
                 k: statistics.median(r["fp"][k] for r in rows[g - 1::g]) for k in ("slope", "intercept")}
         summary[arm] = entry
     emit({
-        "human_gamma": args.gamma, "sessions": args.sessions, "games_per_session": g,
+        "human_gamma": args.gamma, "opponent": args.opponent, "sessions": args.sessions, "games_per_session": g,
         "arms": summary, "complete": report.complete, "run_seconds": report.seconds,
         "machine": {"python": platform.python_version(), "cores": 2},
     }, args, robot=robot_config())

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from planner.agents import ModelHuman, RobotPlanner
+from planner.agents import HumanLike, ModelHuman, RobotPlanner
 from planner.game.agent import Action, Agent
 from planner.game.runner import play_game
 from planner.game.state import GameState
@@ -65,9 +65,11 @@ class AdaptiveRobot:
 
 
 def play_session(robot_config: PlanConfig, human: HumanModel, backend, seeds: list[tuple[int, int]], *,
-                 adapt: str = "none", prior: HumanModel | None = None, table=None) -> dict:
+                 adapt: str = "none", prior: HumanModel | None = None, table=None,
+                 opponent: str = "model-human") -> dict:
     """Games ``seeds`` ((rack seed, breaker) each) of the robot against one simulated human
-    (``ModelHuman`` with ``human``), the robot's model of the human carried across them.
+    with ground truth ``human`` (``opponent``: "model-human", a ``ModelHuman``, or
+    "human-like", a ``HumanLike``), the robot's model of the human carried across them.
 
     adapt: "none" (plan with ``prior``, default ``HumanModel()``), "gamma" (posterior
     over γh), "gamma+fp" (and fp).  Returns per game the winner and draw flags and, for
@@ -75,8 +77,10 @@ def play_session(robot_config: PlanConfig, human: HumanModel, backend, seeds: li
     """
     if adapt not in ("none", "gamma", "gamma+fp"):
         raise ValueError(f"adapt must be 'none', 'gamma' or 'gamma+fp', got {adapt!r}")
+    if opponent not in ("model-human", "human-like"):
+        raise ValueError(f"opponent must be 'model-human' or 'human-like', got {opponent!r}")
     prior = prior or HumanModel()
-    opponent = ModelHuman(human, backend)
+    opponent = (ModelHuman if opponent == "model-human" else HumanLike)(human, backend)
     if adapt == "none":
         online = None
         robot: Agent = RobotPlanner(replace(robot_config, human=prior), backend)

@@ -323,9 +323,13 @@ def _greedy_arms(o: StudyOptions) -> list[Arm]:
 
 
 def _modes_arms(o: StudyOptions) -> list[Arm]:
+    """Minimax against predictive at ``max_depth``, against ``o.opponent`` (the human-like
+    one with ``o.opponent_model`` as its truth)."""
     d = o.max_depth
-    return [Arm(f"{mode}/d{d}", f"{mode}, depth {d}",
-                o.config(depth=d, opponent_mode=mode, kinematic_mode="without-repositioning"))
+    against = "" if o.opponent == "model-human" else f", against the {o.opponent} opponent"
+    return [Arm(f"{mode}/d{d}", f"{mode}, depth {d}{against}",
+                o.config(depth=d, opponent_mode=mode, kinematic_mode="without-repositioning"),
+                o.opponent, truth=o.opponent_model)
             for mode in ("minimax", "predictive")]
 
 

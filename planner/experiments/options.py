@@ -53,7 +53,9 @@ class StudyOptions:
     arms: run only these arms of a game study (None: all); opponent_model: the ground
     truth of the human-like opponent (fig7h; None: the paper's player one); rational_sigma:
     the "no human model" arm's constant σθ of the human, rad (fig7h; None: the human
-    skill's).  Neither changes the arms of the other studies."""
+    skill's); opponent: whom the modes study's robot plays, "model-human" or "human-like"
+    (with ``opponent_model`` as its ground truth).  None of the three changes the arms of
+    the other studies."""
 
     games: int | None = None
     deep_games: int | None = None
@@ -66,8 +68,11 @@ class StudyOptions:
     arms: tuple[str, ...] | None = None
     opponent_model: HumanModel | None = None
     rational_sigma: float | None = None
+    opponent: str = "model-human"
 
     def __post_init__(self) -> None:
+        if self.opponent not in ("model-human", "human-like"):
+            raise ValueError(f"StudyOptions.opponent must be 'model-human' or 'human-like', got {self.opponent!r}")
         if self.opponent_model is not None and not isinstance(self.opponent_model, HumanModel):
             raise ValueError(f"StudyOptions.opponent_model must be a HumanModel, got {self.opponent_model!r}")
         if self.rational_sigma is not None and not (isinstance(self.rational_sigma, float)
@@ -108,4 +113,6 @@ class StudyOptions:
             out["opponent_model"] = self.opponent_model.to_dict()
         if self.rational_sigma is not None:
             out["rational_sigma_deg"] = math.degrees(self.rational_sigma)
+        if self.opponent != "model-human":
+            out["opponent"] = self.opponent
         return out

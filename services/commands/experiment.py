@@ -49,6 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rational-sigma-deg", type=float, default=None, metavar="DEG",
                    help="fig7h: the no-human-model arm's constant σθ of the human, degrees (default: the "
                         "baseline_fit of --human-model's model.json, fitted to the same strokes)")
+    p.add_argument("--opponent", choices=("model-human", "human-like"), default="model-human",
+                   help="modes: whom the robot plays (human-like: --opponent-model is its truth)")
     p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
@@ -134,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
         sigma = load_baseline_sigma(args.human_model)  # the baseline fitted to the same strokes
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
                            seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms,
-                           opponent_model=opponent_model, rational_sigma=sigma)
+                           opponent_model=opponent_model, rational_sigma=sigma, opponent=args.opponent)
     cost.config()  # validates the knobs (naming the field) before any game starts
     summary = run_study(args.name, options, args.out, partial(make_backend, args.backend, args.threads),
                         jobs=args.jobs, resume=args.resume, stop_after=args.stop_after, plot=not args.no_plot)

@@ -98,3 +98,15 @@ def test_play_session_is_deterministic(backend):
     assert a == b and len(a["games"]) == 2 and "gamma" in a["games"][0]
     with pytest.raises(ValueError, match="adapt"):
         play_session(TINY, HumanModel(), backend, seeds, adapt="everything")
+
+
+def test_play_session_against_the_human_like_opponent(backend):
+    """The same racks against the human-like opponent: deterministic, and its strokes are
+    not the model human's (its pots carry the matched noise)."""
+    seeds = [(3, 0), (4, 1)]
+    a = play_session(TINY, HumanModel(gamma=0.0), backend, seeds, adapt="gamma", opponent="human-like")
+    assert a == play_session(TINY, HumanModel(gamma=0.0), backend, seeds, adapt="gamma", opponent="human-like")
+    model = play_session(TINY, HumanModel(gamma=0.0), backend, seeds, adapt="gamma")
+    assert a["games"] != model["games"]
+    with pytest.raises(ValueError, match="opponent must be 'model-human' or 'human-like'"):
+        play_session(TINY, HumanModel(), backend, seeds, opponent="greedy")

@@ -240,6 +240,23 @@ def test_predictive_equals_minimax_below_depth_two(backend, tmp_path):
     assert summary["comparisons"][0]["paired_a_only"] == summary["comparisons"][0]["paired_b_only"] == 0
 
 
+def test_modes_against_the_human_like_opponent(backend, tmp_path):
+    """--opponent human-like: both modes play a HumanLike with the given truth, on the
+    same racks; the default study is unchanged (its games keep their fingerprints)."""
+    truth = HumanModel(gamma=0.2, fp=PocketProbabilityMap(0.3, 0.3))
+    options = tiny(games=2, opponent="human-like", opponent_model=truth)
+    arms = GAME_STUDIES["modes"].arms(options)
+    assert [a.opponent for a in arms] == ["human-like", "human-like"]
+    assert all(type(a.agents(backend)[1]).__name__ == "HumanLike" and a.truth == truth for a in arms)
+    plain = {t.key: t.fingerprint for t in GAME_STUDIES["modes"].tasks(tiny(games=2))}
+    assert all(plain[t.key] != t.fingerprint for t in GAME_STUDIES["modes"].tasks(options))
+    summary = run_study("modes", options, tmp_path, LocalBackend, progress=False, backend=backend, plot=False)
+    assert summary["complete"] and all(a["games"] == 2 for a in summary["arms"])
+    assert summary["options"]["opponent"] == "human-like"
+    with pytest.raises(ValueError, match="StudyOptions.opponent must be 'model-human' or 'human-like'"):
+        tiny(opponent="greedy")
+
+
 def test_arms_filter_runs_only_the_named_arms(backend, tmp_path):
     """--arms: only those arms are played, on the very games of the whole study; the
     study's stated comparisons stay primary where both arms ran."""
