@@ -14,7 +14,7 @@ from physics import CUE, EIGHT
 from planner.game.rules import foul_without_shot
 from planner.game.state import GameState, target_masks
 from planner.search.tree import SearchContext
-from planner.shots.actions import best_probability, placement_spots
+from planner.shots.actions import best_probability, best_probability_hand, placement_spots
 from planner.shots.judge import Judge
 
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
@@ -29,6 +29,18 @@ def _best_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, mas
         ctx.check_time()
         out[lo:lo + LEAF_CHUNK] = best_probability(judge, ctx.geom, positions[lo:lo + LEAF_CHUNK],
                                                    masks[lo:lo + LEAF_CHUNK], ctx.threads)
+    return out
+
+
+def _best_hand_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, masks: np.ndarray,
+                         owner: np.ndarray, spots: np.ndarray) -> np.ndarray:
+    """``best_probability_hand`` of the ball-in-hand trials, ``LEAF_CHUNK`` trials at a time
+    (the deadline checked between)."""
+    out = np.empty(len(owner))
+    for lo in range(0, len(owner), LEAF_CHUNK):
+        ctx.check_time()
+        out[lo:lo + LEAF_CHUNK] = best_probability_hand(judge, ctx.geom, positions, masks, owner[lo:lo + LEAF_CHUNK],
+                                                        spots[lo:lo + LEAF_CHUNK], ctx.threads)
     return out
 
 
@@ -51,9 +63,7 @@ def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) ->
         if len(sel):
             owner, spots = placement_spots(ctx.table, positions[sel], masks[sel], ctx.cfg.params,
                                            LEAF_BACKOFF, nearest_pocket=True)
-            trial = positions[sel][owner].copy()
-            trial[:, CUE] = spots
-            p = _best_in_chunks(ctx, judge, trial, masks[sel][owner])
+            p = _best_hand_in_chunks(ctx, judge, positions[sel], masks[sel], owner, spots)
             np.maximum.at(best, sel[owner], p)
     sign = np.where(robot_turn, 1.0, -1.0)
     return sign * best * rn

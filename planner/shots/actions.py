@@ -32,7 +32,7 @@ from planner.shots.candidates import (
     segment_blocked,
 )
 from planner.shots.geometric_aad import default_impulse, geometric_aad
-from planner.shots.grid import GridGeometry, best_shot
+from planner.shots.grid import GridGeometry, best_shot, best_shot_hand
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import pocket_probability, pocket_probability_within
 from planner.shots.simulated_aad import simulated_aad
@@ -268,6 +268,19 @@ def best_probability(
     return best_shot(geom, positions, masks, reach, judge.kernel_code(), threads)
 
 
+def best_probability_hand(
+    judge: Judge, geom: GridGeometry, positions: np.ndarray, masks: np.ndarray, owner: np.ndarray, spots: np.ndarray,
+    threads: int = 1,
+) -> np.ndarray:
+    """(M,) ``best_probability`` of positions[owner[t]] with the cue ball at spots[t] (the
+    ``placement_spots`` trials of ball-in-hand states; owner sorted), each state's shots
+    prepared once for all its trials: the same numbers."""
+    if len(owner) == 0:
+        return np.zeros(0)
+    reach = np.full(len(positions), judge.constrained)
+    return best_shot_hand(geom, positions, masks, reach, judge.kernel_code(), owner, spots, threads)
+
+
 def best_placements(
     table: Table, state: TableState, target_mask: int, judge: Judge, geom: GridGeometry, limit: int,
     params: Params = DEFAULT_PARAMS,
@@ -278,9 +291,8 @@ def best_placements(
     _, spots = placement_spots(table, pos[None], np.array([target_mask], np.int64), params, cushion_gap=gap)
     if len(spots) == 0:
         return spots
-    trial = np.repeat(pos[None], len(spots), axis=0)
-    trial[:, CUE] = spots
-    value = best_probability(judge, geom, trial, np.full(len(spots), target_mask, np.int64))
+    value = best_probability_hand(judge, geom, pos[None], np.array([target_mask], np.int64),
+                                  np.zeros(len(spots), np.int64), spots)
     order = np.argsort(-value, kind="stable")
     return spots[order[:limit]]
 

@@ -158,6 +158,32 @@ def best_shot(
     return out
 
 
+def best_shot_hand(
+    geom: GridGeometry, positions: np.ndarray, target_masks: np.ndarray, check_reach: np.ndarray, judge: np.ndarray,
+    owner: np.ndarray, spots: np.ndarray, threads: int = 1,
+) -> np.ndarray:
+    """(M,) ``best_shot`` of the states positions[owner[t]] with the cue ball moved to
+    spots[t] (ball-in-hand trials; owner sorted, so each state's trials are contiguous),
+    without building the M moved states: the shots' object sides are computed once per
+    state.  The same numbers as ``best_shot`` over the moved states."""
+    owner = np.ascontiguousarray(owner, dtype=np.int64)
+    if len(owner) > 1 and (np.diff(owner) < 0).any():
+        raise ValueError("owner must be sorted (each state's trials contiguous)")
+    out = np.empty(len(owner))
+    if len(owner) == 0:
+        return out
+    args = (np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(target_masks, dtype=np.int64),
+            np.ascontiguousarray(check_reach, dtype=np.bool_), owner, np.ascontiguousarray(spots, dtype=np.float64))
+    tail = (geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
+            geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out)
+    chunks = max(1, min(len(owner), threads))
+    if chunks == 1:
+        _best_hand(*args, 0, len(owner), *tail)
+    else:
+        _best_hand_parallel(*args, *tail, chunks)
+    return out
+
+
 @njit(nogil=True, cache=True, inline="always")
 def _seg_clear(pos, ax, ay, bx, by, skip1, skip2, clearance) -> bool:
     """No ball centre (other than skip1, skip2) closer than clearance to segment a→b."""
@@ -263,13 +289,16 @@ def _reachable(pos, theta, length, width, reach, jaws, jaw_tip, R) -> bool:
     return True
 
 
+# The scratch row of a shot: res[0:6] what ``_shot`` reports (aim, lo, hi, cut, d1, d2),
+# res[6:13] what its object side leaves for its cue side (ux, uy, gx, gy, phi0, w_lo, w_hi).
+RES_LEN = 13
+
+
 @njit(nogil=True, cache=True, inline="always")
-def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
-          res):
-    """Shot of ball b into pocket p (see the module docstring); fills res[0:6] = aim, lo,
-    hi, cut, d1, d2 and returns whether it is ok."""
-    cx = pos[0, 0]
-    cy = pos[0, 1]
+def _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res) -> bool:
+    """The tests of ball b into pocket p that do not involve the cue ball (table side of
+    the mouth, an open jaw window, the object ball's path, ghost legality); fills res[5]
+    (d2) and res[6:13]."""
     ox = pos[b, 0]
     oy = pos[b, 1]
     ax = mouths[p, 0]
@@ -283,18 +312,6 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
     uy /= d2
     gx = ox - 2.0 * R * ux
     gy = oy - 2.0 * R * uy
-    vx = gx - cx
-    vy = gy - cy
-    dcg = math.sqrt(vx * vx + vy * vy)
-    if dcg > 1e-12:
-        vx /= dcg
-        vy /= dcg
-    else:
-        vx = ux
-        vy = uy
-    cut = abs(math.atan2(vx * uy - vy * ux, vx * ux + vy * uy))
-    if cut >= max_cut:
-        return False
     # the jaw window seen from the object ball, as angles around phi0
     phi0 = math.atan2(uy, ux)
     a0 = _wrap(math.atan2(jaws[p, 0, 1] - oy, jaws[p, 0, 0] - ox) - phi0)
@@ -309,13 +326,52 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
     w_lo, w_hi = _window(a0, a1, dj0, dj1, jaw_clear)
     if not w_hi > w_lo:
         return False
-    if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
-        return False
     if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):
         return False
     near_rail = not legal[4] or not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
     if near_rail and not _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal):
         return False  # (an object ball 3R inside the cushions has its ghost ball inside them)
+    res[5] = d2
+    res[6] = ux
+    res[7] = uy
+    res[8] = gx
+    res[9] = gy
+    res[10] = phi0
+    res[11] = w_lo
+    res[12] = w_hi
+    return True
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _cue_side(pos, b, reach_flag, jaws, jaw_tip, R, length, width, max_cut, reach, res) -> bool:
+    """The rest of the shot of ball b from the cue ball at pos[0], given its object side in
+    res[5:13] (the cut, the cue ball's path to the ghost ball, the stroke angles, reach);
+    fills res[0:5]."""
+    cx = pos[0, 0]
+    cy = pos[0, 1]
+    ox = pos[b, 0]
+    oy = pos[b, 1]
+    ux = res[6]
+    uy = res[7]
+    gx = res[8]
+    gy = res[9]
+    phi0 = res[10]
+    w_lo = res[11]
+    w_hi = res[12]
+    vx = gx - cx
+    vy = gy - cy
+    dcg = math.sqrt(vx * vx + vy * vy)
+    if dcg > 1e-12:
+        vx /= dcg
+        vy /= dcg
+    else:
+        vx = ux
+        vy = uy
+    cut = abs(math.atan2(vx * uy - vy * ux, vx * ux + vy * uy))
+    if cut >= max_cut:
+        return False
+    if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
+        return False
     t_aim = math.atan2(vy, vx)
     th_a = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + 0.5 * (w_lo + w_hi), R) - t_aim)
     th_l = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + w_lo, R) - t_aim)
@@ -329,14 +385,38 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
     res[2] = th_h
     res[3] = cut
     res[4] = math.hypot(ox - cx, oy - cy)
-    res[5] = d2
     return True
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
+          res):
+    """Shot of ball b into pocket p (see the module docstring); fills res[0:6] = aim, lo,
+    hi, cut, d1, d2 (``res`` has RES_LEN rows) and returns whether it is ok.  Its tests
+    only reject, so splitting them into an object and a cue side changes no result."""
+    return (_object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res)
+            and _cue_side(pos, b, reach_flag, jaws, jaw_tip, R, length, width, max_cut, reach, res))
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _value(res, judge) -> float:
+    """The pot probability of a shot (res[0:6]) under the kernel code ``judge``
+    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
+    if judge[CODE_MEASURE] == MEASURE_PS:
+        sig = judge[CODE_SIGMA] * math.sqrt(2.0)
+        if sig > 0.0:
+            return 0.5 * (math.erf((res[2] - res[0]) / sig) - math.erf((res[1] - res[0]) / sig))
+        return 1.0 if res[1] <= res[0] <= res[2] else 0.0
+    c = math.cos(res[3])
+    kappa = (c ** (judge[CODE_C30] + judge[CODE_C31] * res[3])
+             / (res[4] ** judge[CODE_C1] * res[5] ** judge[CODE_C2]))
+    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
 
 
 @njit(nogil=True, cache=True)
 def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal,
           out):
-    res = np.empty(6)
+    res = np.empty(RES_LEN)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
         if math.isnan(pos[0, 0]):
@@ -357,8 +437,7 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
           legal, judge, out):
     """out[s] = the best pot probability of state s under the kernel code ``judge``
     (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
-    res = np.empty(6)
-    root2 = math.sqrt(2.0)
+    res = np.empty(RES_LEN)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
         out[s] = 0.0
@@ -369,22 +448,52 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
             if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
                 continue
             for p in range(N_POCKETS):
-                if not _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
-                             max_cut, reach, legal, res):
-                    continue
-                if judge[CODE_MEASURE] == MEASURE_PS:
-                    sig = judge[CODE_SIGMA] * root2
-                    if sig > 0.0:
-                        v = 0.5 * (math.erf((res[2] - res[0]) / sig) - math.erf((res[1] - res[0]) / sig))
-                    else:
-                        v = 1.0 if res[1] <= res[0] <= res[2] else 0.0
-                else:
-                    c = math.cos(res[3])
-                    kappa = (c ** (judge[CODE_C30] + judge[CODE_C31] * res[3])
-                             / (res[4] ** judge[CODE_C1] * res[5] ** judge[CODE_C2]))
-                    v = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
-                best = max(best, v)
+                if _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
+                         max_cut, reach, legal, res):
+                    best = max(best, _value(res, judge))
         out[s] = best
+
+
+@njit(nogil=True, cache=True)
+def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outward, jaws, jaw_clear, jaw_tip, R,
+               length, width, max_cut, reach, legal, judge, out):
+    """out[t] for trials lo..hi−1: ``_best`` of state owner[t] with the cue ball moved to
+    spots[t] (a ball-in-hand spot).  Trials of one state are contiguous; the object sides
+    of its shots do not depend on the cue ball, so they are computed once per run of a
+    state and reused: the same numbers as ``_best`` over the moved states."""
+    tab = np.empty((N_BALLS * N_POCKETS, RES_LEN))
+    ok = np.zeros(N_BALLS * N_POCKETS, np.bool_)
+    trial = np.empty((N_BALLS, 2))
+    for t in range(lo, hi):
+        k = owner[t]
+        if t == lo or owner[t - 1] != k:
+            pos = pos_all[k]
+            for i in range(N_BALLS):
+                trial[i, 0] = pos[i, 0]
+                trial[i, 1] = pos[i, 1]
+            for b in range(N_BALLS):
+                for p in range(N_POCKETS):
+                    ok[b * N_POCKETS + p] = (b > 0 and ((masks[k] >> b) & 1) != 0 and not math.isnan(pos[b, 0])
+                                             and _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length,
+                                                              width, legal, tab[b * N_POCKETS + p]))
+        trial[0, 0] = spots[t, 0]
+        trial[0, 1] = spots[t, 1]
+        best = 0.0
+        for r in range(N_BALLS * N_POCKETS):
+            if ok[r] and _cue_side(trial, r // N_POCKETS, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut,
+                                   reach, tab[r]):
+                best = max(best, _value(tab[r], judge))
+        out[t] = best
+
+
+@njit(nogil=True, cache=True, parallel=True)
+def _best_hand_parallel(pos_all, masks, reach_flags, owner, spots, mouths, outward, jaws, jaw_clear, jaw_tip, R,
+                        length, width, max_cut, reach, legal, judge, out, nchunks):
+    """``_best_hand`` with the trials split into ``nchunks`` ranges run on numba threads."""
+    n = owner.shape[0]
+    for c in prange(nchunks):
+        _best_hand(pos_all, masks, reach_flags, owner, spots, c * n // nchunks, (c + 1) * n // nchunks, mouths,
+                   outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal, judge, out)
 
 
 @njit(nogil=True, cache=True, parallel=True)

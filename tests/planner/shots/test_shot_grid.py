@@ -11,10 +11,10 @@ from physics import Stroke, Table, TableState, break_stroke, rack, simulate
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.human.model import HumanModel
 from planner.robot.reach import admissible
-from planner.shots.actions import best_probability
+from planner.shots.actions import best_probability, placement_spots
 from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, pocket_outward
 from planner.shots.geometric_aad import geometric_aad
-from planner.shots.grid import GridGeometry, shot_grid
+from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, shot_grid
 from planner.shots.judge import Judge
 
 TABLE = Table.preset("8ft")
@@ -103,6 +103,31 @@ def test_best_probability_is_the_max_of_the_grid(states, judge):
     np.testing.assert_allclose(best_probability(judge, geom, pos, masks), expect, atol=1e-12)
     for threads in (2, 3, 64):  # split over numba threads (more threads than states too): the same numbers
         assert np.array_equal(best_probability(judge, geom, pos, masks, threads), best_probability(judge, geom, pos, masks))
+
+
+@pytest.mark.parametrize("judge", [
+    Judge("robot", ROBOT_DEFAULT), Judge("human", HUMAN_DEFAULT, HumanModel()),
+    Judge("robot", ROBOT_DEFAULT, constrained=True),
+])
+def test_ball_in_hand_trials_equal_the_moved_states(states, judge):
+    """best_shot_hand (object sides once per state) gives exactly best_shot over the states
+    with the cue ball moved to each trial spot, on any number of threads; an unsorted
+    owner is refused."""
+    geom = GridGeometry.build(TABLE)
+    pos = np.stack([s.positions for s in states])
+    masks = np.full(len(states), ALL & ~(1 << 8), np.int64)
+    owner, spots = placement_spots(TABLE, pos, masks, backoffs=(0.25,), nearest_pocket=True)
+    assert len(owner) > 5 * len(states) and (np.diff(owner) >= 0).all()
+    moved = pos[owner].copy()
+    moved[:, 0] = spots
+    reach = np.full(len(states), judge.constrained)
+    expect = best_shot(geom, moved, masks[owner], reach[owner], judge.kernel_code())
+    assert expect.max() > 0.0
+    for threads in (1, 2, 7):
+        got = best_shot_hand(geom, pos, masks, reach, judge.kernel_code(), owner, spots, threads)
+        assert np.array_equal(got, expect)
+    with pytest.raises(ValueError, match="owner must be sorted"):
+        best_shot_hand(geom, pos, masks, reach, judge.kernel_code(), owner[::-1], spots[::-1])
 
 
 def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
