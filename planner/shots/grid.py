@@ -312,6 +312,8 @@ def _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, 
     uy /= d2
     gx = ox - 2.0 * R * ux
     gy = oy - 2.0 * R * uy
+    if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):  # (the cheap test first)
+        return False
     # the jaw window seen from the object ball, as angles around phi0
     phi0 = math.atan2(uy, ux)
     a0 = _wrap(math.atan2(jaws[p, 0, 1] - oy, jaws[p, 0, 0] - ox) - phi0)
@@ -325,8 +327,6 @@ def _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, 
         return False
     w_lo, w_hi = _window(a0, a1, dj0, dj1, jaw_clear)
     if not w_hi > w_lo:
-        return False
-    if not _seg_clear(pos, ox, oy, ax, ay, 0, b, 2.0 * R):
         return False
     near_rail = not legal[4] or not (3.0 * R <= ox <= length - 3.0 * R and 3.0 * R <= oy <= width - 3.0 * R)
     if near_rail and not _ghost_legal(ox, oy, gx, gy, phi0, a0, a1, dj0, dj1, R, length, width, legal):
@@ -367,10 +367,10 @@ def _cue_side(pos, b, reach_flag, jaws, jaw_tip, R, length, width, max_cut, reac
     else:
         vx = ux
         vy = uy
+    if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
+        return False
     cut = abs(math.atan2(vx * uy - vy * ux, vx * ux + vy * uy))
     if cut >= max_cut:
-        return False
-    if not _seg_clear(pos, cx, cy, gx, gy, 0, b, 2.0 * R):
         return False
     t_aim = math.atan2(vy, vx)
     th_a = t_aim + _wrap(_stroke_angle(cx, cy, ox, oy, phi0 + 0.5 * (w_lo + w_hi), R) - t_aim)
