@@ -15,8 +15,8 @@ def test_a_benchmark_prints_its_configuration(tmp_path):
     out = subprocess.run([sys.executable, str(ROOT / "bench" / "leaves.py"), "--leaves", "300", "--states", "5",
                           "--repeat", "1"], cwd=tmp_path, capture_output=True, text=True, check=True, timeout=600)
     report = json.loads(out.stdout)
-    assert report["config"]["args"] == {"leaves": 300, "states": 5, "repeat": 1, "seed": 0}
-    assert report["leaves"] == 300 and report["robot_us_per_leaf"] > 0
+    assert report["config"]["args"] == {"leaves": 300, "states": 5, "repeat": 1, "seed": 0, "targets": "solids"}
+    assert report["leaves"] == 300 and report["robot_us_per_leaf"] > 0 and len(report["digest"]) == 40
 
 
 def test_plan_config_round_trips_to_json():
