@@ -7,7 +7,9 @@ raises ``PlanCancelled`` at its next chunk once it is set).  Two executors run j
 time per slot, and are interchangeable:
 
 - ``ProcessExecutor``: ``size`` worker processes (spawned, started when first needed), each
-  building its backend from a ``BackendSpec`` once.  ``call`` sends a job to an idle worker
+  building its backend from a ``BackendSpec`` once and loading a plan's compiled kernels
+  (``planner.search.warmup``) before it takes a job, so a first plan's time budget is spent
+  planning (a cold numba cache compiles here, for a minute or more, not inside a plan).  ``call`` sends a job to an idle worker
   and waits for its answer (the waiting thread holds no GIL).  A worker that dies mid-job
   (a crash; a Ray driver whose cluster went away exits) raises ``WorkerLost``; the next job
   starts a fresh worker, which connects again.
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any, Protocol
 
+from planner.search.warmup import warm_up
 from planner.simulation import SimulationBackend
 from workers import make_backend
 
@@ -116,6 +119,12 @@ def _worker_main(conn: Connection, stop: Any, spec: BackendSpec) -> None:
         backend = spec.make()
     except Exception as err:  # noqa: BLE001 (e.g. RayBackendError, no cluster): reported to the service
         conn.send(("lost", f"{type(err).__name__}: {err}"))
+        return
+    try:
+        warm_up(backend)
+    except Exception as err:  # noqa: BLE001 (a cluster lost meanwhile): reported like a failed start
+        backend.close()
+        conn.send(("lost", f"warming the kernels: {type(err).__name__}: {err}"))
         return
     conn.send(("ready", getattr(backend, "connected", True)))
     try:
