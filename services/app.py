@@ -36,7 +36,8 @@ from workers import make_backend, resolve_backend
 def backend_for(settings: Settings) -> SimulationBackend:
     """The simulation backend the settings ask for (workers.select: one place decides)."""
     return make_backend(settings.backend, address=settings.ray_address, num_cpus=settings.ray_num_cpus,
-                        policy=settings.backend_policy)
+                        policy=settings.backend_policy, batch_size=settings.ray_batch_size,
+                        min_batch=settings.ray_min_batch)
 
 
 def executor_for(settings: Settings) -> Executor:
@@ -49,7 +50,8 @@ def executor_for(settings: Settings) -> Executor:
     if settings.plan_workers == "threads" or (kind == "ray" and address is None):
         return ThreadExecutor(backend_for(settings), n)
     cpus = None if kind == "local" else max(1, (settings.ray_num_cpus or n) // n)
-    return ProcessExecutor(BackendSpec(kind, address, cpus, settings.backend_policy), n)
+    return ProcessExecutor(BackendSpec(kind, address, cpus, settings.backend_policy,
+                                       batch_size=settings.ray_batch_size, min_batch=settings.ray_min_batch), n)
 
 
 def create_app(settings: Settings) -> FastAPI:

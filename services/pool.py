@@ -35,6 +35,7 @@ from typing import Any, Protocol
 from planner.search.warmup import warm_up
 from planner.simulation import SimulationBackend
 from workers import make_backend
+from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH
 
 log = logging.getLogger("robopool.pool")
 Job = Callable[..., Any]  # fn(backend, stop, *args)
@@ -56,10 +57,12 @@ class BackendSpec:
     num_cpus: int | None = None
     policy: str = "fail"
     threads: int = 1
+    batch_size: int = DEFAULT_BATCH_SIZE  # Ray's chunks (docs/scaling.md)
+    min_batch: int = DEFAULT_MIN_BATCH
 
     def make(self) -> SimulationBackend:
         return make_backend(self.kind, address=self.address, num_cpus=self.num_cpus, threads=self.threads,
-                            policy=self.policy)
+                            policy=self.policy, batch_size=self.batch_size, min_batch=self.min_batch)
 
 
 class Executor(Protocol):

@@ -26,13 +26,14 @@ from pydantic import (
     Field,
     SecretStr,
     field_validator,
+    model_validator,
 )
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from physics import DEFAULT_PRESET, PRESETS
 from services.schemas import ID_PATTERN, PlanOptions
 from workers import BACKENDS
-from workers.ray_backend import POLICIES
+from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, POLICIES
 
 IN_PROCESS = "in-process"  # BridgeSettings.planner: plan in the bridge's own process
 BackendName = Literal[tuple(BACKENDS)]  # type: ignore[valid-type]
@@ -89,10 +90,22 @@ class Settings(BaseSettings):
     )
     ray_address: str | None = Field(None, description="Ray cluster address host:port; none with backend=ray: a private local cluster")
     ray_num_cpus: int | None = Field(None, ge=1, description="Ray workers to start (default: the cluster's CPUs)")
+    ray_batch_size: int = Field(DEFAULT_BATCH_SIZE, ge=1, description=(
+        "Ray: most strokes one task carries (docs/scaling.md: a chunk should be ≥ 9 t_task / t_sim strokes; "
+        "raise it on a cluster of more than ~8 workers)"))
+    ray_min_batch: int = Field(DEFAULT_MIN_BATCH, ge=1, description=(
+        "Ray: fewest strokes a task is cut to when a call is spread over the workers (at most ray_batch_size)"))
     backend_policy: BackendPolicy = Field(
         "fail", description="an unreachable Ray cluster: fail (start-up error, /readyz 503 later) or simulate in-process"
     )
     table: PresetName = Field(DEFAULT_PRESET, description="table preset used when a request names none")
+
+    @model_validator(mode="after")
+    def _chunks(self) -> Settings:
+        if self.ray_min_batch > self.ray_batch_size:
+            raise ValueError(f"ray_min_batch ({self.ray_min_batch}) must not exceed ray_batch_size "
+                             f"({self.ray_batch_size})")
+        return self
 
     @property
     def database_path(self) -> Path:

@@ -154,3 +154,25 @@ def test_an_unreachable_ray_cluster_is_not_ready_or_a_local_fallback(
         assert isinstance(executor, ProcessExecutor) and executor.spec.kind == "local"  # no address: in-process
     with make_client(tmp_path / "d", plan_workers="threads") as c:
         assert isinstance(c.app.state.plans.executor.backend, LocalBackend)
+
+
+def test_ray_chunk_sizes_are_settings(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """ROBOPOOL_RAY_BATCH_SIZE / _MIN_BATCH reach the workers' Ray backends (docs/scaling.md:
+    a fast simulator on a large cluster wants larger chunks); min above max is refused."""
+    from services.app import executor_for
+
+    monkeypatch.setenv("ROBOPOOL_RAY_BATCH_SIZE", "6000")
+    monkeypatch.setenv("ROBOPOOL_RAY_MIN_BATCH", "3000")
+    settings = Settings(data_dir=tmp_path, backend="ray", ray_address=f"127.0.0.1:{free_port()}")
+    executor = executor_for(settings)
+    try:
+        assert (executor.spec.batch_size, executor.spec.min_batch) == (6000, 3000)
+    finally:
+        executor.close()
+    monkeypatch.setenv("ROBOPOOL_RAY_MIN_BATCH", "7000")
+    with pytest.raises(ValueError, match=r"ray_min_batch \(7000\) must not exceed ray_batch_size \(6000\)"):
+        Settings(data_dir=tmp_path)
+    for name in ("ROBOPOOL_RAY_BATCH_SIZE", "ROBOPOOL_RAY_MIN_BATCH"):
+        monkeypatch.delenv(name)
+    defaults = Settings(data_dir=tmp_path)
+    assert (defaults.ray_batch_size, defaults.ray_min_batch) == (2000, 1000)  # SPEC §11
