@@ -18,7 +18,10 @@ compiled call:
 - reach (optional, per state): whether the robot can play θaim (the rule of
   ``kinematics.admissible``).
 
-tests/planner/shots/test_shot_grid.py holds it to those reference implementations.
+``best_shot`` keeps only each state's best pot probability; ``best_shot_hand`` does the same
+for ball-in-hand trials (a state with its cue ball at several spots), computing the shots'
+cue-independent half once per state.  tests/planner/shots/test_shot_grid.py holds them to
+the reference implementations and to each other.
 """
 
 from __future__ import annotations
