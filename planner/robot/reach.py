@@ -325,6 +325,35 @@ def intersect(intervals_a: np.ndarray, intervals_b: np.ndarray) -> np.ndarray:
     return _merge(np.column_stack([lo[keep], hi[keep]]))
 
 
+def circle_set(intervals: np.ndarray) -> np.ndarray:
+    """``intervals`` as an angle set modulo 2π: sorted disjoint intervals within [−π, π]
+    (what ``intersect`` makes of its second argument), for ``intersect_one``."""
+    return _circle(_check_intervals(intervals, "intervals"))
+
+
+def intersect_one(lo: float, hi: float, circle: np.ndarray) -> list[tuple[float, float]]:
+    """``intersect(np.array([[lo, hi]]), b)`` for one interval, with ``circle`` =
+    ``circle_set(b)`` prepared once: the same pieces, bit for bit, in plain floats (a level's
+    robot nodes ask it for every candidate)."""
+    if not hi > lo or len(circle) == 0:
+        return []
+    k_lo = math.floor((lo + math.pi) / TWO_PI) - 1
+    k_hi = math.ceil((hi + math.pi) / TWO_PI) + 1
+    spans = circle.tolist()
+    merged: list[list[float]] = []
+    for k in range(k_lo, k_hi + 1):
+        off = k * TWO_PI
+        for b_lo, b_hi in spans:  # the shifted copies come sorted and disjoint
+            p_lo = max(lo, b_lo + off)
+            p_hi = min(hi, b_hi + off)
+            if p_hi > p_lo:
+                if merged and not p_lo > merged[-1][1]:  # touching or overlapping: one piece (_merge)
+                    merged[-1][1] = max(merged[-1][1], p_hi)
+                else:
+                    merged.append([p_lo, p_hi])
+    return [(a, b) for a, b in merged]
+
+
 # ---------------------------------------------------------------------------------------------
 # Repositioning (SPEC §6 `with repositioning`)
 

@@ -34,7 +34,7 @@ from planner.shots.candidates import (
 from planner.shots.geometric_aad import default_impulse, geometric_aad
 from planner.shots.grid import GridGeometry, best_shot, best_shot_hand
 from planner.shots.judge import Judge, JudgeKind
-from planner.shots.probability import pocket_probability, pocket_probability_within
+from planner.shots.probability import pocket_probability, pocket_probability_within_rows
 from planner.shots.simulated_aad import simulated_aad
 
 KIND_POT, KIND_SAFETY = 0, 1
@@ -153,7 +153,7 @@ def _judge_rows(table, state, cands, rows, lo, hi, aim, judge: Judge, params: Pa
     if not judge.constrained:
         return pocket_probability(lo[rows], hi[rows], aim[rows], sigma)
     adm = admissible_intervals(table, state, judge.profile, params)
-    return np.array([pocket_probability_within(lo[r], hi[r], aim[r], sigma, adm) for r in rows])
+    return pocket_probability_within_rows(lo[rows], hi[rows], aim[rows], sigma, adm)
 
 
 def safety_actions(

@@ -4,7 +4,7 @@
   over candidates; σp is small against the impulse window, so the impulse integral of
   (10) is taken as 1.
 - ``pocket_probability_within``: Ps over [θl, θu] ∩ the robot's admissible angles (a union
-  of intervals, SPEC §5/§6).
+  of intervals, SPEC §5/§6); ``pocket_probability_within_rows`` the same for many strokes.
 - ``matching_sigma``: the inverse of (11) at a centred aim — the angle noise σ* whose
   Ps over an AAD of half-width h is a given p: 2Φ(h/σ*) − 1 = p (how a human-like player
   whose pot probability is its fp(κh) executes, SPEC §10).
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from planner.robot.reach import intersect
+from planner.robot.reach import circle_set, intersect, intersect_one
 
 
 def pocket_probability(theta_l, theta_u, mu, sigma) -> np.ndarray:
@@ -56,6 +56,33 @@ def pocket_probability_within(
     if len(pieces) == 0:
         return 0.0
     return float(np.sum(pocket_probability(pieces[:, 0], pieces[:, 1], mu, sigma)))
+
+
+def pocket_probability_within_rows(theta_l, theta_u, mu, sigma: float, admissible: np.ndarray) -> np.ndarray:
+    """(n,) ``pocket_probability_within`` of n strokes over one admissible set: the same
+    numbers, with the set prepared once and one vectorised Φ over every piece."""
+    lo = np.asarray(theta_l, dtype=np.float64)
+    hi = np.asarray(theta_u, dtype=np.float64)
+    mu = np.asarray(mu, dtype=np.float64)
+    circle = circle_set(admissible)
+    owner, pieces = [], []
+    for r, (a, b) in enumerate(zip(lo.tolist(), hi.tolist())):
+        if math.isnan(a) or math.isnan(b) or b < a:
+            continue
+        got = intersect_one(a, b, circle)
+        owner += [r] * len(got)
+        pieces += got
+    out = np.zeros(len(lo))
+    if not pieces:
+        return out
+    owner = np.array(owner)
+    arr = np.array(pieces)
+    p = pocket_probability(arr[:, 0], arr[:, 1], mu[owner], sigma)
+    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+    ends = np.r_[starts[1:], len(owner)]
+    for s, e in zip(starts.tolist(), ends.tolist()):
+        out[owner[s]] = float(np.sum(p[s:e]))  # np.sum per row: the summation order of the one-row call
+    return out
 
 
 #: Decision: the range σ* is clamped into, rad — 0.01° (p → 1: a near-perfect cue) to 10°

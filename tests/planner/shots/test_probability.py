@@ -19,6 +19,7 @@ from planner.shots.probability import (
     PocketProbabilityMap,
     pocket_probability,
     pocket_probability_within,
+    pocket_probability_within_rows,
 )
 from planner.shots.simulated_aad import pot_mask, simulated_aad
 
@@ -69,6 +70,26 @@ def test_admissible_intervals_restrict_the_angles():
     # Across ±π: an AAD at [π − 0.01, π + 0.01] against admissible angles given in [−π, π].
     wrap = pocket_probability_within(math.pi - 0.01, math.pi + 0.01, math.pi, s, np.array([[-math.pi, -3.0], [3.0, math.pi]]))
     assert wrap == pytest.approx(float(pocket_probability(-0.01, 0.01, 0.0, s)), rel=1e-9)
+
+
+def test_many_strokes_within_admissible_angles_equal_the_one_stroke_form():
+    """pocket_probability_within_rows is pocket_probability_within row by row, bit for bit:
+    intervals across ±π, touching and full-circle sets, empty and NaN AADs, wide ones."""
+    rng = np.random.default_rng(5)
+    sets = [np.array([[-math.pi, math.pi]]), np.array([[2.9, 3.6]]), np.array([[-0.2, 0.1], [0.1, 0.5], [3.0, 3.1416]]),
+            np.empty((0, 2)), np.array([[-7.0, -6.5], [1.0, 1.0]])]
+    sets += [np.sort(rng.uniform(-4, 4, (k, 2)), axis=1) for k in (1, 3, 6, 12)]
+    n = 300
+    lo = rng.uniform(-4, 4, n)
+    hi = lo + rng.choice([0.0, 1e-4, 0.01, 0.3, 3.0, 7.0], n)
+    hi[::17] = lo[::17] - 0.01  # θu < θl
+    lo[::23] = np.nan
+    mu = 0.5 * (lo + hi) + rng.normal(0, 0.01, n)
+    for adm in sets:
+        for sigma in (math.radians(0.1), math.radians(2.0), 0.0):
+            one = np.array([pocket_probability_within(a, b, m, sigma, adm) for a, b, m in zip(lo, hi, mu)])
+            assert np.array_equal(pocket_probability_within_rows(lo, hi, mu, sigma, adm), one), (adm, sigma)
+    assert pocket_probability_within_rows(lo[:0], hi[:0], mu[:0], 0.01, sets[0]).shape == (0,)
 
 
 def test_player_one_fp():
