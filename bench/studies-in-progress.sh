@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The long studies of issue 13 that run across sessions, each in a worktree frozen at its
+# commit (a study refuses to resume onto other code); their checkpoints live in
+# docs/results/*-run/ between sessions.
+#   bench/studies-in-progress.sh resume   set up the worktree, copy the committed checkpoints
+#                                         in (where they are longer), start both at nice 19
+#   bench/studies-in-progress.sh save     copy the worktree's checkpoints back into docs/results
+#                                         (then commit them)
+# WT: the worktree (default /work/study-d2); PY: the Python with robopool's dependencies.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+PY=${PY:-$ROOT/.venv/bin/python}
+WT=${WT:-/work/study-d2}
+COMMIT=0226aee
+# docs/results/<run dir> : worktree checkpoint
+PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes")
+
+lines() { [ -f "$1" ] && wc -l < "$1" || echo 0; }
+
+case "${1:-}" in
+  resume)
+    [ -d "$WT" ] || git -C "$ROOT" worktree add "$WT" "$COMMIT"
+    for pair in "${PAIRS[@]}"; do
+      saved="$ROOT/docs/results/${pair%%:*}/checkpoint.jsonl"
+      live="$WT/${pair#*:}/checkpoint.jsonl"
+      mkdir -p "$(dirname "$live")"
+      if [ "$(lines "$saved")" -gt "$(lines "$live")" ]; then cp "$saved" "$live"; fi
+    done
+    cd "$WT"
+    PY="$PY" nohup nice -n 19 bench/run-fig7h-d2.sh > results/fig7h-d2.log 2>&1 &
+    PYTHONPATH="$WT" nohup nice -n 19 "$PY" -m services.cli experiment modes --opponent human-like \
+      --human-model docs/results/human-like/fit/model.json --out results/modes-hl --jobs 1 --resume --markdown \
+      > results/modes-hl.md 2> results/modes-hl.log &
+    echo "started in $WT: fig7h depth 2 (2 processes) and modes (1)" ;;
+  save)
+    for pair in "${PAIRS[@]}"; do
+      live="$WT/${pair#*:}/checkpoint.jsonl"
+      [ -f "$live" ] && cp "$live" "$ROOT/docs/results/${pair%%:*}/checkpoint.jsonl" && \
+        echo "${pair%%:*}: $(lines "$live") games"
+    done ;;
+  *) echo "usage: $0 resume|save" >&2; exit 2 ;;
+esac
