@@ -8,9 +8,9 @@ its parallel twin splits the strokes over numba threads (results are identical).
 
 ``run_shot`` is compiled without numba's reference counting (``_nrt=False``; its callers
 allocate its workspaces): numba counts an array's references atomically each time an
-inlined function receives it, and in this loop that was 40 % of a mid-game stroke's time
-(measured with perf; bench/RESULTS.md).  Nothing in it allocates, so nothing needs the count;
-the few callees that do allocate (``cluster.cluster_impact``) say ``_nrt=True`` themselves.
+inlined function receives it, and in this loop that was about a third of a mid-game
+stroke's time (measured with perf; bench/RESULTS.md).  Nothing in it allocates, so nothing
+needs the count; the callee that allocates (``cluster.cluster_impact``) says ``_nrt=True``.
 
 One cohesive compiled kernel (≈ 500 lines): the loop, its event caches and their refresh
 share every array and are inlined into each other, so they stay in one module.
