@@ -80,17 +80,17 @@ def play_session(robot_config: PlanConfig, human: HumanModel, backend, seeds: li
     if opponent not in ("model-human", "human-like"):
         raise ValueError(f"opponent must be 'model-human' or 'human-like', got {opponent!r}")
     prior = prior or HumanModel()
-    opponent = (ModelHuman if opponent == "model-human" else HumanLike)(human, backend)
+    rival: Agent = (ModelHuman if opponent == "model-human" else HumanLike)(human, backend)
     if adapt == "none":
         online = None
         robot: Agent = RobotPlanner(replace(robot_config, human=prior), backend)
     else:
         online = OnlineHumanModel(prior, backend, adapt_fp=adapt == "gamma+fp")
         robot = AdaptiveRobot(robot_config, backend, online)
-        opponent = ObservedHuman(opponent, online)
+        rival = ObservedHuman(rival, online)
     games = []
     for seed, breaker in seeds:
-        rec = play_game((robot, opponent), seed, table=table, breaker=breaker)
+        rec = play_game((robot, rival), seed, table=table, breaker=breaker)
         row = {"seed": seed, "breaker": breaker, "winner": rec.winner, "draw": rec.draw, "strokes": len(rec.strokes)}
         if online is not None:
             m = online.model()

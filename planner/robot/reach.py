@@ -314,15 +314,9 @@ def intersect(intervals_a: np.ndarray, intervals_b: np.ndarray) -> np.ndarray:
     """
     a = _merge(_check_intervals(intervals_a, "intervals_a"))
     b = _circle(_check_intervals(intervals_b, "intervals_b"))
-    if len(a) == 0 or len(b) == 0:
-        return np.empty((0, 2))
-    k_lo = math.floor((a[0, 0] + math.pi) / TWO_PI) - 1
-    k_hi = math.ceil((a[-1, 1] + math.pi) / TWO_PI) + 1
-    shifted = np.concatenate([b + k * TWO_PI for k in range(k_lo, k_hi + 1)])
-    lo = np.maximum(a[:, None, 0], shifted[None, :, 0])
-    hi = np.minimum(a[:, None, 1], shifted[None, :, 1])
-    keep = hi > lo
-    return _merge(np.column_stack([lo[keep], hi[keep]]))
+    # a's intervals are disjoint with gaps between them, so their pieces never join
+    pieces = [piece for lo, hi in a.tolist() for piece in intersect_one(lo, hi, b)]
+    return np.array(pieces) if pieces else np.empty((0, 2))
 
 
 def circle_set(intervals: np.ndarray) -> np.ndarray:
@@ -332,9 +326,9 @@ def circle_set(intervals: np.ndarray) -> np.ndarray:
 
 
 def intersect_one(lo: float, hi: float, circle: np.ndarray) -> list[tuple[float, float]]:
-    """``intersect(np.array([[lo, hi]]), b)`` for one interval, with ``circle`` =
-    ``circle_set(b)`` prepared once: the same pieces, bit for bit, in plain floats (a level's
-    robot nodes ask it for every candidate)."""
+    """``intersect(np.array([[lo, hi]]), b)`` with ``circle`` = ``circle_set(b)`` prepared
+    once, in plain floats (a level's robot nodes ask it for every candidate): the pieces of
+    [lo, hi] in the copies of ``circle`` shifted by whole turns, touching ones joined."""
     if not hi > lo or len(circle) == 0:
         return []
     k_lo = math.floor((lo + math.pi) / TWO_PI) - 1

@@ -8,6 +8,8 @@ cue ball is tried at ``LEAF_BACKOFF`` behind each target, in line with its neare
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from physics import CUE, EIGHT
@@ -21,26 +23,15 @@ LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per tar
 LEAF_CHUNK = 4096  # leaves valued between two looks at the deadline (~25 ms)
 
 
-def _best_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, masks: np.ndarray) -> np.ndarray:
-    """``best_probability`` of many leaves, ``LEAF_CHUNK`` at a time with the deadline
-    checked between (each leaf's value is its own: the same numbers in one call)."""
-    out = np.empty(len(positions))
-    for lo in range(0, len(positions), LEAF_CHUNK):
+def _in_chunks(ctx: SearchContext, values, *sliced: np.ndarray) -> np.ndarray:
+    """``values(*chunk, threads=)`` over the rows of ``sliced``, ``LEAF_CHUNK`` rows at a time
+    with the deadline checked between (each leaf's value is its own: the same numbers in
+    one call)."""
+    n = len(sliced[0])
+    out = np.empty(n)
+    for lo in range(0, n, LEAF_CHUNK):
         ctx.check_time()
-        out[lo:lo + LEAF_CHUNK] = best_probability(judge, ctx.geom, positions[lo:lo + LEAF_CHUNK],
-                                                   masks[lo:lo + LEAF_CHUNK], ctx.threads)
-    return out
-
-
-def _best_hand_in_chunks(ctx: SearchContext, judge: Judge, positions: np.ndarray, masks: np.ndarray,
-                         owner: np.ndarray, spots: np.ndarray) -> np.ndarray:
-    """``best_probability_hand`` of the ball-in-hand trials, ``LEAF_CHUNK`` trials at a time
-    (the deadline checked between)."""
-    out = np.empty(len(owner))
-    for lo in range(0, len(owner), LEAF_CHUNK):
-        ctx.check_time()
-        out[lo:lo + LEAF_CHUNK] = best_probability_hand(judge, ctx.geom, positions, masks, owner[lo:lo + LEAF_CHUNK],
-                                                        spots[lo:lo + LEAF_CHUNK], ctx.threads)
+        out[lo:lo + LEAF_CHUNK] = values(*(a[lo:lo + LEAF_CHUNK] for a in sliced), threads=ctx.threads)
     return out
 
 
@@ -58,12 +49,13 @@ def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) ->
     for turn in (True, False):
         judge = ctx.judge(turn)
         sel = np.flatnonzero((robot_turn == turn) & ~hand)
-        best[sel] = _best_in_chunks(ctx, judge, positions[sel], masks[sel])
+        best[sel] = _in_chunks(ctx, partial(best_probability, judge, ctx.geom), positions[sel], masks[sel])
         sel = np.flatnonzero((robot_turn == turn) & hand)
         if len(sel):
             owner, spots = placement_spots(ctx.table, positions[sel], masks[sel], ctx.cfg.params,
                                            LEAF_BACKOFF, nearest_pocket=True)
-            p = _best_hand_in_chunks(ctx, judge, positions[sel], masks[sel], owner, spots)
+            hand_values = partial(best_probability_hand, judge, ctx.geom, positions[sel], masks[sel])
+            p = _in_chunks(ctx, hand_values, owner, spots)
             np.maximum.at(best, sel[owner], p)
     sign = np.where(robot_turn, 1.0, -1.0)
     return sign * best * rn
@@ -74,7 +66,7 @@ def foul_value(ctx: SearchContext, game: GameState) -> float:
     after, _ = foul_without_shot(game)
     if after.over:
         return 0.0
-    v = leaf_values(ctx, 
+    v = leaf_values(ctx,
         after.balls.positions[None], np.array([after.groups], np.int8), np.array([after.to_move]),
         np.array([False]), np.array([True]),
     )

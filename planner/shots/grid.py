@@ -22,6 +22,9 @@ compiled call:
 for ball-in-hand trials (a state with its cue ball at several spots), computing the shots'
 cue-independent half once per state.  tests/planner/shots/test_shot_grid.py holds them to
 the reference implementations and to each other.
+
+One compiled kernel set (≈ 500 lines): the kernels share the inlined shot tests and the
+table constants of ``GridGeometry.kernel_args``, so they stay in one module.
 """
 
 from __future__ import annotations
@@ -100,6 +103,12 @@ class GridGeometry:
         )
 
 
+    def kernel_args(self) -> tuple:
+        """The table constants in the order every kernel here takes them."""
+        return (self.mouths, self.outward, self.jaws, self.jaw_clear, self.jaw_tip, self.radius, self.length,
+                self.width, self.max_cut, self.reach, self.legal)
+
+
 def _box_clear_of_jaws(table: Table, R: float, jaws: np.ndarray) -> bool:
     """Every point of the rectangle shrunk by R keeps R + ρ from every jaw centre."""
     near = np.stack([np.clip(jaws[:, 0], R, table.length - R), np.clip(jaws[:, 1], R, table.width - R)], axis=1)
@@ -134,10 +143,7 @@ def shot_grid(
     n = pos.shape[0]
     reach = np.zeros(n, np.bool_) if check_reach is None else np.ascontiguousarray(check_reach, dtype=np.bool_)
     out = np.zeros((7, n, N_BALLS, N_POCKETS))
-    _grid(
-        pos, masks, reach, geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip,
-        geom.radius, geom.length, geom.width, geom.max_cut, geom.reach, geom.legal, out,
-    )
+    _grid(pos, masks, reach, *geom.kernel_args(), out)
     return ShotGrid(out[0] > 0.5, out[1], out[2], out[3], out[4], out[5], out[6])
 
 
@@ -151,8 +157,7 @@ def best_shot(
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     out = np.empty(pos.shape[0])
     args = (pos, np.ascontiguousarray(target_masks, dtype=np.int64), np.ascontiguousarray(check_reach, dtype=np.bool_),
-            geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
-            geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out)
+            *geom.kernel_args(), np.ascontiguousarray(judge, dtype=np.float64), out)
     chunks = max(1, min(len(pos), threads))
     if chunks == 1:
         _best(*args)
@@ -177,8 +182,7 @@ def best_shot_hand(
         return out
     args = (np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(target_masks, dtype=np.int64),
             np.ascontiguousarray(check_reach, dtype=np.bool_), owner, np.ascontiguousarray(spots, dtype=np.float64))
-    tail = (geom.mouths, geom.outward, geom.jaws, geom.jaw_clear, geom.jaw_tip, geom.radius, geom.length, geom.width,
-            geom.max_cut, geom.reach, geom.legal, np.ascontiguousarray(judge, dtype=np.float64), out)
+    tail = (*geom.kernel_args(), np.ascontiguousarray(judge, dtype=np.float64), out)
     chunks = max(1, min(len(owner), threads))
     if chunks == 1:
         _best_hand(*args, 0, len(owner), *tail)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr, ndtri
 
-from planner.robot.reach import circle_set, intersect, intersect_one
+from planner.robot.reach import circle_set, intersect_one
 
 
 def pocket_probability(theta_l, theta_u, mu, sigma) -> np.ndarray:
@@ -52,10 +52,7 @@ def pocket_probability_within(
         return 0.0
     if admissible is None:
         return float(pocket_probability(theta_l, theta_u, mu, sigma))
-    pieces = intersect(np.array([[theta_l, theta_u]]), admissible)
-    if len(pieces) == 0:
-        return 0.0
-    return float(np.sum(pocket_probability(pieces[:, 0], pieces[:, 1], mu, sigma)))
+    return float(pocket_probability_within_rows([theta_l], [theta_u], [mu], sigma, admissible)[0])
 
 
 def pocket_probability_within_rows(theta_l, theta_u, mu, sigma: float, admissible: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ import pytest
 
 from physics import DEFAULT_PARAMS, Table, TableState, simulate_batch, validate_state
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT, noisy_strokes
+from planner.robot.reach import circle_set
 from planner.shots.candidates import candidate_shots, shot_layout
 from planner.shots.pot_set import pot_set_probability
 from planner.shots.probability import (
@@ -72,9 +73,30 @@ def test_admissible_intervals_restrict_the_angles():
     assert wrap == pytest.approx(float(pocket_probability(-0.01, 0.01, 0.0, s)), rel=1e-9)
 
 
-def test_many_strokes_within_admissible_angles_equal_the_one_stroke_form():
-    """pocket_probability_within_rows is pocket_probability_within row by row, bit for bit:
-    intervals across ±π, touching and full-circle sets, empty and NaN AADs, wide ones."""
+def _within_by_shifted_copies(lo, hi, mu, sigma, admissible) -> float:
+    """The reference: [lo, hi] against every copy of the admissible set shifted by a whole
+    turn, all at once in arrays; touching pieces joined; Φ summed over the pieces."""
+    if math.isnan(lo) or math.isnan(hi) or not hi > lo:
+        return 0.0
+    b = circle_set(admissible)
+    if len(b) == 0:
+        return 0.0
+    ks = range(math.floor((lo + math.pi) / (2 * math.pi)) - 1, math.ceil((hi + math.pi) / (2 * math.pi)) + 2)
+    shifted = np.concatenate([b + k * (2 * math.pi) for k in ks])
+    p_lo, p_hi = np.maximum(lo, shifted[:, 0]), np.minimum(hi, shifted[:, 1])
+    keep = p_hi > p_lo
+    p_lo, p_hi = p_lo[keep], p_hi[keep]
+    if len(p_lo) == 0:
+        return 0.0
+    start = np.r_[True, p_lo[1:] > np.maximum.accumulate(p_hi)[:-1]]
+    merged_hi = np.maximum.reduceat(p_hi, np.flatnonzero(start))
+    return float(np.sum(pocket_probability(p_lo[start], merged_hi, mu, sigma)))
+
+
+def test_many_strokes_within_admissible_angles_equal_the_reference():
+    """pocket_probability_within_rows (and the one-stroke form, which is it) equals the
+    shifted-copies reference bit for bit: intervals across ±π, touching and full-circle
+    sets, empty and NaN AADs, wide ones."""
     rng = np.random.default_rng(5)
     sets = [np.array([[-math.pi, math.pi]]), np.array([[2.9, 3.6]]), np.array([[-0.2, 0.1], [0.1, 0.5], [3.0, 3.1416]]),
             np.empty((0, 2)), np.array([[-7.0, -6.5], [1.0, 1.0]])]
@@ -87,8 +109,10 @@ def test_many_strokes_within_admissible_angles_equal_the_one_stroke_form():
     mu = 0.5 * (lo + hi) + rng.normal(0, 0.01, n)
     for adm in sets:
         for sigma in (math.radians(0.1), math.radians(2.0), 0.0):
-            one = np.array([pocket_probability_within(a, b, m, sigma, adm) for a, b, m in zip(lo, hi, mu)])
-            assert np.array_equal(pocket_probability_within_rows(lo, hi, mu, sigma, adm), one), (adm, sigma)
+            ref = np.array([_within_by_shifted_copies(a, b, m, sigma, adm) for a, b, m in zip(lo, hi, mu)])
+            assert np.array_equal(pocket_probability_within_rows(lo, hi, mu, sigma, adm), ref), (adm, sigma)
+            assert [pocket_probability_within(a, b, m, sigma, adm) for a, b, m in zip(lo[:40], hi[:40], mu[:40])] \
+                == ref[:40].tolist()
     assert pocket_probability_within_rows(lo[:0], hi[:0], mu[:0], 0.01, sets[0]).shape == (0,)
 
 
