@@ -20,7 +20,7 @@ from planner.game.skill import own_break
 from planner.game.state import GameState
 from planner.search.backup import backup_tree, depth0
 from planner.search.config import PlanConfig
-from planner.search.expand import expand, prepare
+from planner.search.expand import expand, prepare, prepare_level
 from planner.search.result import PlanResult, Suggestion, TreeStats
 from planner.search.tree import Deadline, Node, SearchContext
 from planner.shots.actions import KIND_POT
@@ -40,12 +40,8 @@ def search(ctx: SearchContext, depth: int) -> Node:
         children = expand(ctx, level, last)
         if last:
             break
-        level = []
-        for kid in children:
-            if not kid.game.over:
-                ctx.check_time()
-                prepare(ctx, kid, root=False)
-                level.append(kid)
+        level = [kid for kid in children if not kid.game.over]
+        prepare_level(ctx, level)
         if not level:
             break
     backup_tree(ctx, root)

@@ -23,33 +23,79 @@ from planner.robot.reach import KinematicMode, reposition
 from planner.search.config import HumanNoise, OpponentMode, PlanConfig
 from planner.search.leaves import foul_value, leaf_values
 from planner.search.tree import Node, SearchContext
-from planner.shots.actions import KIND_POT, Actions, best_placements, pot_actions, safety_actions
+from planner.shots.actions import (
+    KIND_POT,
+    Actions,
+    best_placements,
+    pot_actions,
+    pot_actions_many,
+    safety_actions,
+    safety_actions_many,
+)
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import matching_sigma
 
 
+#: A level's nodes are prepared this many at a time (one vectorised pass each), the
+#: deadline checked between the groups.
+NODE_GROUP = 64
+
+
 def prepare(ctx: SearchContext, node: Node, root: bool) -> None:
-    """Fill the node's stances and candidate actions."""
+    """Fill the node's stances and candidate actions (at the root, aimed in the simulated
+    AAD when ``root_simulated_aad``)."""
+    _place(ctx, node)
+    judge = ctx.judge(node.robot_turn)
+    _finish(ctx, node, _node_actions(ctx, node.stances, judge, root), root)
+
+
+def prepare_level(ctx: SearchContext, nodes: list[Node]) -> None:
+    """``prepare`` (not the root) of a level's nodes: each player's candidates of every
+    node judged together, ``NODE_GROUP`` nodes a pass, the deadline checked between."""
+    for lo in range(0, len(nodes), NODE_GROUP):
+        ctx.check_time()
+        group = nodes[lo:lo + NODE_GROUP]
+        for node in group:
+            _place(ctx, node)
+        actions: dict[int, Actions] = {}
+        for robot_turn in (True, False):
+            mine = [n for n in group if n.robot_turn == robot_turn]
+            games = [g for n in mine for g in n.stances]
+            found = iter(_stance_actions_many(ctx, games, ctx.judge(robot_turn)))
+            for n in mine:
+                actions[id(n)] = Actions.concat([next(found).with_stance(i) for i in range(len(n.stances))])
+        for node in group:
+            _finish(ctx, node, actions[id(node)], False)
+
+
+def _place(ctx: SearchContext, node: Node) -> None:
+    """The node's stances: its own state, or with ball in hand the best cue-ball spots."""
     ctx.nodes += 1
     game = node.game
-    judge = ctx.judge(node.robot_turn)
     cfg = ctx.cfg
     if game.ball_in_hand:
+        judge = ctx.judge(node.robot_turn)
         spots = best_placements(ctx.table, game.balls, game.target_mask(), judge, ctx.geom, cfg.placements, cfg.params)
         if len(spots) == 0:
             spots = np.array([fallback_spot(game, judge, cfg)])
-        stances = [place_cue_ball(game, (float(x), float(y)), cfg.params) for x, y in spots]
-        placements = [(float(x), float(y)) for x, y in spots]
+        node.stances = [place_cue_ball(game, (float(x), float(y)), cfg.params) for x, y in spots]
+        node.placements = [(float(x), float(y)) for x, y in spots]
     else:
-        stances, placements = [game], [None]
-    actions = _node_actions(ctx, stances, judge, root)
+        node.stances, node.placements = [game], [None]
+
+
+def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> None:
+    """Keep the node's actions; a constrained robot with none repositions (with
+    repositioning) or fouls."""
+    game, cfg = node.game, ctx.cfg
+    judge = ctx.judge(node.robot_turn)
     if (not len(actions) and judge.constrained and not game.ball_in_hand
             and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
         xy = reposition(ctx.table, game.balls, None, cfg.profile, cfg.params)
         node.repositioned = (float(xy[0]), float(xy[1]))
-        stances = [game.replace(balls=game.balls.with_ball(CUE, xy))]
-        actions = _node_actions(ctx, stances, judge, root)
-    node.stances, node.placements, node.actions = stances, placements, actions
+        node.stances = [game.replace(balls=game.balls.with_ball(CUE, xy))]
+        actions = _node_actions(ctx, node.stances, judge, root)
+    node.actions = actions
     ctx.simulations += actions.simulations
     if len(actions) == 0:
         node.forced = foul_value(ctx, game)
@@ -60,14 +106,24 @@ def _node_actions(ctx: SearchContext, stances: list[GameState], judge: Judge, ro
 
 
 def _stance_actions(ctx: SearchContext, game: GameState, judge: Judge, root: bool) -> Actions:
+    if not (root and ctx.cfg.root_simulated_aad):
+        return _stance_actions_many(ctx, [game], judge)[0]
     cfg = ctx.cfg
     mask = game.target_mask()
-    pots = pot_actions(
-        ctx.table, game.balls, mask, judge, cfg.candidates, cfg.intensities, cfg.params,
-        simulated=root and cfg.root_simulated_aad,
-    )
+    pots = pot_actions(ctx.table, game.balls, mask, judge, cfg.candidates, cfg.intensities, cfg.params,
+                       simulated=True)
     safe = safety_actions(ctx.table, game.balls, mask, judge, cfg.safeties, cfg.params)
     return Actions.concat([pots, safe])
+
+
+def _stance_actions_many(ctx: SearchContext, games: list[GameState], judge: Judge) -> list[Actions]:
+    """The pots and safeties of many stances of one player, in one pass each."""
+    cfg = ctx.cfg
+    balls = [g.balls for g in games]
+    masks = np.array([g.target_mask() for g in games], np.int64)
+    pots = pot_actions_many(ctx.table, balls, masks, judge, cfg.candidates, cfg.intensities, cfg.params)
+    safe = safety_actions_many(ctx.table, balls, masks, judge, cfg.safeties, cfg.params)
+    return [Actions.concat([p, s]) for p, s in zip(pots, safe)]
 
 
 def fallback_spot(game: GameState, judge: Judge, cfg: PlanConfig) -> tuple[float, float]:

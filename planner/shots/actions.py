@@ -28,6 +28,7 @@ from planner.robot.reach import (
 from planner.shots.candidates import (
     MAX_CUT_DEFAULT,
     candidate_shots,
+    candidate_shots_many,
     pocket_outward,
     segment_blocked,
 )
@@ -104,56 +105,97 @@ def pot_actions(
     threads: int = 1,
 ) -> Actions:
     """The ``limit`` most probable direct pots of ``state`` (cue ball on the table), each at
-    ``intensities`` × the default impulse (clipped to the player's range)."""
+    ``intensities`` × the default impulse (clipped to the player's range); with
+    ``simulated`` aimed in the simulated AAD (``simulated_aad``) instead of the geometric."""
+    if not simulated:
+        return pot_actions_many(table, [state], np.array([target_mask]), judge, limit, intensities, params,
+                                max_cut)[0]
     targets = [b for b in _targets(target_mask) if state.has(b)]
     if not targets or limit <= 0:
         return Actions.empty()
     cands = candidate_shots(table, state, targets, params, max_cut=max_cut)
     imp = default_impulse(cands, params, judge.skill)
+    _, _, aim = geometric_aad(table, cands, params, imp)
+    rows = np.flatnonzero(_plannable(table, cands, aim, max_cut, params))
+    if len(rows) == 0:
+        return Actions.empty()
+    res = simulated_aad(table, state, cands, params, impulse=imp, rows=rows, threads=threads)
+    rows = rows[~res.empty[rows]]
+    return _ranked(table, [state], np.zeros(len(cands), np.int64), cands, rows, res.theta_l, res.theta_u,
+                   res.theta_m, imp, judge, limit, intensities, params, res.n_simulations)[0]
+
+
+def pot_actions_many(
+    table: Table,
+    states: list[TableState],
+    target_masks: np.ndarray,
+    judge: Judge,
+    limit: int,
+    intensities: tuple[float, ...] = (1.0,),
+    params: Params = DEFAULT_PARAMS,
+    max_cut: float = MAX_CUT_DEFAULT,
+) -> list[Actions]:
+    """``pot_actions`` (geometric AAD) of many states at once — a search level's nodes —
+    one Actions per state, the same numbers as each state's own call, in one vectorised
+    pass over all their candidates."""
+    if limit <= 0 or not states:
+        return [Actions.empty() for _ in states]
+    positions = np.stack([st.positions for st in states])
+    owner, cands = candidate_shots_many(table, positions, target_masks, params, max_cut=max_cut)
+    imp = default_impulse(cands, params, judge.skill)
     lo, hi, aim = geometric_aad(table, cands, params, imp)
+    rows = np.flatnonzero(_plannable(table, cands, aim, max_cut, params))
+    return _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge, limit, intensities, params, 0)
+
+
+def _plannable(table: Table, cands, aim: np.ndarray, max_cut: float, params: Params) -> np.ndarray:
+    """(n,) the candidates worth judging: the object ball on the table side of the mouth, a
+    legal ghost ball, an aim, neither path blocked, a cut thinner than ``max_cut``."""
     mouth = table.geometry(params.radius).mouths[cands.pocket, :2]
     table_side = np.einsum("ij,ij->i", cands.object_xy - mouth, pocket_outward(table, params.radius)[cands.pocket]) < 0
     ok = table_side & cands.ghost_legal & ~np.isnan(aim) & ~cands.cue_blocked & ~cands.object_blocked
-    ok &= cands.cut_angle < max_cut
-    rows = np.flatnonzero(ok)
-    if len(rows) == 0:
-        return Actions.empty()
-    simulations = 0
-    if simulated:
-        res = simulated_aad(table, state, cands, params, impulse=imp, rows=rows, threads=threads)
-        found = ~res.empty[rows]
-        rows = rows[found]
-        lo, hi, aim = res.theta_l, res.theta_u, res.theta_m
-        simulations = res.n_simulations
-    prob = _judge_rows(table, state, cands, rows, lo, hi, aim, judge, params)
+    return ok & (cands.cut_angle < max_cut)
+
+
+def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, limit: int, intensities,
+            params: Params, simulations: int) -> list[Actions]:
+    """Each state's Actions: its candidates ``rows`` judged, those with a chance kept, best
+    first (ties in row order), cut to ``limit``, each at every intensity."""
+    prob = _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge, params)
     keep = prob > 0
     rows, prob = rows[keep], prob[keep]
-    order = np.argsort(-prob, kind="stable")[:limit]
+    order = np.lexsort((-prob, owner[rows]))  # by state, then best first; stable
     rows, prob = rows[order], prob[order]
+    own = owner[rows]
+    first = np.searchsorted(own, np.arange(len(states)))
+    best = np.arange(len(rows)) - first[own] < limit
+    rows, prob, own = rows[best], prob[best], own[best]
     n, m = len(rows), len(intensities)
     strokes = np.zeros((n * m, 4))
     strokes[:, 0] = np.repeat(aim[rows], m)
     strokes[:, 1] = judge.skill.clip_impulse(np.repeat(imp[rows], m) * np.tile(np.asarray(intensities), n))
-    return Actions(
-        strokes=strokes,
-        ball=np.repeat(cands.ball[rows], m),
-        pocket=np.repeat(cands.pocket[rows], m),
-        prob=np.repeat(prob, m),
-        kind=np.full(n * m, KIND_POT, np.int8),
-        stance=np.zeros(n * m, np.int64),
-        simulations=simulations,
-        half_width=np.repeat(0.5 * (hi[rows] - lo[rows]), m),
-    )
+    ball, pocket = np.repeat(cands.ball[rows], m), np.repeat(cands.pocket[rows], m)
+    prob, half = np.repeat(prob, m), np.repeat(0.5 * (hi[rows] - lo[rows]), m)
+    kind, stance = np.full(n * m, KIND_POT, np.int8), np.zeros(n * m, np.int64)
+    cut = np.searchsorted(own, np.arange(len(states) + 1)) * m
+    return [Actions(strokes[a:b], ball[a:b], pocket[a:b], prob[a:b], kind[a:b], stance[a:b],
+                    simulations=simulations, half_width=half[a:b]) for a, b in zip(cut[:-1], cut[1:])]
 
 
-def _judge_rows(table, state, cands, rows, lo, hi, aim, judge: Judge, params: Params) -> np.ndarray:
+def _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge: Judge, params: Params) -> np.ndarray:
     if judge.kind == JudgeKind.HUMAN:
         return judge.model.pocket_probability(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows])
     sigma = judge.skill.sigma_theta
     if not judge.constrained:
         return pocket_probability(lo[rows], hi[rows], aim[rows], sigma)
-    adm = admissible_intervals(table, state, judge.profile, params)
-    return pocket_probability_within_rows(lo[rows], hi[rows], aim[rows], sigma, adm)
+    out = np.zeros(len(rows))
+    own = owner[rows]
+    for s in np.unique(own).tolist():  # the robot's reach is one interval set per state
+        mine = np.flatnonzero(own == s)
+        adm = admissible_intervals(table, states[s], judge.profile, params)
+        r = rows[mine]
+        out[mine] = pocket_probability_within_rows(lo[r], hi[r], aim[r], sigma, adm)
+    return out
 
 
 def safety_actions(
@@ -162,27 +204,41 @@ def safety_actions(
     """Up to ``limit`` × len(SAFETY_IMPULSES) legal-contact strokes: full-ball hits on the
     nearest own balls with a clear path (any direction fan when there is none); for a
     constrained robot only angles it can reach."""
-    if limit <= 0:
-        return Actions.empty()
+    return safety_actions_many(table, [state], np.array([target_mask]), judge, limit, params)[0]
+
+
+def safety_actions_many(
+    table: Table, states: list[TableState], target_masks: np.ndarray, judge: Judge, limit: int,
+    params: Params = DEFAULT_PARAMS,
+) -> list[Actions]:
+    """``safety_actions`` of many states at once, one Actions each (the same numbers): the
+    clear paths of all their own balls are found in one vectorised pass."""
+    if limit <= 0 or not states:
+        return [Actions.empty() for _ in states]
     R = params.radius
-    pos = state.positions
-    cue = pos[CUE]
-    angles = []
-    balls = []
-    own = np.array([b for b in _targets(target_mask) if state.has(b)], np.int64)
-    if len(own):
-        own = own[np.argsort(np.hypot(*(pos[own] - cue).T), kind="stable")]
-        ids = np.arange(16)
-        exclude = (ids[None, :] == own[:, None]) | (ids[None, :] == CUE)
-        blocked = segment_blocked(np.broadcast_to(cue, (len(own), 2)), pos[own], pos, exclude, 2 * R)
-        own = own[~blocked]
-    angles = [math.atan2(pos[b, 1] - cue[1], pos[b, 0] - cue[0]) for b in own]
-    balls = list(own)
-    if not angles:
-        angles = list(np.linspace(-math.pi, math.pi, SAFETY_FANS, endpoint=False))
-        balls = [-1] * len(angles)
-    angles = np.array(angles)
-    balls = np.array(balls, np.int64)
+    pos = np.stack([st.positions for st in states])
+    ids = np.arange(16)
+    masks = np.asarray(target_masks, dtype=np.int64)
+    own = ((masks[:, None] >> ids[None, :]) & 1).astype(bool) & ~np.isnan(pos[:, :, 0]) & (ids != CUE)
+    owner, ball = np.nonzero(own)
+    cue, obj = pos[owner, CUE], pos[owner, ball]
+    order = np.lexsort((np.hypot(*(obj - cue).T), owner))  # each state's nearest first
+    owner, ball, cue, obj = owner[order], ball[order], cue[order], obj[order]
+    exclude = (ids[None, :] == ball[:, None]) | (ids[None, :] == CUE)
+    clear = ~segment_blocked(cue, obj, pos[owner], exclude, 2 * R)
+    owner, ball = owner[clear], ball[clear]
+    angle = np.arctan2(obj[clear, 1] - cue[clear, 1], obj[clear, 0] - cue[clear, 0])
+    cut = np.searchsorted(owner, np.arange(len(states) + 1))
+    return [_safeties(table, st, angle[a:b], ball[a:b], judge, limit, params)
+            for st, a, b in zip(states, cut[:-1], cut[1:])]
+
+
+def _safeties(table: Table, state: TableState, angles: np.ndarray, balls: np.ndarray, judge: Judge, limit: int,
+              params: Params) -> Actions:
+    """One state's safeties from the angles of its clear full-ball hits (nearest first)."""
+    if not len(angles):
+        angles = np.linspace(-math.pi, math.pi, SAFETY_FANS, endpoint=False)
+        balls = np.full(len(angles), -1, np.int64)
     if judge.constrained:
         reach = admissible(table, state, angles, judge.profile, params)
         angles, balls = angles[reach], balls[reach]

@@ -58,7 +58,8 @@ class ShotCandidates:
     window: (n, 2) [φlo, φhi] directions of ``ball`` that clear both jaws (φlo ≤ φhi,
         unwrapped around φ0; NaN when empty)
     d1, d2, d_via: (n,) metres
-    cue_xy: (2,); object_xy, via_xy, ghost, aim_point: (n, 2) (via_xy NaN for direct shots)
+    cue_xy, object_xy, via_xy, ghost, aim_point: (n, 2) (via_xy NaN for direct shots; cue_xy
+        the cue ball of the row's state — one state's rows share it)
     cue_blocked, object_blocked, reachable, ghost_legal, playable, feasible: (n,) bool
     """
 
@@ -99,23 +100,13 @@ class ShotCandidates:
 
     def take(self, rows: np.ndarray | slice) -> ShotCandidates:
         """The candidates of the given rows (index array, boolean mask or slice)."""
-        out = {}
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            out[f.name] = value if f.name == "cue_xy" else value[rows]
-        return ShotCandidates(**out)
+        return ShotCandidates(**{f.name: getattr(self, f.name)[rows] for f in dataclasses.fields(self)})
 
     @classmethod
     def concat(cls, parts: list[ShotCandidates]) -> ShotCandidates:
         if not parts:
             raise ValueError("concat needs at least one ShotCandidates")
-        out = {}
-        for f in dataclasses.fields(cls):
-            if f.name == "cue_xy":
-                out[f.name] = parts[0].cue_xy
-            else:
-                out[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
-        return cls(**out)
+        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(cls)})
 
 
 def _per_table(table: Table, name: str, radius: float, build) -> np.ndarray:
@@ -175,16 +166,18 @@ def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def segment_blocked(start: np.ndarray, end: np.ndarray, balls: np.ndarray, exclude: np.ndarray, clearance: float) -> np.ndarray:
-    """(n,) True where some ball centre (balls (16, 2), NaN off the table) not excluded
-    ((n, 16) bool) lies closer than ``clearance`` to the segment start → end (n, 2)."""
+    """(n,) True where some ball centre (balls (16, 2), or (n, 16, 2) one table per row;
+    NaN off the table) not excluded ((n, 16) bool) lies closer than ``clearance`` to the
+    segment start → end (n, 2)."""
     seg = end - start
     L2 = np.einsum("ij,ij->i", seg, seg)
-    rel = balls[None, :, :] - start[:, None, :]  # (n, 16, 2)
+    balls = balls if balls.ndim == 3 else balls[None, :, :]
+    rel = balls - start[:, None, :]  # (n, 16, 2)
     with np.errstate(invalid="ignore", divide="ignore"):
         t = np.einsum("nbk,nk->nb", rel, seg) / np.where(L2 > 0, L2, 1.0)[:, None]
     t = np.clip(t, 0.0, 1.0)
     closest = start[:, None, :] + t[:, :, None] * seg[:, None, :]
-    dist = np.hypot(balls[None, :, 0] - closest[:, :, 0], balls[None, :, 1] - closest[:, :, 1])
+    dist = np.hypot(balls[..., 0] - closest[:, :, 0], balls[..., 1] - closest[:, :, 1])
     near = dist < clearance - BLOCK_TOL  # NaN compares False: balls off the table never block
     return (near & ~exclude).any(axis=1)
 
@@ -287,10 +280,42 @@ def candidate_shots(
     if not (math.isfinite(max_cut) and 0.0 < max_cut <= math.pi / 2):
         raise ValueError(f"max_cut must lie in (0, π/2] radians, got {max_cut!r}")
     tg_arr = np.array(tg, dtype=np.int64)
-    parts = [_direct(table, pos, tg_arr, params, max_cut)]
+    parts = [_direct(table, pos[None], np.zeros(len(tg_arr), np.int64), tg_arr, params, max_cut)]
     if combinations and len(tg) >= 2:
         parts.append(_combinations(table, pos, tg_arr, params, max_cut))
     return ShotCandidates.concat(parts)
+
+
+def candidate_shots_many(
+    table: Table,
+    positions: np.ndarray,
+    target_masks: np.ndarray,
+    params: Params = DEFAULT_PARAMS,
+    *,
+    max_cut: float = MAX_CUT_DEFAULT,
+) -> tuple[np.ndarray, ShotCandidates]:
+    """The direct shots of S states at once (a search level's nodes): positions (S, 16, 2),
+    target_masks (S,) — each state's targets are the masked balls on its table.
+
+    Returns (owner (n,) the state of each row, the candidates), state-major, each state's
+    rows as ``candidate_shots`` orders them for its targets, with the same numbers.
+    Raises ValueError when a state's cue ball is off the table or ``max_cut`` is not in
+    (0, π/2].
+    """
+    pos = np.asarray(positions, dtype=np.float64)
+    if pos.ndim != 3 or pos.shape[1:] != (16, 2):
+        raise ValueError(f"positions must have shape (S, 16, 2), got {pos.shape}")
+    off = np.flatnonzero(np.isnan(pos[:, CUE, 0]))
+    if len(off):
+        raise ValueError(f"positions[{int(off[0])}]: ball 0 (the cue ball) must be on the table")
+    if not (math.isfinite(max_cut) and 0.0 < max_cut <= math.pi / 2):
+        raise ValueError(f"max_cut must lie in (0, π/2] radians, got {max_cut!r}")
+    ids = np.arange(16)
+    masks = np.asarray(target_masks, dtype=np.int64)
+    is_target = ((masks[:, None] >> ids[None, :]) & 1).astype(bool) & ~np.isnan(pos[:, :, 0]) & (ids != CUE)
+    owner, balls = np.nonzero(is_target)
+    cands = _direct(table, pos, owner, balls, params, max_cut)
+    return np.repeat(owner, table.geometry(params.radius).mouths.shape[0]), cands
 
 
 def _pocket_rows(table: Table, balls: np.ndarray, R: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -300,23 +325,28 @@ def _pocket_rows(table: Table, balls: np.ndarray, R: float) -> tuple[np.ndarray,
     return ball, pocket, table.geometry(R).mouths[pocket, :2]
 
 
-def _direct(table: Table, pos: np.ndarray, targets: np.ndarray, params: Params, max_cut: float) -> ShotCandidates:
+def _direct(table: Table, positions: np.ndarray, owner: np.ndarray, targets: np.ndarray, params: Params,
+            max_cut: float) -> ShotCandidates:
+    """The direct shots at targets[k] of the state positions[owner[k]] (S, 16, 2), into
+    each pocket."""
     R = params.radius
     ball, pocket, aim = _pocket_rows(table, targets, R)
     n = len(ball)
-    cue = pos[CUE].copy()
-    obj = pos[ball]
+    pos = positions[np.repeat(owner, table.geometry(R).mouths.shape[0])]  # (n, 16, 2): each row's table
+    rows = np.arange(n)
+    cue = pos[:, CUE].copy()
+    obj = pos[rows, ball]
     u, d2 = _unit(aim - obj)
     ghost = obj - 2 * R * u
-    v, dist_cg = _unit(ghost - cue[None, :])
+    v, dist_cg = _unit(ghost - cue)
     v = np.where((dist_cg > 1e-12)[:, None], v, u)  # cue ball already at the ghost: aim along û
     aim_angle = np.arctan2(v[:, 1], v[:, 0])
     cut = _angle_between(v, u)
-    d1 = np.hypot(obj[:, 0] - cue[0], obj[:, 1] - cue[1])
+    d1 = np.hypot(obj[:, 0] - cue[:, 0], obj[:, 1] - cue[:, 1])
     ids = np.arange(16)
     not_obj = ids[None, :] == ball[:, None]
     cue_col = (ids == CUE)[None, :]
-    cue_blocked = segment_blocked(np.broadcast_to(cue, (n, 2)), ghost, pos, not_obj | cue_col, 2 * R)
+    cue_blocked = segment_blocked(cue, ghost, pos, not_obj | cue_col, 2 * R)
     object_blocked = segment_blocked(obj, aim, pos, not_obj | cue_col, 2 * R)
     phi0 = np.arctan2(u[:, 1], u[:, 0])
     window = jaw_window(obj, pocket, phi0, table, params)
@@ -402,7 +432,7 @@ def _combinations(table: Table, pos: np.ndarray, targets: np.ndarray, params: Pa
     feasible = playable & ~cue_blocked & ~object_blocked
     return ShotCandidates(
         ball=ball, pocket=pocket, via=via, aim_angle=aim_angle, cut_angle=cut1, cut_angle2=cut2,
-        object_angle=phi0, window=window, d1=d1, d2=d2, d_via=d_via, cue_xy=cue, object_xy=b_xy,
+        object_angle=phi0, window=window, d1=d1, d2=d2, d_via=d_via, cue_xy=np.tile(cue, (n, 1)), object_xy=b_xy,
         via_xy=a_xy, ghost=ghost_a, aim_point=aim, cue_blocked=cue_blocked, object_blocked=object_blocked,
         reachable=reachable, ghost_legal=ghost_legal, playable=playable, feasible=feasible,
     )

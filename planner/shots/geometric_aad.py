@@ -119,7 +119,7 @@ def default_impulse(
     if combo.any():
         v_combo = _launch_speed(v / transfer(cands.cut_angle2), cands.d_via - 2 * R, params)
         v = np.where(combo, v_combo, v)
-    travel = np.hypot(cands.ghost[:, 0] - cands.cue_xy[0], cands.ghost[:, 1] - cands.cue_xy[1])
+    travel = np.hypot(cands.ghost[:, 0] - cands.cue_xy[:, 0], cands.ghost[:, 1] - cands.cue_xy[:, 1])
     v0 = _launch_speed(v / transfer(cands.cut_angle), travel, params)
     p = np.minimum(params.mass * v0, MAX_IMPULSE)
     return p if skill is None else skill.clip_impulse(p)
@@ -188,7 +188,7 @@ def _stroke_for_travel(striker: np.ndarray, struck: np.ndarray, phi: np.ndarray,
 def _strokes_for_object_direction(cands: ShotCandidates, phi: np.ndarray, impulse, params: Params) -> np.ndarray:
     """(n, k) stroke angles that send the pocketed ball along ``phi`` (n, k)."""
     R = params.radius
-    cue = np.broadcast_to(cands.cue_xy, phi.shape + (2,))
+    cue = np.broadcast_to(cands.cue_xy[:, None, :], phi.shape + (2,))
     obj = np.broadcast_to(cands.object_xy[:, None, :], phi.shape + (2,))
     combo = cands.is_combination
     v_cue = None if impulse is None else np.broadcast_to((np.asarray(impulse) / params.mass)[:, None], phi.shape)
@@ -263,7 +263,7 @@ def blocked_throughout(
     theta = _strokes_for_object_direction(cands, phi, impulse, params)
     ids = np.arange(16)[None, :]
     other = (ids != CUE) & (ids != cands.ball[:, None]) & (ids != cands.via[:, None])
-    cue = np.broadcast_to(cands.cue_xy, (len(cands), 2))
+    cue = cands.cue_xy
     first_xy = np.where(cands.is_combination[:, None], cands.via_xy, cands.object_xy)
     reach_cue = np.hypot(*(first_xy - cue).T)
     cue_blocked = _ray_blocked(cue, theta, reach_cue, pos, other, R)

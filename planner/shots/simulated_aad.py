@@ -82,7 +82,7 @@ def corridor_states(table: Table, state: TableState, cands: ShotCandidates, para
     keep[rows, cands.ball] = True
     combo = cands.is_combination
     keep[rows[combo], cands.via[combo]] = True
-    cue = np.broadcast_to(cands.cue_xy, (n, 2))
+    cue = cands.cue_xy
     with np.errstate(invalid="ignore"):
         near = _dist_to_segments(pos, cue, cands.ghost) < 4 * R
         jaws = pocket_jaws(table, R)[cands.pocket]

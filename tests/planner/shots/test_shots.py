@@ -182,7 +182,7 @@ def test_order_shape_and_first_ball():
     assert not c.is_combination.any()
     part = c.take(c.pocket == 3)
     np.testing.assert_array_equal(part.ball, [13, 2, 7])
-    np.testing.assert_array_equal(part.cue_xy, c.cue_xy)
+    np.testing.assert_array_equal(part.cue_xy, np.tile([0.5, 0.5], (3, 1)))
 
 
 def test_targets_come_from_the_rules_and_the_8_only_once_the_group_is_cleared():
