@@ -6,12 +6,14 @@
 #                                         in (where they are longer), start both at nice 19
 #   bench/studies-in-progress.sh save     copy the worktree's checkpoints back into docs/results
 #                                         (then commit them)
-# WT: the worktree (default /work/study-d2); PY: the Python with robopool's dependencies.
+# WT: the worktree (default /work/study-<commit>); PY: the Python with robopool's dependencies.
+# Moving the studies onto newer code that plays the same games: bench/restamp_checkpoint.py
+# (its docstring; the runs' README says when it was done).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PY:-$ROOT/.venv/bin/python}
-WT=${WT:-/work/study-d2}
-COMMIT=0226aee
+COMMIT=30c5636
+WT=${WT:-/work/study-$COMMIT}
 # docs/results/<run dir> : worktree checkpoint
 PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes")
 
@@ -20,6 +22,8 @@ lines() { [ -f "$1" ] && wc -l < "$1" || echo 0; }
 case "${1:-}" in
   resume)
     [ -d "$WT" ] || git -C "$ROOT" worktree add "$WT" "$COMMIT"
+    head=$(git -C "$WT" rev-parse --short=7 HEAD)
+    [ "$head" = "$COMMIT" ] || { echo "$WT is at $head, the studies run at $COMMIT: set WT" >&2; exit 2; }
     for pair in "${PAIRS[@]}"; do
       saved="$ROOT/docs/results/${pair%%:*}/checkpoint.jsonl"
       live="$WT/${pair#*:}/checkpoint.jsonl"
