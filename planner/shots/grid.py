@@ -406,6 +406,35 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
 
 
 @njit(nogil=True, cache=True, inline="always")
+def _prunable(judge, max_cut) -> bool:
+    """Whether ``_bound`` holds for this measure: always for Ps (11); for fp(κh) when fp
+    rises with κh and cos θc's exponent c30 + c31 θc is ≥ 0 on [0, max_cut]."""
+    if judge[CODE_MEASURE] == MEASURE_PS:
+        return True
+    return judge[CODE_SLOPE] >= 0.0 and min(judge[CODE_C30], judge[CODE_C30] + judge[CODE_C31] * max_cut) >= 0.0
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _bound(res, d1, R, judge) -> float:
+    """An upper bound of ``_value`` of a shot from its object side (res[5], res[11:13]) and
+    d1, above any rounding of ``_value``: a shot whose bound does not beat the best so far
+    cannot change the maximum, and its cue side is skipped (the same maximum, bit for bit).
+
+    Ps: the stroke angles of the window [w_lo, w_hi] span at most (w_hi − w_lo) · 2R /
+    (d1 − 2R) (the ghost ball turns about the object ball at 2R, seen from at least d1 − 2R),
+    and Ps of an interval of width W is at most erf(W / (2√2 σθ)), its value when centred.
+    fp(κh) (``_prunable``): cos θc^(c30 + c31 θc) ≤ 1, so κh ≤ 1 / (d1^c1 d2^c2)."""
+    if judge[CODE_MEASURE] == MEASURE_PS:
+        sig = judge[CODE_SIGMA] * math.sqrt(2.0)
+        if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6):
+            return math.inf
+        width = (res[12] - res[11]) * 2.0 * R / (d1 - 2.0 * R) * (1.0 + 1e-9)
+        return math.erf(0.5 * width / sig) + 1e-12
+    kappa = 1.0 / (d1 ** judge[CODE_C1] * res[5] ** judge[CODE_C2])
+    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+
+
+@njit(nogil=True, cache=True, inline="always")
 def _value(res, judge) -> float:
     """The pot probability of a shot (res[0:6]) under the kernel code ``judge``
     (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
@@ -443,8 +472,10 @@ def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
 def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach,
           legal, judge, out):
     """out[s] = the best pot probability of state s under the kernel code ``judge``
-    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
+    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16)); shots that cannot beat the best so
+    far are not finished (``_bound``)."""
     res = np.empty(RES_LEN)
+    prune = _prunable(judge, max_cut)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
         out[s] = 0.0
@@ -455,8 +486,11 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
             if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
                 continue
             for p in range(N_POCKETS):
-                if _shot(pos, b, p, reach_flags[s], mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width,
-                         max_cut, reach, legal, res):
+                if not _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
+                    continue
+                if prune and _bound(res, math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1]), R, judge) <= best:
+                    continue
+                if _cue_side(pos, b, reach_flags[s], jaws, jaw_tip, R, length, width, max_cut, reach, res):
                     best = max(best, _value(res, judge))
         out[s] = best
 
@@ -471,6 +505,7 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
     tab = np.empty((N_BALLS * N_POCKETS, RES_LEN))
     ok = np.zeros(N_BALLS * N_POCKETS, np.bool_)
     trial = np.empty((N_BALLS, 2))
+    prune = _prunable(judge, max_cut)
     for t in range(lo, hi):
         k = owner[t]
         if t == lo or owner[t - 1] != k:
@@ -487,8 +522,13 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
         trial[0, 1] = spots[t, 1]
         best = 0.0
         for r in range(N_BALLS * N_POCKETS):
-            if ok[r] and _cue_side(trial, r // N_POCKETS, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut,
-                                   reach, tab[r]):
+            if not ok[r]:
+                continue
+            b = r // N_POCKETS
+            if prune and _bound(tab[r], math.hypot(trial[b, 0] - trial[0, 0], trial[b, 1] - trial[0, 1]), R,
+                                judge) <= best:
+                continue
+            if _cue_side(trial, b, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut, reach, tab[r]):
                 best = max(best, _value(tab[r], judge))
         out[t] = best
 

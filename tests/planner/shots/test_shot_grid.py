@@ -4,6 +4,8 @@ window and θaim), kinematics.admissible (reach at θaim), and the judges' proba
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,8 @@ from planner.robot.reach import admissible
 from planner.shots.actions import best_probability, placement_spots
 from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, pocket_outward
 from planner.shots.geometric_aad import geometric_aad
-from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, shot_grid
+from planner.shots import grid as grid_kernels
+from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, ps_code, shot_grid
 from planner.shots.judge import Judge
 
 TABLE = Table.preset("8ft")
@@ -156,3 +159,45 @@ def test_a_ball_frozen_on_a_rail_cannot_be_cut_away_from_it():
         along_ok += int(grid.ok[n, 3, along].any())
     assert illegal > 0
     assert along_ok >= len(states) // 2  # along its rail the frozen ball stays playable (window edge)
+
+
+PH_STEEP = HumanModel().kernel_code().copy()  # κh with cos θc's exponent falling below 0: no bound
+PH_STEEP[4] = -10.0  # c31
+
+
+@pytest.mark.parametrize("code", [ps_code(ROBOT_DEFAULT.sigma_theta), ps_code(0.02), ps_code(1e-5),
+                                  HumanModel().kernel_code(), PH_STEEP], ids=["ps", "ps-wide", "ps-sharp", "ph", "ph-steep"])
+def test_shots_skipped_by_the_bound_could_not_have_won(states, code):
+    """The leaf kernels skip a shot's cue side when its bound does not beat the best so far.
+    The law behind it: every finished shot's value lies below its bound (where a bound is
+    claimed at all); and the best computed with the skipping equals, bit for bit, the max
+    over every shot finished by the same compiled steps."""
+    geom = GridGeometry.build(TABLE)
+    args = geom.kernel_args()
+    mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal = args
+    prune = grid_kernels._prunable(code, max_cut)
+    assert prune == (code is not PH_STEEP)
+    res = np.empty(grid_kernels.RES_LEN)
+    finished, best = 0, []
+    for s in states:
+        pos = s.positions
+        top = 0.0
+        for b in range(1, 16):
+            if not s.has(b):
+                continue
+            for p in range(6):
+                if not grid_kernels._object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
+                    continue
+                d1 = math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1])
+                bound = grid_kernels._bound(res, d1, R, code)
+                if grid_kernels._cue_side(pos, b, False, jaws, jaw_tip, R, length, width, max_cut, reach, res):
+                    value = grid_kernels._value(res, code)
+                    finished += 1
+                    top = max(top, value)
+                    if prune:
+                        assert value < bound, (b, p, value, bound)
+        best.append(top)
+    assert finished > 5 * len(states)
+    got = best_shot(geom, np.stack([s.positions for s in states]), np.full(len(states), ALL, np.int64),
+                    np.zeros(len(states), bool), code)
+    assert np.array_equal(got, np.array(best))
