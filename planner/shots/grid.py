@@ -407,31 +407,72 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
 
 @njit(nogil=True, cache=True, inline="always")
 def _prunable(judge, max_cut) -> bool:
-    """Whether ``_bound`` holds for this measure: always for Ps (11); for fp(κh) when fp
+    """Whether the bounds (``_pre_bound``, ``_bound``, ``_ph_bound``) hold for this measure:
+    always for Ps (11); for fp(κh) when fp
     rises with κh and cos θc's exponent c30 + c31 θc is ≥ 0 on [0, max_cut]."""
     if judge[CODE_MEASURE] == MEASURE_PS:
         return True
     return judge[CODE_SLOPE] >= 0.0 and min(judge[CODE_C30], judge[CODE_C30] + judge[CODE_C31] * max_cut) >= 0.0
 
 
+@njit(nogil=True, cache=True)
+def _pocket_spans(mouths, jaws):
+    """(6, 2) per pocket: the distance between its two jaw-arc centres, and the farthest
+    either lies from the aim point (what ``_pre_bound`` needs)."""
+    out = np.empty((N_POCKETS, 2))
+    for p in range(N_POCKETS):
+        out[p, 0] = math.hypot(jaws[p, 0, 0] - jaws[p, 1, 0], jaws[p, 0, 1] - jaws[p, 1, 1])
+        out[p, 1] = max(math.hypot(jaws[p, 0, 0] - mouths[p, 0], jaws[p, 0, 1] - mouths[p, 1]),
+                        math.hypot(jaws[p, 1, 0] - mouths[p, 0], jaws[p, 1, 1] - mouths[p, 1]))
+    return out
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) -> float:
+    """An upper bound of the shot's ``_value`` from the positions alone, before its object
+    side (``_bound``'s reasoning, cheaper):
+
+    Ps: the jaw centres, L apart and at least m = d2 − (their farthest from the aim point)
+    from the object ball, subtend at most 2 asin(L / 2m) ≤ 2x / √(1 − x²), x = L / 2m; the
+    window loses at least 2 · clear / (d2 + that farthest) of it; and erf(z) ≤ 2z / √π.
+    fp(κh) (``_prunable``): κh ≤ 1 / (d1^c1 d2^c2)."""
+    ox = pos[b, 0]
+    oy = pos[b, 1]
+    d1 = math.sqrt((ox - pos[0, 0]) ** 2 + (oy - pos[0, 1]) ** 2)
+    d2 = math.sqrt((mouths[p, 0] - ox) ** 2 + (mouths[p, 1] - oy) ** 2)
+    if judge[CODE_MEASURE] != MEASURE_PS:
+        return _ph_bound(d1, d2, judge)
+    sig = judge[CODE_SIGMA] * math.sqrt(2.0)
+    m = d2 - spans[p, 1]
+    x = 0.5 * spans[p, 0] / m if m > 0.0 else 1.0
+    if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6) or not x < 0.99:
+        return math.inf
+    window = 2.0 * x / math.sqrt(1.0 - x * x) - 2.0 * min(1.0, jaw_clear / (d2 + spans[p, 1]))
+    width = (max(window, 0.0) * 2.0 * R / (d1 - 2.0 * R) + 1e-10) * (1.0 + 1e-9)
+    return min(1.0, width / (sig * math.sqrt(math.pi))) + 1e-12
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _ph_bound(d1, d2, judge) -> float:
+    """An upper bound of fp(κh) (16) of a shot at distances d1, d2 where ``_prunable``:
+    cos θc^(c30 + c31 θc) ≤ 1, so κh ≤ 1 / (d1^c1 d2^c2)."""
+    kappa = 1.0 / (d1 ** judge[CODE_C1] * d2 ** judge[CODE_C2])
+    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+
+
 @njit(nogil=True, cache=True, inline="always")
 def _bound(res, d1, R, judge) -> float:
-    """An upper bound of ``_value`` of a shot from its object side (res[5], res[11:13]) and
+    """An upper bound of ``_value`` of a Ps (11) shot from its object side (res[11:13]) and
     d1, above any rounding of ``_value``: a shot whose bound does not beat the best so far
     cannot change the maximum, and its cue side is skipped (the same maximum, bit for bit).
-
-    Ps: the stroke angles of the window [w_lo, w_hi] span at most (w_hi − w_lo) · 2R /
-    (d1 − 2R) (the ghost ball turns about the object ball at 2R, seen from at least d1 − 2R),
-    and Ps of an interval of width W is at most erf(W / (2√2 σθ)), its value when centred.
-    fp(κh) (``_prunable``): cos θc^(c30 + c31 θc) ≤ 1, so κh ≤ 1 / (d1^c1 d2^c2)."""
-    if judge[CODE_MEASURE] == MEASURE_PS:
-        sig = judge[CODE_SIGMA] * math.sqrt(2.0)
-        if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6):
-            return math.inf
-        width = (res[12] - res[11]) * 2.0 * R / (d1 - 2.0 * R) * (1.0 + 1e-9)
-        return math.erf(0.5 * width / sig) + 1e-12
-    kappa = 1.0 / (d1 ** judge[CODE_C1] * res[5] ** judge[CODE_C2])
-    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+    The stroke angles of the window [w_lo, w_hi] span at most (w_hi − w_lo) · 2R / (d1 − 2R)
+    (the ghost ball turns about the object ball at 2R, seen from at least d1 − 2R), and Ps
+    of an interval of width W is at most erf(W / (2√2 σθ)), its value when centred."""
+    sig = judge[CODE_SIGMA] * math.sqrt(2.0)
+    if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6):
+        return math.inf
+    width = ((res[12] - res[11]) * 2.0 * R / (d1 - 2.0 * R) + 1e-10) * (1.0 + 1e-9)
+    return math.erf(0.5 * width / sig) + 1e-12
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -473,9 +514,11 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
           legal, judge, out):
     """out[s] = the best pot probability of state s under the kernel code ``judge``
     (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16)); shots that cannot beat the best so
-    far are not finished (``_bound``)."""
+    far are not finished (``_pre_bound`` before the object side, ``_bound`` before the cue side)."""
     res = np.empty(RES_LEN)
     prune = _prunable(judge, max_cut)
+    ps = prune and judge[CODE_MEASURE] == MEASURE_PS
+    spans = _pocket_spans(mouths, jaws)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
         out[s] = 0.0
@@ -486,9 +529,11 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
             if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
                 continue
             for p in range(N_POCKETS):
+                if prune and _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) <= best:
+                    continue
                 if not _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
                     continue
-                if prune and _bound(res, math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1]), R, judge) <= best:
+                if ps and _bound(res, math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1]), R, judge) <= best:
                     continue
                 if _cue_side(pos, b, reach_flags[s], jaws, jaw_tip, R, length, width, max_cut, reach, res):
                     best = max(best, _value(res, judge))
@@ -506,6 +551,7 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
     ok = np.zeros(N_BALLS * N_POCKETS, np.bool_)
     trial = np.empty((N_BALLS, 2))
     prune = _prunable(judge, max_cut)
+    ps = judge[CODE_MEASURE] == MEASURE_PS
     for t in range(lo, hi):
         k = owner[t]
         if t == lo or owner[t - 1] != k:
@@ -525,8 +571,8 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
             if not ok[r]:
                 continue
             b = r // N_POCKETS
-            if prune and _bound(tab[r], math.hypot(trial[b, 0] - trial[0, 0], trial[b, 1] - trial[0, 1]), R,
-                                judge) <= best:
+            d1 = math.hypot(trial[b, 0] - trial[0, 0], trial[b, 1] - trial[0, 1])
+            if prune and (_bound(tab[r], d1, R, judge) if ps else _ph_bound(d1, tab[r, 5], judge)) <= best:
                 continue
             if _cue_side(trial, b, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut, reach, tab[r]):
                 best = max(best, _value(tab[r], judge))

@@ -168,15 +168,17 @@ PH_STEEP[4] = -10.0  # c31
 @pytest.mark.parametrize("code", [ps_code(ROBOT_DEFAULT.sigma_theta), ps_code(0.02), ps_code(1e-5),
                                   HumanModel().kernel_code(), PH_STEEP], ids=["ps", "ps-wide", "ps-sharp", "ph", "ph-steep"])
 def test_shots_skipped_by_the_bound_could_not_have_won(states, code):
-    """The leaf kernels skip a shot's cue side when its bound does not beat the best so far.
-    The law behind it: every finished shot's value lies below its bound (where a bound is
-    claimed at all); and the best computed with the skipping equals, bit for bit, the max
-    over every shot finished by the same compiled steps."""
+    """The leaf kernels skip a shot's object side (``_pre_bound``) or its cue side
+    (``_bound``, ``_ph_bound``) when its bound does not beat the best so far.  The law
+    behind it: every finished shot's value lies below both bounds (where bounds are claimed
+    at all), the later no looser than the earlier; and the best computed with the skipping
+    equals, bit for bit, the max over every shot finished by the same compiled steps."""
     geom = GridGeometry.build(TABLE)
     args = geom.kernel_args()
     mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach, legal = args
     prune = grid_kernels._prunable(code, max_cut)
     assert prune == (code is not PH_STEEP)
+    spans = grid_kernels._pocket_spans(mouths, jaws)
     res = np.empty(grid_kernels.RES_LEN)
     finished, best = 0, []
     for s in states:
@@ -186,16 +188,18 @@ def test_shots_skipped_by_the_bound_could_not_have_won(states, code):
             if not s.has(b):
                 continue
             for p in range(6):
+                before = grid_kernels._pre_bound(pos, b, p, mouths, spans, jaw_clear, R, code)
                 if not grid_kernels._object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
                     continue
                 d1 = math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1])
-                bound = grid_kernels._bound(res, d1, R, code)
+                after = (grid_kernels._bound(res, d1, R, code) if code[0] == 0.0
+                         else grid_kernels._ph_bound(d1, res[5], code))
                 if grid_kernels._cue_side(pos, b, False, jaws, jaw_tip, R, length, width, max_cut, reach, res):
                     value = grid_kernels._value(res, code)
                     finished += 1
                     top = max(top, value)
                     if prune:
-                        assert value < bound, (b, p, value, bound)
+                        assert value < after <= before + 1e-9, (b, p, value, after, before)
         best.append(top)
     assert finished > 5 * len(states)
     got = best_shot(geom, np.stack([s.positions for s in states]), np.full(len(states), ALL, np.int64),
