@@ -513,30 +513,48 @@ def _grid(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
 def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip, R, length, width, max_cut, reach,
           legal, judge, out):
     """out[s] = the best pot probability of state s under the kernel code ``judge``
-    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16)); shots that cannot beat the best so
-    far are not finished (``_pre_bound`` before the object side, ``_bound`` before the cue side)."""
+    (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16)).  Where the measure has bounds
+    (``_prunable``) the shots are finished in the order of their ``_pre_bound``, highest
+    first, and the state is done when the highest left does not beat the best (``_bound``
+    also guards each cue side); the maximum is the same bit for bit."""
     res = np.empty(RES_LEN)
     prune = _prunable(judge, max_cut)
     ps = prune and judge[CODE_MEASURE] == MEASURE_PS
     spans = _pocket_spans(mouths, jaws)
+    shot = np.empty(N_BALLS * N_POCKETS, np.int64)
+    pre = np.empty(N_BALLS * N_POCKETS)
     for s in range(pos_all.shape[0]):
         pos = pos_all[s]
         out[s] = 0.0
         if math.isnan(pos[0, 0]):
             continue
-        best = 0.0
+        n = 0
         for b in range(1, N_BALLS):
             if not (masks[s] >> b) & 1 or math.isnan(pos[b, 0]):
                 continue
             for p in range(N_POCKETS):
-                if prune and _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) <= best:
-                    continue
-                if not _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
-                    continue
-                if ps and _bound(res, math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1]), R, judge) <= best:
-                    continue
-                if _cue_side(pos, b, reach_flags[s], jaws, jaw_tip, R, length, width, max_cut, reach, res):
-                    best = max(best, _value(res, judge))
+                shot[n] = b * N_POCKETS + p
+                pre[n] = _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) if prune else math.inf
+                n += 1
+        best = 0.0
+        for done in range(n):
+            k = done
+            if prune:  # the highest bound left
+                for i in range(done + 1, n):
+                    if pre[i] > pre[k]:
+                        k = i
+                if pre[k] <= best:
+                    break
+                shot[k], shot[done] = shot[done], shot[k]
+                pre[k], pre[done] = pre[done], pre[k]
+            b = shot[done] // N_POCKETS
+            p = shot[done] % N_POCKETS
+            if not _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
+                continue
+            if ps and _bound(res, math.hypot(pos[b, 0] - pos[0, 0], pos[b, 1] - pos[0, 1]), R, judge) <= best:
+                continue
+            if _cue_side(pos, b, reach_flags[s], jaws, jaw_tip, R, length, width, max_cut, reach, res):
+                best = max(best, _value(res, judge))
         out[s] = best
 
 
