@@ -564,12 +564,15 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
     """out[t] for trials lo..hi−1: ``_best`` of state owner[t] with the cue ball moved to
     spots[t] (a ball-in-hand spot).  Trials of one state are contiguous; the object sides
     of its shots do not depend on the cue ball, so they are computed once per run of a
-    state and reused: the same numbers as ``_best`` over the moved states."""
+    state and reused; each trial's shots are finished highest bound first (``_bound``,
+    ``_ph_bound``): the same numbers as ``_best`` over the moved states."""
     tab = np.empty((N_BALLS * N_POCKETS, RES_LEN))
     ok = np.zeros(N_BALLS * N_POCKETS, np.bool_)
     trial = np.empty((N_BALLS, 2))
     prune = _prunable(judge, max_cut)
     ps = judge[CODE_MEASURE] == MEASURE_PS
+    shot = np.empty(N_BALLS * N_POCKETS, np.int64)
+    bound = np.empty(N_BALLS * N_POCKETS)
     for t in range(lo, hi):
         k = owner[t]
         if t == lo or owner[t - 1] != k:
@@ -584,15 +587,27 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
                                                               width, legal, tab[b * N_POCKETS + p]))
         trial[0, 0] = spots[t, 0]
         trial[0, 1] = spots[t, 1]
-        best = 0.0
+        n = 0
         for r in range(N_BALLS * N_POCKETS):
-            if not ok[r]:
-                continue
-            b = r // N_POCKETS
-            d1 = math.hypot(trial[b, 0] - trial[0, 0], trial[b, 1] - trial[0, 1])
-            if prune and (_bound(tab[r], d1, R, judge) if ps else _ph_bound(d1, tab[r, 5], judge)) <= best:
-                continue
-            if _cue_side(trial, b, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut, reach, tab[r]):
+            if ok[r]:
+                b = r // N_POCKETS
+                d1 = math.hypot(trial[b, 0] - trial[0, 0], trial[b, 1] - trial[0, 1])
+                shot[n] = r
+                bound[n] = (_bound(tab[r], d1, R, judge) if ps else _ph_bound(d1, tab[r, 5], judge)) if prune else math.inf
+                n += 1
+        best = 0.0
+        for done in range(n):  # highest bound first, as in ``_best``
+            i = done
+            if prune:
+                for j in range(done + 1, n):
+                    if bound[j] > bound[i]:
+                        i = j
+                if bound[i] <= best:
+                    break
+                shot[i], shot[done] = shot[done], shot[i]
+                bound[i], bound[done] = bound[done], bound[i]
+            r = shot[done]
+            if _cue_side(trial, r // N_POCKETS, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut, reach, tab[r]):
                 best = max(best, _value(tab[r], judge))
         out[t] = best
 
