@@ -115,8 +115,7 @@ def pot_actions(
         return Actions.empty()
     cands = candidate_shots(table, state, targets, params, max_cut=max_cut)
     imp = default_impulse(cands, params, judge.skill)
-    _, _, aim = geometric_aad(table, cands, params, imp)
-    rows = np.flatnonzero(_plannable(table, cands, aim, max_cut, params))
+    rows, _, _, _ = _plannable(table, cands, imp, max_cut, params)
     if len(rows) == 0:
         return Actions.empty()
     res = simulated_aad(table, state, cands, params, impulse=imp, rows=rows, threads=threads)
@@ -143,18 +142,22 @@ def pot_actions_many(
     positions = np.stack([st.positions for st in states])
     owner, cands = candidate_shots_many(table, positions, target_masks, params, max_cut=max_cut)
     imp = default_impulse(cands, params, judge.skill)
-    lo, hi, aim = geometric_aad(table, cands, params, imp)
-    rows = np.flatnonzero(_plannable(table, cands, aim, max_cut, params))
+    rows, lo, hi, aim = _plannable(table, cands, imp, max_cut, params)
     return _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge, limit, intensities, params, 0)
 
 
-def _plannable(table: Table, cands, aim: np.ndarray, max_cut: float, params: Params) -> np.ndarray:
-    """(n,) the candidates worth judging: the object ball on the table side of the mouth, a
-    legal ghost ball, an aim, neither path blocked, a cut thinner than ``max_cut``."""
+def _plannable(table: Table, cands, imp: np.ndarray, max_cut: float, params: Params):
+    """The candidates worth judging — the object ball on the table side of the mouth, a
+    legal ghost ball, neither path blocked, a cut thinner than ``max_cut``, and an aim —
+    and the geometric AAD with throw (θl, θu, θaim, each (n,), NaN elsewhere), computed for
+    the rows that pass the other tests only (row by row: the same numbers)."""
     mouth = table.geometry(params.radius).mouths[cands.pocket, :2]
     table_side = np.einsum("ij,ij->i", cands.object_xy - mouth, pocket_outward(table, params.radius)[cands.pocket]) < 0
-    ok = table_side & cands.ghost_legal & ~np.isnan(aim) & ~cands.cue_blocked & ~cands.object_blocked
-    return ok & (cands.cut_angle < max_cut)
+    ok = table_side & cands.ghost_legal & ~cands.cue_blocked & ~cands.object_blocked & (cands.cut_angle < max_cut)
+    rows = np.flatnonzero(ok)
+    lo, hi, aim = (np.full(len(cands), np.nan) for _ in range(3))
+    lo[rows], hi[rows], aim[rows] = geometric_aad(table, cands.take(rows), params, imp[rows])
+    return rows[~np.isnan(aim[rows])], lo, hi, aim
 
 
 def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, limit: int, intensities,
