@@ -10,7 +10,7 @@ of its finished tasks on the new code (``robopool experiment ... --out <scratch>
   but ``seconds`` and ``code`` (winner, strokes, fouls, break, fingerprint, ...), that the
   replays share one code stamp, and that they cover every group (arm) of the study;
 - rewrites the stamp of every row made with the replayed rows' old stamp, keeping the old
-  one in ``code_before`` (rows made with a third stamp are an error).
+  ones in ``code_before`` (oldest first; rows made with a third stamp are an error).
 
 Usage: python bench/restamp_checkpoint.py CHECKPOINT REPLAY_CHECKPOINT [--dry-run]
 Prints one JSON object (keys compared, groups, stamps, rows rewritten).
@@ -72,7 +72,8 @@ def restamp(study: list[dict], replay: list[dict]) -> tuple[list[dict], dict]:
     out, moved = [], 0
     for r in study:
         if r.get("code") == old_stamp:
-            r = {**r, "code": new, "code_before": old_stamp}
+            before = r.get("code_before", [])
+            r = {**r, "code": new, "code_before": [*([before] if isinstance(before, str) else before), old_stamp]}
             moved += 1
         out.append(r)
     report = {"compared": sorted(r["key"] for r in replayed), "groups": sorted(groups),

@@ -12,7 +12,7 @@
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PY:-$ROOT/.venv/bin/python}
-COMMIT=30c5636
+COMMIT=9e1ee88
 WT=${WT:-/work/study-$COMMIT}
 # docs/results/<run dir> : worktree checkpoint
 PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes")

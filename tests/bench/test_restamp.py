@@ -58,9 +58,15 @@ def test_replayed_games_move_the_study_and_it_resumes_on_the_new_code(tmp_path):
     assert report["rows_rewritten"] == 6 and report["code"] == "new" and report["code_before"] == "old"
     assert report["compared"] == ["model/0", "rational/0"] and report["groups"] == ["model", "rational"]
     rows = read_rows(study)
-    assert {r["code"] for r in rows} == {"new"} and {r["code_before"] for r in rows} == {"old"}
+    assert {r["code"] for r in rows} == {"new"} and all(r["code_before"] == ["old"] for r in rows)
     done = run_tasks(tasks(), study, LocalBackend, progress=False, code="new")
     assert done.new == 2 and len(done.rows) == 8  # only the two unfinished tasks ran
+    newer = tmp_path / "newer.jsonl"  # a second move keeps the whole history
+    run_tasks(by_group_first(tasks()), newer, LocalBackend, progress=False, code="newer")
+    rows, report = restamp(read_rows(study), read_rows(newer))
+    assert report["rows_rewritten"] == 8 and report["code_before"] == "new"
+    first = {t.key for t in tasks()[:6]}
+    assert all(r["code_before"] == (["old", "new"] if r["key"] in first else ["new"]) for r in rows)
 
 
 def test_a_game_that_plays_differently_keeps_the_study_where_it_is(tmp_path):
