@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The long studies of issue 13 that run across sessions, each in a worktree frozen at its
+# The long studies of issue 13 that run across sessions (fig7h at depth 2, modes and
+# bench/adaptation.py against the human-like opponent), each in a worktree frozen at its
 # commit (a study refuses to resume onto other code); their checkpoints live in
 # docs/results/*-run/ between sessions.
 #   bench/studies-in-progress.sh resume   set up the worktree, copy the committed checkpoints
-#                                         in (where they are longer), start both at nice 19
+#                                         in (where they are longer), start them at nice 19
 #   bench/studies-in-progress.sh save     copy the worktree's checkpoints back into docs/results
 #                                         (then commit them)
 # WT: the worktree (default /work/study-<commit>); PY: the Python with robopool's dependencies.
@@ -15,7 +16,8 @@ PY=${PY:-$ROOT/.venv/bin/python}
 COMMIT=9e1ee88
 WT=${WT:-/work/study-$COMMIT}
 # docs/results/<run dir> : worktree checkpoint
-PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes")
+PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes"
+       "adaptation-human-like-run:results/adaptation-hl")
 
 lines() { [ -f "$1" ] && wc -l < "$1" || echo 0; }
 
@@ -35,7 +37,10 @@ case "${1:-}" in
     PYTHONPATH="$WT" nohup nice -n 19 "$PY" -m services.cli experiment modes --opponent human-like \
       --human-model docs/results/human-like/fit/model.json --out results/modes-hl --jobs 1 --resume --markdown \
       > results/modes-hl.md 2> results/modes-hl.log &
-    echo "started in $WT: fig7h depth 2 (2 processes) and modes (1)" ;;
+    PYTHONPATH="$WT" nohup nice -n 19 "$PY" bench/adaptation.py --opponent human-like --gamma 0.0 --sessions 15 \
+      --games-per-session 10 --jobs 1 --out results/adaptation-hl/checkpoint.jsonl \
+      > results/adaptation-hl.json 2> results/adaptation-hl.log &
+    echo "started in $WT: fig7h depth 2 (2 processes), modes (1), adaptation vs human-like (1)" ;;
   save)
     for pair in "${PAIRS[@]}"; do
       live="$WT/${pair#*:}/checkpoint.jsonl"
