@@ -76,9 +76,10 @@ def plan(game: GameState, config: PlanConfig, backend: SimulationBackend,
     ``stop``: an event the caller may set to abandon the search; ``PlanCancelled`` is
     raised at the next chunk boundary.  With ``config.time_budget`` B the search deepens
     iteratively and returns the deepest depth that completed: the level in progress is cut
-    at its next chunk boundary (backend calls sized to ~20 ms, leaf values in chunks), so
-    the plan returns within about B plus one chunk; a depth is not started when less time
-    is left than the previous depth took.  Depth 0 always completes.
+    at its next chunk boundary (backend calls sized to ~20 ms, nodes prepared in groups of
+    ``NODE_GROUP``, leaf values in chunks), so the plan returns within about B plus one
+    chunk; a depth is not started when less time is left than the previous depth took.
+    Depth 0 always completes.
     """
     if game.over:
         raise ValueError("plan: the game is over")
