@@ -12,6 +12,8 @@ of its finished tasks on the new code (``robopool experiment ... --out <scratch>
 - rewrites the stamp of every row made with the replayed rows' old stamp, keeping the old
   ones in ``code_before`` (oldest first; rows made with a third stamp are an error).
 
+Stop the study before: the checkpoint is replaced whole (atomically), and a file that
+changes while it is read is refused.
 Usage: python bench/restamp_checkpoint.py CHECKPOINT REPLAY_CHECKPOINT [--dry-run]
 Prints one JSON object (keys compared, groups, stamps, rows rewritten).
 """
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -62,6 +65,8 @@ def restamp(study: list[dict], replay: list[dict]) -> tuple[list[dict], dict]:
     if len(old) != 1:
         raise ValueError(f"the replayed tasks were made with {sorted(map(str, old))}: replay one stamp at a time")
     old_stamp = old.pop()
+    if old_stamp is None:
+        raise ValueError("the study's rows carry no code stamp: nothing to move")
     groups = {r["group"] for r in study}
     missing = groups - {r["group"] for r in replayed}
     if missing:
@@ -87,12 +92,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("replay", type=Path)
     ap.add_argument("--dry-run", action="store_true")
     args = ap.parse_args(argv)
+    seen = args.checkpoint.stat()
     try:
         rows, report = restamp(read_rows(args.checkpoint), read_rows(args.replay))
     except ValueError as err:
         raise SystemExit(f"restamp: {err}") from None
-    if not args.dry_run:
-        args.checkpoint.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows), encoding="utf-8")
+    if not args.dry_run:  # stop the study first: rows it appends meanwhile would be lost
+        now = args.checkpoint.stat()
+        if (now.st_size, now.st_mtime_ns) != (seen.st_size, seen.st_mtime_ns):
+            raise SystemExit(f"restamp: {args.checkpoint} changed while it was read (is the study still running?)")
+        tmp = args.checkpoint.with_name(args.checkpoint.name + ".restamp")
+        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in rows), encoding="utf-8")
+        os.replace(tmp, args.checkpoint)
     print(json.dumps({**report, "dry_run": args.dry_run}, indent=2))
 
 

@@ -38,7 +38,7 @@ from planner.shots.probability import matching_sigma
 
 #: A level's nodes are prepared this many at a time (one vectorised pass each), the
 #: deadline checked between the groups.
-NODE_GROUP = 64
+NODE_GROUP = 24  # (~20 ms of preparation on this machine)
 
 
 def prepare(ctx: SearchContext, node: Node, root: bool) -> None:

@@ -230,7 +230,8 @@ def safety_actions_many(
     exclude = (ids[None, :] == ball[:, None]) | (ids[None, :] == CUE)
     clear = ~segment_blocked(cue, obj, pos[owner], exclude, 2 * R)
     owner, ball = owner[clear], ball[clear]
-    angle = np.arctan2(obj[clear, 1] - cue[clear, 1], obj[clear, 0] - cue[clear, 0])
+    rel = (obj[clear] - cue[clear]).tolist()
+    angle = np.array([math.atan2(dy, dx) for dx, dy in rel])  # (libm's atan2, as ever)
     cut = np.searchsorted(owner, np.arange(len(states) + 1))
     return [_safeties(table, st, angle[a:b], ball[a:b], judge, limit, params)
             for st, a, b in zip(states, cut[:-1], cut[1:])]

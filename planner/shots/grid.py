@@ -41,6 +41,10 @@ from planner.shots.candidates import MAX_CUT_DEFAULT, pocket_jaws, pocket_outwar
 from planner.shots.geometric_aad import JAW_OVERLAP
 
 N_POCKETS = 6
+# m: the Ps bounds are claimed only for a cue ball this far beyond contact with the object
+# ball (d1 > 2R + gap), where the stroke angles' rounding (~1e-15 / (d1 − 2R) rad) stays far
+# below the bounds' 1e-10 rad margin
+BOUND_GAP = 1e-5
 
 # A judge's kernel code: the pot measure ``best_shot`` maximises, as a flat float array
 # (numba takes it as one argument).  Built by ``ps_code`` / ``ph_code``, read by ``_best``.
@@ -408,10 +412,10 @@ def _shot(pos, b, p, reach_flag, mouths, outward, jaws, jaw_clear, jaw_tip, R, l
 @njit(nogil=True, cache=True, inline="always")
 def _prunable(judge, max_cut) -> bool:
     """Whether the bounds (``_pre_bound``, ``_bound``, ``_ph_bound``) hold for this measure:
-    always for Ps (11); for fp(κh) when fp
+    for Ps (11) when σθ > 0; for fp(κh) when fp
     rises with κh and cos θc's exponent c30 + c31 θc is ≥ 0 on [0, max_cut]."""
     if judge[CODE_MEASURE] == MEASURE_PS:
-        return True
+        return judge[CODE_SIGMA] > 0.0  # (σθ = 0: every bound would be infinite)
     return judge[CODE_SLOPE] >= 0.0 and min(judge[CODE_C30], judge[CODE_C30] + judge[CODE_C31] * max_cut) >= 0.0
 
 
@@ -445,7 +449,7 @@ def _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) -> float:
     sig = judge[CODE_SIGMA] * math.sqrt(2.0)
     m = d2 - spans[p, 1]
     x = 0.5 * spans[p, 0] / m if m > 0.0 else 1.0
-    if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6) or not x < 0.99:
+    if not sig > 0.0 or not d1 > 2.0 * R + BOUND_GAP or not x < 0.99:
         return math.inf
     window = 2.0 * x / math.sqrt(1.0 - x * x) - 2.0 * min(1.0, jaw_clear / (d2 + spans[p, 1]))
     width = (max(window, 0.0) * 2.0 * R / (d1 - 2.0 * R) + 1e-10) * (1.0 + 1e-9)
@@ -456,8 +460,11 @@ def _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) -> float:
 def _ph_bound(d1, d2, judge) -> float:
     """An upper bound of fp(κh) (16) of a shot at distances d1, d2 where ``_prunable``:
     cos θc^(c30 + c31 θc) ≤ 1, so κh ≤ 1 / (d1^c1 d2^c2)."""
+    if not (d1 > 0.0 and d2 > 0.0):
+        return math.inf
     kappa = 1.0 / (d1 ** judge[CODE_C1] * d2 ** judge[CODE_C2])
-    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+    bound = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+    return bound if bound == bound else math.inf  # (NaN: no bound)
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -469,7 +476,7 @@ def _bound(res, d1, R, judge) -> float:
     (the ghost ball turns about the object ball at 2R, seen from at least d1 − 2R), and Ps
     of an interval of width W is at most erf(W / (2√2 σθ)), its value when centred."""
     sig = judge[CODE_SIGMA] * math.sqrt(2.0)
-    if not sig > 0.0 or not d1 > 2.0 * R * (1.0 + 1e-6):
+    if not sig > 0.0 or not d1 > 2.0 * R + BOUND_GAP:
         return math.inf
     width = ((res[12] - res[11]) * 2.0 * R / (d1 - 2.0 * R) + 1e-10) * (1.0 + 1e-9)
     return math.erf(0.5 * width / sig) + 1e-12

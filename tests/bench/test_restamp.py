@@ -96,3 +96,26 @@ def test_every_arm_must_be_replayed_on_one_stamp(tmp_path):
         restamp(rows, [dict(r, code="new") if r["key"] == "model/0" else r for r in other])
     with pytest.raises(ValueError, match="no finished task"):
         restamp(rows, [])
+
+
+def test_a_dry_run_writes_nothing_and_other_stamps_or_unfinished_replays_are_refused(tmp_path):
+    study = tmp_path / "study.jsonl"
+    run_tasks(tasks()[:3] + tasks()[4:7], study, LocalBackend, progress=False, code="old")
+    replay = tmp_path / "replay.jsonl"
+    run_tasks(by_group_first(tasks()), replay, LocalBackend, progress=False, code="new")
+    before = study.read_text()
+    out = subprocess.run([sys.executable, str(ROOT / "bench" / "restamp_checkpoint.py"), str(study), str(replay),
+                          "--dry-run"], capture_output=True, text=True, check=True, timeout=120)
+    assert json.loads(out.stdout)["dry_run"] and json.loads(out.stdout)["rows_rewritten"] == 6
+    assert study.read_text() == before
+    rows = read_rows(study)
+    third = [dict(r, code="other") if r["key"] == "model/2" else r for r in rows]
+    with pytest.raises(ValueError, match=r"also holds rows of code \['other'\]"):
+        restamp(third, read_rows(replay))
+    late = tmp_path / "late.jsonl"  # a replay of a task the study has not finished
+    run_tasks([tasks()[3], tasks()[4]], late, LocalBackend, progress=False, code="new")
+    with pytest.raises(ValueError, match="'model/3' is not finished in the study"):
+        restamp(rows, read_rows(late))
+    unstamped = [{k: v for k, v in r.items() if k != "code"} for r in rows]
+    with pytest.raises(ValueError, match="carry no code stamp"):
+        restamp(unstamped, read_rows(replay))

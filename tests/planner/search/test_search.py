@@ -239,3 +239,47 @@ def test_human_samples_follow_what_the_arm_believes(backend):
     assert human_sigma(rational, acts) is None
     skill = SearchContext(g, PlanConfig(depth=1, kinematic_mode=FREE, human_noise="skill"), backend, None)
     assert human_sigma(skill, acts) is None
+
+
+FIELDS = ("strokes", "ball", "pocket", "prob", "kind", "stance")
+
+
+def broken_game(seed: int = 2) -> GameState:
+    """Rack ``seed`` after its break, the cue ball at the head spot if it scratched."""
+    from planner.game.state import new_game, place_cue_ball
+
+    rack = new_game(TABLE, seed)
+    g, _ = apply_shot(rack, simulate(TABLE, rack.balls, break_stroke(TABLE, rack.balls)))
+    return place_cue_ball(g, (TABLE.length / 4, TABLE.width / 2)) if g.ball_in_hand else g
+
+
+@pytest.mark.parametrize("kinematics", ["with-repositioning", "without-repositioning", FREE])
+def test_a_level_prepared_together_equals_each_node_prepared_alone(backend, kinematics):
+    """prepare_level (a level's nodes in groups, each player's stances judged in one pass)
+    gives every node exactly what prepare gives it alone: stances, placements, actions
+    field by field, a forced value or a repositioning; and the same counters."""
+    from planner.search.expand import expand, prepare, prepare_level
+    from planner.search.tree import Node, SearchContext
+
+    g = broken_game()
+    cfg = PlanConfig(depth=2, kinematic_mode=kinematics, samples=3, node_budget=0, candidates=4)
+    ctx = SearchContext(g, cfg, backend, None)
+    root = Node(g, (), True)
+    prepare(ctx, root, root=True)
+    kids = [k for k in expand(ctx, [root], last=False) if not k.game.over]
+    assert len(kids) > 30 and {k.robot_turn for k in kids} == {True, False}
+    assert any(k.game.ball_in_hand for k in kids)
+    together = [Node(k.game, k.path, k.robot_turn) for k in kids]
+    alone = [Node(k.game, k.path, k.robot_turn) for k in kids]
+    before = (ctx.nodes, ctx.simulations)
+    prepare_level(ctx, together)
+    counted = (ctx.nodes - before[0], ctx.simulations - before[1])
+    for n in alone:
+        prepare(ctx, n, root=False)
+    assert counted == (ctx.nodes - before[0] - counted[0], ctx.simulations - before[1] - counted[1])
+    for a, b in zip(together, alone, strict=True):
+        assert a.placements == b.placements and a.repositioned == b.repositioned and a.forced == b.forced
+        assert [s.balls == t.balls for s, t in zip(a.stances, b.stances, strict=True)] == [True] * len(a.stances)
+        for f in FIELDS:
+            assert np.array_equal(getattr(a.actions, f), getattr(b.actions, f)), f
+        assert np.array_equal(a.actions.half_widths(), b.actions.half_widths(), equal_nan=True)

@@ -16,7 +16,6 @@ from planner.robot.reach import admissible, admissible_intervals
 from planner.shots.actions import (
     KIND_POT,
     SAFETY_IMPULSES,
-    pot_actions,
     pot_actions_many,
     safety_actions,
     safety_actions_many,
@@ -59,7 +58,7 @@ def _reference_pots(state, mask, judge, limit, intensities):
     """One state's pots computed the plain way."""
     targets = [b for b in range(1, 16) if (mask >> b) & 1 and state.has(b)]
     if not targets:
-        return np.zeros((0, 4)), np.zeros(0)
+        return np.zeros((0, 4)), np.zeros(0), {k: np.zeros(0) for k in ("ball", "pocket", "half_width")}
     c = candidate_shots(TABLE, state, targets)
     imp = default_impulse(c, skill=judge.skill)
     lo, hi, aim = geometric_aad(TABLE, c, impulse=imp)
@@ -82,7 +81,8 @@ def _reference_pots(state, mask, judge, limit, intensities):
     strokes = np.zeros((len(rows) * m, 4))
     strokes[:, 0] = np.repeat(aim[rows], m)
     strokes[:, 1] = judge.skill.clip_impulse(np.repeat(imp[rows], m) * np.tile(intensities, len(rows)))
-    return strokes, np.repeat(prob, m)
+    rest = {"ball": c.ball[rows], "pocket": c.pocket[rows], "half_width": 0.5 * (hi[rows] - lo[rows])}
+    return strokes, np.repeat(prob, m), {k: np.repeat(v, m) for k, v in rest.items()}
 
 
 @pytest.mark.parametrize("judge", JUDGES, ids=lambda j: f"{j.kind.value}{'-reach' if j.constrained else ''}")
@@ -93,13 +93,14 @@ def test_a_level_of_states_gets_each_states_own_pots(tables, judge):
     assert len(many) == len(states)
     assert sum(len(a) for a in many) > 3 * len(states)  # the level has pots to compare
     for state, mask, acts in zip(states, masks.tolist(), many):
-        strokes, prob = _reference_pots(state, mask, judge, 4, intensities)
+        strokes, prob, rest = _reference_pots(state, mask, judge, 4, intensities)
         assert np.array_equal(acts.strokes, strokes)
         assert np.array_equal(acts.prob, prob)
+        assert np.array_equal(acts.ball, rest["ball"]) and np.array_equal(acts.pocket, rest["pocket"])
+        assert np.array_equal(acts.half_widths(), rest["half_width"]) and not acts.stance.any()
         assert (acts.kind == KIND_POT).all() and len(acts) <= 4 * len(intensities)
         assert (np.diff(acts.prob[:: len(intensities)]) <= 0).all()  # best first
         assert all((mask >> int(b)) & 1 for b in acts.ball)
-        assert np.array_equal(pot_actions(TABLE, state, mask, judge, 4, intensities).strokes, acts.strokes)
 
 
 def _reference_safeties(state, mask, judge, limit):
@@ -133,7 +134,7 @@ def test_a_level_of_states_gets_each_states_own_safeties(tables, judge):
             assert len(acts) == len(SAFETY_IMPULSES) * min(3, len(sectors))
             assert admissible(TABLE, state, acts.strokes[:, 0], judge.profile).all()
             continue
-        np.testing.assert_allclose(acts.strokes[::m, 0], angles, rtol=0, atol=1e-12)
+        assert np.array_equal(acts.strokes[::m, 0], angles)
         assert np.array_equal(acts.strokes[:, 1], np.tile(judge.skill.clip_impulse(np.array(SAFETY_IMPULSES)), len(angles)))
         assert np.array_equal(safety_actions(TABLE, state, mask, judge, 3).strokes, acts.strokes)
 
