@@ -7,6 +7,8 @@
 #                                         in (where they are longer), start them at nice 19
 #   bench/studies-in-progress.sh save     copy the worktree's checkpoints back into docs/results
 #                                         (then commit them)
+#   bench/studies-in-progress.sh status   finished tasks and the robot's wins per arm so far
+#                                         (interim counts, not results)
 # WT: the worktree (default /work/study-<commit>); PY: the Python with robopool's dependencies.
 # Moving the studies onto newer code that plays the same games: bench/restamp_checkpoint.py
 # (its docstring; the runs' README says when it was done).
@@ -47,5 +49,22 @@ case "${1:-}" in
       [ -f "$live" ] && cp "$live" "$ROOT/docs/results/${pair%%:*}/checkpoint.jsonl" && \
         echo "${pair%%:*}: $(lines "$live") games"
     done ;;
-  *) echo "usage: $0 resume|save" >&2; exit 2 ;;
+  status)
+    for pair in "${PAIRS[@]}"; do
+      live="$WT/${pair#*:}/checkpoint.jsonl"
+      [ -f "$live" ] || live="$ROOT/docs/results/${pair%%:*}/checkpoint.jsonl"
+      [ -f "$live" ] || { echo "${pair%%:*}: no checkpoint"; continue; }
+      "$PY" - "$live" "${pair%%:*}" <<'PYEOF'
+import collections, json, sys
+wins = collections.defaultdict(lambda: [0, 0])
+for line in open(sys.argv[1], encoding="utf-8"):
+    row = json.loads(line)
+    for game in row.get("games", [row]):  # adaptation rows hold a session's games
+        if "winner" in game:
+            wins[row["group"]][0] += game["winner"] == 0
+            wins[row["group"]][1] += 1
+print(f"{sys.argv[2]}: " + (", ".join(f"{g} {w}/{n}" for g, (w, n) in sorted(wins.items())) or "no game yet"))
+PYEOF
+    done ;;
+  *) echo "usage: $0 resume|save|status" >&2; exit 2 ;;
 esac
