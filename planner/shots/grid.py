@@ -20,7 +20,9 @@ compiled call:
 
 ``best_shot`` keeps only each state's best pot probability; ``best_shot_hand`` does the same
 for ball-in-hand trials (a state with its cue ball at several spots), computing the shots'
-cue-independent half once per state.  tests/planner/shots/test_shot_grid.py holds them to
+cue-independent half once per state.  Both finish the shots highest upper bound first and
+skip those whose bound cannot beat the best so far (``_pre_bound``, ``_bound``,
+``_ph_bound``: exact, so the maxima are the same bit for bit).  tests/planner/shots/test_shot_grid.py holds them to
 the reference implementations and to each other.
 
 One compiled kernel set (≈ 500 lines): the kernels share the inlined shot tests and the
