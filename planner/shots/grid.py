@@ -440,7 +440,8 @@ def _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) -> float:
 
     Ps: the jaw centres, L apart and at least m = d2 − (their farthest from the aim point)
     from the object ball, subtend at most 2 asin(L / 2m) ≤ 2x / √(1 − x²), x = L / 2m; the
-    window loses at least 2 · clear / (d2 + that farthest) of it; and erf(z) ≤ 2z / √π.
+    window loses at least 2 · clear / (d2 + that farthest) of it; its stroke angles and Ps
+    are bounded as in ``_bound``.
     fp(κh) (``_prunable``): κh ≤ 1 / (d1^c1 d2^c2)."""
     ox = pos[b, 0]
     oy = pos[b, 1]
@@ -455,7 +456,7 @@ def _pre_bound(pos, b, p, mouths, spans, jaw_clear, R, judge) -> float:
         return math.inf
     window = 2.0 * x / math.sqrt(1.0 - x * x) - 2.0 * min(1.0, jaw_clear / (d2 + spans[p, 1]))
     width = (max(window, 0.0) * 2.0 * R / (d1 - 2.0 * R) + 1e-10) * (1.0 + 1e-9)
-    return min(1.0, width / (sig * math.sqrt(math.pi))) + 1e-12
+    return math.erf(0.5 * width / sig) + 1e-12
 
 
 @njit(nogil=True, cache=True, inline="always")
