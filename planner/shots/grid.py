@@ -25,8 +25,9 @@ skip those whose bound cannot beat the best so far (``_pre_bound``, ``_bound``,
 ``_ph_bound``: exact, so the maxima are the same bit for bit).  tests/planner/shots/test_shot_grid.py holds them to
 the reference implementations and to each other.
 
-One compiled kernel set (≈ 500 lines): the kernels share the inlined shot tests and the
-table constants of ``GridGeometry.kernel_args``, so they stay in one module.
+One compiled kernel set (≈ 640 lines, with the exact bounds that prune it): the kernels
+share the inlined shot tests, the bounds and the table constants of
+``GridGeometry.kernel_args``, so they stay in one module.
 """
 
 from __future__ import annotations
@@ -486,6 +487,19 @@ def _bound(res, d1, R, judge) -> float:
 
 
 @njit(nogil=True, cache=True, inline="always")
+def _highest_first(bound, shot, done, n) -> float:
+    """Swap the highest of bound[done:n] (and its shot) into place ``done``; return it (a
+    selection step: the kernels finish shots highest bound first and stop early)."""
+    k = done
+    for i in range(done + 1, n):
+        if bound[i] > bound[k]:
+            k = i
+    shot[k], shot[done] = shot[done], shot[k]
+    bound[k], bound[done] = bound[done], bound[k]
+    return bound[done]
+
+
+@njit(nogil=True, cache=True, inline="always")
 def _value(res, judge) -> float:
     """The pot probability of a shot (res[0:6]) under the kernel code ``judge``
     (``ps_code``: eq. (11); ``ph_code``: fp(κh) (16))."""
@@ -548,15 +562,8 @@ def _best(pos_all, masks, reach_flags, mouths, outward, jaws, jaw_clear, jaw_tip
                 n += 1
         best = 0.0
         for done in range(n):
-            k = done
-            if prune:  # the highest bound left
-                for i in range(done + 1, n):
-                    if pre[i] > pre[k]:
-                        k = i
-                if pre[k] <= best:
-                    break
-                shot[k], shot[done] = shot[done], shot[k]
-                pre[k], pre[done] = pre[done], pre[k]
+            if prune and _highest_first(pre, shot, done, n) <= best:
+                break
             b = shot[done] // N_POCKETS
             p = shot[done] % N_POCKETS
             if not _object_side(pos, b, p, mouths, outward, jaws, jaw_clear, R, length, width, legal, res):
@@ -607,15 +614,8 @@ def _best_hand(pos_all, masks, reach_flags, owner, spots, lo, hi, mouths, outwar
                 n += 1
         best = 0.0
         for done in range(n):  # highest bound first, as in ``_best``
-            i = done
-            if prune:
-                for j in range(done + 1, n):
-                    if bound[j] > bound[i]:
-                        i = j
-                if bound[i] <= best:
-                    break
-                shot[i], shot[done] = shot[done], shot[i]
-                bound[i], bound[done] = bound[done], bound[i]
+            if prune and _highest_first(bound, shot, done, n) <= best:
+                break
             r = shot[done]
             if _cue_side(trial, r // N_POCKETS, reach_flags[k], jaws, jaw_tip, R, length, width, max_cut, reach, tab[r]):
                 best = max(best, _value(tab[r], judge))
