@@ -3,7 +3,11 @@ whole planner against the raw rate of the simulator on the very same batches.
 
 The raw rate is measured by timing the backend's calls inside the plan (the same strokes
 from the same states); the bookkeeping share is 1 − (time in the simulator / plan time).
-Prints JSON.  Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2]
+Every kernel a measured plan uses is loaded beforehand (one depth-1 plan and, with
+``--depth2``, one depth-2 plan on a rack outside the measured set): the first depth-2 plan
+of a process also loads the parallel kernels from numba's cache (~0.4 s), which a running
+service pays once.  Prints JSON.
+Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2 [--d2-states N]]
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ class TimedBackend:
     def __init__(self, inner) -> None:
         self.inner = inner
         self.name = inner.name
+        self.threads = inner.threads  # the planner runs its leaf kernels on as many threads
         self.seconds = 0.0
         self.simulations = 0
 
@@ -113,6 +118,7 @@ def measure(games, depth: int, threads: int, kinematics: str) -> dict:
     return {
         "depth": depth, "threads": threads, "kinematics": kinematics, "states": len(rows),
         "plan_seconds_median": statistics.median(secs), "plan_seconds_max": max(secs),
+        "plan_seconds": [round(x, 4) for x in secs],
         "simulations_median": statistics.median(sims),
         "planner_sims_per_s_median": statistics.median(rate),
         "raw_sims_per_s_median": statistics.median(raw) if raw else None,
@@ -127,18 +133,27 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=4)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--depth2", action="store_true", help="also time depth-2 plans (slow)")
+    ap.add_argument("--d2-states", type=int, default=None,
+                    help="racks timed at depth 2 (default: half of --states, at least one)")
     ap.add_argument("--kinematics", default="without-constraints")
     ap.add_argument("--scattered", action="store_true", help="mid-game tables instead of broken racks")
     args = ap.parse_args()
-    games = scattered(args.states) if args.scattered else states(args.states)
-    plan(games[0], PlanConfig(depth=1), LocalBackend(threads=args.threads))  # compile
+    n2 = max(1, args.states // 2) if args.d2_states is None else args.d2_states
+    if n2 < 1:
+        raise SystemExit("--d2-states must be at least 1")
+    make = scattered if args.scattered else states
+    games = make(max(args.states, n2) + 1)
+    warm, games = games[-1], games[:-1]  # a rack no figure uses
+    plan(warm, PlanConfig(depth=1), LocalBackend(threads=args.threads))  # load the kernels
+    if args.depth2:
+        plan(warm, PlanConfig(depth=2, kinematic_mode=args.kinematics), LocalBackend(threads=args.threads))
     out = {"machine": f"{platform.machine()} {platform.python_version()}, 2 shared cores",
            "date": time.strftime("%Y-%m-%d"), "positions": "scattered" if args.scattered else "broken racks",
            "results": []}
     for threads in sorted({1, args.threads}):
-        out["results"].append(measure(games, 1, threads, args.kinematics))
+        out["results"].append(measure(games[: args.states], 1, threads, args.kinematics))
     if args.depth2:
-        out["results"].append(measure(games[: max(1, args.states // 2)], 2, args.threads, args.kinematics))
+        out["results"].append(measure(games[:n2], 2, args.threads, args.kinematics))
     emit(out, args)
 
 
