@@ -21,11 +21,17 @@ Measured here, on private local Ray clusters (``RayBackend(num_cpus=n)``, token 
                         time spent inside ``backend.run`` and the rest (the planner's own
                         serial work in the driver); identical plans are checked.
 
-Projected (not measured): ``projected`` evaluates the model of docs/scaling.md with the
-measured t_sim, t_task, t_call and planner time for W = 1 … 160 workers, a dedicated core
-each (t_sim and the planner's time are CPU seconds, which the other processes on a shared
-machine do not inflate; t_task and t_call are wall seconds measured under that load: an
-upper bound); ``workers_planner_free``: the same without the planner's serial work.
+    last_level          the plan's last level settled node by node in-process (one thread):
+                        each node's subtree CPU (prepare, simulate, judge, leaf values) and a
+                        worker's per-group set-up — what ``RayBackend.map`` spreads.
+
+Projected (not measured): ``projected.workers`` evaluates the model of docs/scaling.md for
+W = 1 … 160 workers, a dedicated core each: the driver's own CPU in the Ray plan, its run
+calls (root AAD and level 1) with the measured t_sim, t_task, t_call, and the last level's
+groups list-scheduled on W workers from the measured per-node costs.  CPU seconds are not
+inflated by the other processes on a shared machine; t_task and t_call are wall seconds
+measured under that load (an upper bound).  ``workers_planner_free``: the plan's strokes
+alone, as one level through ``run``.
 
 Prints one JSON object.  Run: ``.venv/bin/python -m bench.ray_scaling [--strokes 40000]
 [--repeats 3] [--skip-plan]``.
@@ -40,6 +46,7 @@ import statistics
 import sys
 import time
 from dataclasses import replace
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +55,9 @@ from physics import DEFAULT_PARAMS, Table, break_stroke, rack, simulate
 from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.search import PlanConfig, plan
+from planner.search.expand import expand, prepare
+from planner.search.finish import GROUPS_PER_WORKER, Group, Shared, settle_group
+from planner.search.tree import Node, SearchContext
 from workers import LocalBackend, RayBackend
 from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
 
@@ -86,10 +96,23 @@ def timed_cpu(backend, batch) -> tuple[float, float]:
 
 
 class TimedBackend:
-    """Wraps a backend and adds up the time its ``run`` calls take."""
+    """Wraps a backend and adds up the time its ``run`` calls take (and, for a backend that
+    maps planner work, its ``map`` calls: the planner then hands it the last level)."""
 
     def __init__(self, inner) -> None:
         self.inner, self.name, self.seconds, self.cpu, self.sizes = inner, inner.name, 0.0, 0.0, []
+        self.map_seconds, self.map_cpu, self.map_parts = 0.0, 0.0, []
+        if hasattr(inner, "map"):
+            self.map, self.width = self._map, inner.width
+
+    def _map(self, fn, shared, parts, check=None):
+        t, c = time.perf_counter(), time.process_time()
+        try:
+            return self.inner.map(fn, shared, parts, check)
+        finally:
+            self.map_seconds += time.perf_counter() - t
+            self.map_cpu += time.process_time() - c
+            self.map_parts.append(len(parts))
 
     def run(self, table, params, starts, start_index, strokes):
         t, c = time.perf_counter(), time.process_time()
@@ -120,8 +143,45 @@ def measure_plan(backend, game, cfg) -> tuple[dict, object]:
     seconds, cpu = time.perf_counter() - t, time.process_time() - c
     sims = result.stats.simulations
     return {"seconds": seconds, "simulations": sims, "sims_per_s": sims / seconds, "backend_seconds": probe.seconds,
-            "planner_seconds": seconds - probe.seconds, "planner_cpu_seconds": cpu - probe.cpu,
+            "map_seconds": probe.map_seconds, "map_parts": probe.map_parts,
+            "planner_seconds": seconds - probe.seconds - probe.map_seconds,
+            "planner_cpu_seconds": cpu - probe.cpu - probe.map_cpu, "driver_cpu_in_map_seconds": probe.map_cpu,
             "backend_calls": probe.sizes}, result
+
+
+def node_costs(game, cfg) -> dict:
+    """The plan's last level settled node by node in this process (one thread): CPU seconds of
+    each node's subtree, and of a worker's per-group set-up (an empty group)."""
+    ctx = SearchContext(game, cfg, LocalBackend(), None)
+    root = Node(game, (), True)
+    prepare(ctx, root, root=True)
+    level = [kid for kid in expand(ctx, [root], last=False) if not kid.game.over]
+    shared = Shared(game, cfg)
+    settle_group(shared, Group(((level[0].game, level[0].path, level[0].robot_turn),)), LocalBackend())  # warm
+    c = time.process_time()
+    for _ in range(5):
+        settle_group(shared, Group(()), LocalBackend())
+    setup = (time.process_time() - c) / 5
+    costs = []
+    for n in level:
+        c = time.process_time()
+        settle_group(shared, Group(((n.game, n.path, n.robot_turn),)), LocalBackend())
+        costs.append(max(0.0, time.process_time() - c - setup))
+    return {"nodes": len(level), "group_setup_s": setup, "node_cpu_s": costs, "total_cpu_s": sum(costs)}
+
+
+def map_time(costs: list[float], setup: float, t_task: float, t_call: float, W: int) -> float:
+    """The last level on W workers as ``planner.search.finish`` cuts it (min(N, 3W) contiguous
+    groups), each group going to the worker that is free first (list scheduling): the
+    makespan, plus the call's fixed overhead."""
+    n = len(costs)
+    g = min(n, GROUPS_PER_WORKER * W)
+    cuts = [n * i // g for i in range(g + 1)]
+    free = [0.0] * W
+    for a, b in pairwise(cuts):
+        k = free.index(min(free))
+        free[k] += setup + sum(costs[a:b]) + t_task
+    return t_call + max(free)
 
 
 def overhead_fit(backend, batch_size_list, K: int) -> dict:
@@ -230,17 +290,32 @@ def main() -> None:
     out["batch"]["in_process_1_thread"]["cpu_sims_per_s"] = 1.0 / t_sim
     ov = out["overhead"]
     t_call = max(0.0, ov["one_stroke_call_s"] - t_sim)
-    planner_s = plans["in_process"]["planner_cpu_seconds"] if plans else 0.0
     # the measured plan's backend calls (its tree levels); without it, a paper-sized tree
-    levels = plans["in_process"]["backend_calls"] if plans else [1_100, 110_000]
+    levels = [sum(plans["in_process"]["backend_calls"])] if plans else [110_000]
     out["projected"] = {
-        "model_inputs": {"t_sim_s": t_sim, "t_task_s": ov["per_task_s"], "t_call_s": t_call,
-                         "planner_s": planner_s, "levels": levels},
-        "workers": project(t_sim, ov["per_task_s"], t_call, levels, planner_s),
+        "model_inputs": {"t_sim_s": t_sim, "t_task_s": ov["per_task_s"], "t_call_s": t_call, "levels": levels},
         "workers_planner_free": project(t_sim, ov["per_task_s"], t_call, levels, 0.0),
         "chunk_for_90pct_per_task": 9 * ov["per_task_s"] / t_sim,
         "chunk_for_90pct_one_round": 9 * (ov["per_task_s"] + t_call) / t_sim,
     }
+    if plans:
+        # The plan as the search runs it on Ray: the driver's own work and its run calls
+        # (the root's AAD and level 1), then the last level mapped onto the workers.
+        costs = node_costs(game, cfg)
+        on_ray = plans["ray_2_cpu"]
+        driver_s = on_ray["planner_cpu_seconds"] + on_ray["driver_cpu_in_map_seconds"]
+        runs = project(t_sim, ov["per_task_s"], t_call, on_ray["backend_calls"], driver_s)
+        out["last_level"] = {k: v for k, v in costs.items() if k != "node_cpu_s"}
+        out["last_level"]["node_cpu_s_quantiles"] = [float(np.quantile(costs["node_cpu_s"], q))
+                                                     for q in (0.0, 0.5, 0.9, 0.99, 1.0)]
+        out["projected"]["model_inputs"].update(driver_s=driver_s, run_calls=on_ray["backend_calls"],
+                                                last_level_nodes=costs["nodes"],
+                                                last_level_cpu_s=costs["total_cpu_s"],
+                                                group_setup_s=costs["group_setup_s"])
+        out["projected"]["workers"] = {
+            W: {"plan_s": row["plan_s"] + map_time(costs["node_cpu_s"], costs["group_setup_s"], ov["per_task_s"],
+                                                   t_call, int(W))}
+            for W, row in runs.items()}
     out["machine"]["load_average"] = {"start": load_start[0], "end": os.getloadavg()[0]}
     emit(out, args)
 

@@ -63,6 +63,12 @@ class Table:
         if self.width >= self.length:
             raise ValueError("Table.width must be smaller than Table.length")
 
+    def __getstate__(self) -> dict:
+        """Pickled without the geometry cache: it is rebuilt where it is used (a copy
+        unpickled from Ray's object store would hold read-only arrays, for which numba
+        compiles every kernel a second time)."""
+        return {**self.__dict__, "_cache": {}}
+
     @classmethod
     def preset(cls, name: str = DEFAULT_PRESET) -> Table:
         if name not in PRESETS:

@@ -3,7 +3,10 @@
 the in-process implementation (``workers`` adds Ray and the choice between them).
 
 The planner hands whole batches — a tree level or a large chunk of it — to a
-``SimulationBackend``; it never loops over strokes in Python.  A batch is K strokes, each
+``SimulationBackend``; it never loops over strokes in Python.  A backend may also run
+planner work on its workers: with ``map(fn, shared, parts, check)`` and ``width`` (as
+``workers.RayBackend`` has) the search sends it its last level in groups of nodes
+(``planner.search.finish``); without them that level is settled in this process.  A batch is K strokes, each
 starting from one of S table positions.  Every backend must return exactly what
 ``physics.simulate_batch`` returns for the same inputs: plans never depend on the backend.
 """

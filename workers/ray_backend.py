@@ -11,6 +11,11 @@ as a result comes back, so memory stays bounded however large the tree level.  T
 are joined in row order (``BatchResult.concat``); every stroke is simulated by the same
 serial kernel as in-process, so the result is bit for bit what ``LocalBackend`` returns.
 
+The same actors also run planner work (``map``): the search hands them the last level of
+its tree in groups of nodes (``planner.search.finish``), each group prepared, simulated on
+the actor's own in-process backend, judged and valued there, and only the nodes' values
+come back.  ``map`` shares ``run``'s pool, flow control and faults below.
+
 Faults:
 
 - a worker process that dies (OOM, SIGKILL, lost node) is restarted by Ray (``max_restarts``)
@@ -59,8 +64,8 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Sequence
-from typing import Self
+from collections.abc import Callable, Sequence
+from typing import Any, Self
 
 import numpy as np
 
@@ -74,6 +79,7 @@ AUTH_MODES = ("token", "disabled")
 DEFAULT_BATCH_SIZE = 2000
 DEFAULT_MIN_BATCH = 1000
 DEFAULT_TEMP_DIR = "/tmp/rp-ray"
+CHECK_EVERY = 0.02  # s: how often ``map`` asks its caller whether to go on while it waits
 _MAX_SOCKET_DIR = 60  # leaves room for Ray's session_<date>_<pid>/sockets/<name> under 107 bytes
 
 
@@ -109,17 +115,30 @@ class SimulationWorker:
         state = rack(table, seed=0)
         stroke = break_stroke(table, state)
         simulate_batch(table, state, stroke.as_array()[None, :], validate=False)
+        self._local = LocalBackend(threads=1)
         self._chunks = 0
+        self._tasks = 0
         self._busy = 0.0
         self._cpu = 0.0
 
     def info(self) -> dict:
-        """This worker's process id, node IP address, the chunks this process started, and the
-        wall and CPU seconds it spent simulating them."""
+        """This worker's process id, node IP address, the chunks and planner tasks this process
+        started, and the wall and CPU seconds it spent on them."""
         import ray
 
         return {"pid": os.getpid(), "node_ip": ray.util.get_node_ip_address(), "chunks": self._chunks,
-                "busy_s": self._busy, "cpu_s": self._cpu}
+                "tasks": self._tasks, "busy_s": self._busy, "cpu_s": self._cpu}
+
+    def call(self, fn: Callable, shared: Any, part: Any) -> Any:
+        """Run planner work ``fn(shared, part, backend)`` here, simulating on this process's
+        own in-process backend (``RayBackend.map``)."""
+        self._tasks += 1
+        t, c = time.perf_counter(), time.thread_time()
+        try:
+            return fn(shared, part, self._local)
+        finally:
+            self._busy += time.perf_counter() - t
+            self._cpu += time.thread_time() - c
 
     def run(self, shared: tuple[Table, Params], starts: np.ndarray, start_index: np.ndarray,
             strokes: np.ndarray) -> BatchResult:
@@ -129,6 +148,8 @@ class SimulationWorker:
         # Arrays from the object store are read-only views; numba would compile a second
         # specialisation for read-only arrays, so hand it writable copies (tiny).
         starts = np.require(starts, np.float64, ["C", "W"])
+        start_index = np.require(start_index, np.int64, ["C", "W"])
+        strokes = np.require(strokes, np.float64, ["C", "W"])
         t, c = time.perf_counter(), time.thread_time()
         try:
             return simulate_batch(table, starts, strokes, params, start_index=start_index, validate=False)
@@ -310,7 +331,8 @@ class RayBackend:
         self.object_store_mb = object_store_mb
         self.max_restarts = max_restarts
         self.local = LocalBackend(threads=local_threads)
-        self.stats = collections.Counter()  # simulations, chunks, chunks_local, resubmitted, calls
+        # simulations, chunks, chunks_local, resubmitted, calls; maps, tasks, tasks_done, tasks_local
+        self.stats = collections.Counter()
         self._ray = None
         self._owns_connection = False
         self._actor_class = None
@@ -441,6 +463,13 @@ class RayBackend:
 
     # -- running a batch -----------------------------------------------------------------
 
+    def _put(self, put: Callable[[], Any]) -> Any:
+        """``put()`` (object-store puts), a cluster failure raised as ``RayBackendError``."""
+        try:
+            return put()
+        except self._ray.exceptions.RayError as err:
+            raise RayBackendError(f"the Ray cluster failed: {err}") from err
+
     def _shared_ref(self, table: Table, params: Params):
         key = (table, params)
         if self._shared is None or self._shared[0] != key:
@@ -459,8 +488,15 @@ class RayBackend:
         strokes = np.ascontiguousarray(strokes, dtype=np.float64)
         bounds = chunk_bounds(K, self.batch_size, max(1, self._n_workers), min(self.min_batch, self.batch_size))
         parts: list[BatchResult | None] = [None] * len(bounds)
+        refs = []
+
+        def submit(actor, i):
+            s, e = bounds[i]
+            return actor.run.remote(*refs, start_index[s:e], strokes[s:e])
+
         try:
-            self._run_on_ray(table, params, starts, start_index, strokes, bounds, parts)
+            refs.extend(self._put(lambda: (self._shared_ref(table, params), self._ray.put(starts))))
+            self._collect(submit, parts)
         except RayBackendError as err:
             if self.policy != "fallback-local":
                 raise
@@ -472,20 +508,51 @@ class RayBackend:
                 self.stats["chunks_local"] += 1
         return parts[0] if len(parts) == 1 else BatchResult.concat(parts)
 
-    def _run_on_ray(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray,
-                    strokes: np.ndarray, bounds: Sequence[tuple[int, int]], parts: list) -> None:
-        """Fill ``parts`` with the chunks' results; raise ``RayBackendError`` on cluster failure."""
+    def map(self, fn: Callable, shared: Any, parts: Sequence[Any], check: Callable[[], None] | None = None) -> list:
+        """``[fn(shared, part, backend) for part in parts]``, the parts run on the worker actors
+        (each simulating on its own in-process backend), in order; ``shared`` goes to the
+        object store once.  ``check`` is called while waiting (it may raise to stop: the
+        parts still out are cancelled).  The policy applies as in ``run``: with
+        ``"fallback-local"`` the parts the cluster did not run are run in this process.
+        Results equal ``fn``'s in this process when ``fn`` depends on its inputs alone."""
+        out: list = [None] * len(parts)
+        self.stats["maps"] += 1
+        self.stats["tasks"] += len(parts)
+        if parts and self.connected:
+            try:
+                ref = self._put(lambda: self._ray.put(shared))
+                self._collect(lambda actor, i: actor.call.remote(fn, ref, parts[i]), out, check, "tasks_done")
+            except RayBackendError as err:
+                if self.policy != "fallback-local":
+                    raise
+                log.warning("Ray backend failed (%s); running %d task(s) in this process", err,
+                            sum(r is None for r in out))
+        for i, r in enumerate(out):
+            if r is None:
+                out[i] = fn(shared, parts[i], self.local)
+                self.stats["tasks_local"] += 1
+        return out
+
+    @property
+    def width(self) -> int:
+        """How many parts the cluster runs at once (its worker actors; 1 when not connected)."""
+        return max(1, len(self._actors)) if self.connected else 1
+
+    def _collect(self, submit: Callable, parts: list, check: Callable[[], None] | None = None,
+                 counter: str = "chunks") -> None:
+        """Fill ``parts[i]`` with the result of ``submit(actor, i)`` (an actor method call) for
+        every i, up to ``max_in_flight`` at a time on the least loaded actors, resubmitting
+        the calls of dead workers; raise ``RayBackendError`` on cluster failure.  ``check``
+        is called between waits of at most ``CHECK_EVERY`` s."""
         ray = self._ray
         exc = ray.exceptions
         deadline = time.monotonic() + self.timeout
         try:
             pool = self._ensure_pool(deadline)
-            shared = self._shared_ref(table, params)
-            starts_ref = ray.put(starts)
         except exc.RayError as err:
             raise RayBackendError(f"the Ray cluster failed: {err}") from err
         limit = self.max_in_flight or 2 * max(1, len(pool))
-        todo = collections.deque(range(len(bounds)))
+        todo = collections.deque(range(len(parts)))
         load = {id(a): 0 for a in pool}
         pending: dict = {}  # object ref -> (chunk, actor)
         try:
@@ -493,22 +560,27 @@ class RayBackend:
                 while todo and pool and len(pending) < limit:
                     actor = min(pool, key=lambda a: load[id(a)])
                     i = todo.popleft()
-                    s, e = bounds[i]
-                    ref = actor.run.remote(shared, starts_ref, start_index[s:e], strokes[s:e])
+                    ref = submit(actor, i)
                     pending[ref] = (i, actor)
                     load[id(actor)] += 1
                 if not pending:
                     raise RayBackendError("no live Ray worker is left")
                 remaining = deadline - time.monotonic()
-                done, _ = ray.wait(list(pending), num_returns=1, timeout=max(0.0, remaining))
+                wait = max(0.0, remaining) if check is None else max(0.0, min(remaining, CHECK_EVERY))
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=wait)
                 if not done:
+                    if check is not None and remaining > CHECK_EVERY:
+                        check()
+                        continue
                     raise RayBackendError(f"the Ray cluster returned no result within the {self.timeout:g} s deadline")
+                if check is not None:
+                    check()
                 ref = done[0]
                 i, actor = pending.pop(ref)
                 load[id(actor)] -= 1
                 try:
                     parts[i] = ray.get(ref)
-                    self.stats["chunks"] += 1
+                    self.stats[counter] += 1
                 except exc.ActorDiedError:
                     # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
                     if actor in pool:

@@ -10,9 +10,12 @@ modes ``minimax`` (the paper: the human minimises, judged by Ph = fp(κh)), ``pr
 (the human plays the stroke the human model predicts, SPEC §7) and ``rational`` (the
 paper's "without human model": the human minimises, judged by Ps (11) with its σθ).
 
+The last level is settled a group of nodes at a time, on the backend's workers when it can
+run planner work (``finish``).
+
 Modules, in import order: ``config`` (PlanConfig, OpponentMode), ``result`` (PlanResult,
 Suggestion, TreeStats), ``tree`` (Node, SearchContext), ``leaves``, ``expand``, ``backup``,
-``deepening`` (``plan``).  The search may import physics, ``planner.simulation``,
+``finish``, ``deepening`` (``plan``).  The search may import physics, ``planner.simulation``,
 ``planner.game``, ``planner.robot``, ``planner.shots`` and ``planner.human``; nothing below
 it imports the search.
 """

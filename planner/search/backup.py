@@ -13,6 +13,9 @@ from planner.shots.actions import KIND_POT
 
 
 def backup(ctx: SearchContext, node: Node) -> float:
+    if node.settled is not None:
+        node.value = node.settled
+        return node.value
     if node.forced is not None:
         node.value = node.forced
         return node.value

@@ -21,6 +21,7 @@ from planner.game.state import GameState
 from planner.search.backup import backup_tree, depth0
 from planner.search.config import PlanConfig
 from planner.search.expand import expand, prepare, prepare_level
+from planner.search.finish import finish_level
 from planner.search.result import PlanResult, Suggestion, TreeStats
 from planner.search.tree import Deadline, Node, SearchContext
 from planner.shots.actions import KIND_POT
@@ -41,6 +42,9 @@ def search(ctx: SearchContext, depth: int) -> Node:
         if last:
             break
         level = [kid for kid in children if not kid.game.over]
+        if d == depth - 2:  # the next level is the last: settled group by group (finish)
+            finish_level(ctx, level)
+            break
         prepare_level(ctx, level)
         if not level:
             break
@@ -77,7 +81,8 @@ def plan(game: GameState, config: PlanConfig, backend: SimulationBackend,
     raised at the next chunk boundary.  With ``config.time_budget`` B the search deepens
     iteratively and returns the deepest depth that completed: the level in progress is cut
     at its next chunk boundary (backend calls sized to ~20 ms, nodes prepared in groups of
-    ``NODE_GROUP``, leaf values in chunks), so the plan returns within about B plus one
+    ``NODE_GROUP``, leaf values in chunks; on a backend that maps the last level, the driver
+    looks every 20 ms while the workers run it), so the plan returns within about B plus one
     chunk; a depth is not started when less time is left than the previous depth took.
     Depth 0 always completes.
     """

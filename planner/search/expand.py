@@ -5,7 +5,8 @@ Every node of a level proposes its candidate strokes (``planner.shots.actions``)
 candidate is executed K times with the mover's Gaussian noise (9), the noise of candidate
 a at the node reached by ``path`` coming from a Philox stream keyed by (seed, path) read in
 (candidate, sample) order, so the plan does not depend on batching or the backend.  The
-level's strokes go to the ``SimulationBackend`` together; the rules judge every sample,
+level's strokes go to the ``SimulationBackend`` together (the last level a group of nodes
+at a time: ``finish``); the rules judge every sample,
 giving its reward R = Rη + Rυ (21)–(23) and the next state (or, on the last level, the
 leaf value).
 """
@@ -34,7 +35,6 @@ from planner.shots.actions import (
 )
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import matching_sigma
-
 
 #: A level's nodes are prepared this many at a time (one vectorised pass each), the
 #: deadline checked between the groups.

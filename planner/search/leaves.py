@@ -17,7 +17,6 @@ from planner.game.rules import foul_without_shot
 from planner.game.state import GameState, target_masks
 from planner.search.tree import SearchContext
 from planner.shots.actions import best_probability, best_probability_hand, placement_spots
-from planner.shots.judge import Judge
 
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
 LEAF_CHUNK = 4096  # leaves valued between two looks at the deadline (~25 ms)

@@ -50,6 +50,7 @@ class Node:
     rows: np.ndarray | None = None  # level rows, (n_actions, K)
     predicted: int | None = None  # predictive mode: the human's predicted action
     forced: float | None = None  # value of a node without a stroke (robot cannot reach)
+    settled: float | None = None  # V of a last-level node, settled by ``finish`` (here or on a worker)
     repositioned: tuple[float, float] | None = None
     value: float = 0.0
     q: np.ndarray | None = None

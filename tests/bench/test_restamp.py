@@ -14,9 +14,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from bench.restamp_checkpoint import read_rows, restamp  # noqa: E402
-from planner.experiments.runner import Task, run_tasks  # noqa: E402
-from workers import LocalBackend  # noqa: E402
+from bench.restamp_checkpoint import read_rows, restamp
+from planner.experiments.runner import Task, run_tasks
+from workers import LocalBackend
 
 BEHAVIOUR = {"shift": 0}  # what "the code" does: a changed game under the same configuration
 
@@ -77,7 +77,7 @@ def test_a_game_that_plays_differently_keeps_the_study_where_it_is(tmp_path):
     run_tasks(by_group_first(tasks()), replay, LocalBackend, progress=False, code="new")
     before = study.read_text()
     out = subprocess.run([sys.executable, str(ROOT / "bench" / "restamp_checkpoint.py"), str(study), str(replay)],
-                         capture_output=True, text=True, timeout=120)
+                         capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode != 0
     assert "task 'model/0' plays differently on the new code: ['winner']" in out.stderr
     assert study.read_text() == before  # nothing rewritten

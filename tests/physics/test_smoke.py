@@ -33,3 +33,19 @@ def test_duration_is_known_only_for_a_recorded_shot():
         _ = simulate(table, state, stroke).duration
     recorded = simulate(table, state, stroke, record=True)
     assert recorded.duration == recorded.events[-1].time > 0
+
+
+def test_a_pickled_table_leaves_its_geometry_cache_behind():
+    """A table travels (to a Ray worker) without its cached kernel arrays: the copy rebuilds
+    them, equal and writable (numba compiles kernels again for read-only arrays)."""
+    import pickle
+
+    table = Table.preset("8ft")
+    geo = table.geometry(0.028575)
+    copy = pickle.loads(pickle.dumps(table))
+    assert copy == table and hash(copy) == hash(table) and copy._cache == {}
+    again = copy.geometry(0.028575)
+    assert again.cushions.flags.writeable
+    for name in ("cushions", "jaws", "pockets", "mouths"):
+        assert np.array_equal(getattr(again, name), getattr(geo, name))
+    assert table._cache  # the original keeps its own

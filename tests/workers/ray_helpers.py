@@ -136,10 +136,13 @@ OPEN_PLAY = GameState(
 
 
 def robopool(*args: str, env: dict | None = None) -> dict:
-    """``robopool ARGS --json`` in a fresh process: its JSON, without the wall-clock field."""
+    """``robopool ARGS --json`` in a fresh process: its JSON, without the wall-clock field and
+    the count of backend calls (on Ray the workers settle the last level in groups of their
+    own: planner.search.finish)."""
     done = subprocess.run([sys.executable, "-m", "services.cli", *args], capture_output=True, text=True,
                           timeout=300, cwd=ROOT, env=env, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     out = json.loads(done.stdout)
     out["stats"].pop("seconds")
+    out["stats"].pop("batches")
     return out

@@ -23,10 +23,12 @@ GAMES = {"open-play": OPEN_PLAY, **{f"break-{s}": after_break(s) for s in (1, 2,
 
 
 def assert_same_plan(a, b) -> None:
+    """Equal plans.  Not the count of backend calls: on Ray the workers settle the tree's
+    last level in groups of their own (planner.search.finish)."""
     assert a.suggestions == b.suggestions  # strokes, Q, Ps, targets: exact float equality
     assert (a.player, a.foul, a.repositioned) == (b.player, b.foul, b.repositioned)
     sa, sb = a.stats, b.stats
-    assert (sa.nodes, sa.simulations, sa.batches, sa.depth) == (sb.nodes, sb.simulations, sb.batches, sb.depth)
+    assert (sa.nodes, sa.simulations, sa.depth) == (sb.nodes, sb.simulations, sb.depth)
 
 
 @pytest.mark.parametrize(("game", "depth", "seed", "kinematics"), [
@@ -45,26 +47,39 @@ def test_plan_on_ray_equals_plan_in_process(ray_backend, game, depth, seed, kine
     assert on_ray.stats.simulations > 0
 
 
+def test_the_last_level_is_settled_on_the_workers(ray_backend):
+    """A depth-2 plan sends level 2 to the workers as groups of nodes (one ``map``): the
+    workers run tasks and simulate most strokes; the driver only the root's level."""
+    cfg = PlanConfig(depth=2, seed=4, kinematic_mode="without-constraints")
+    before, tasks_before = dict(ray_backend.stats), sum(w["tasks"] for w in ray_backend.workers())
+    result = plan(OPEN_PLAY, cfg, ray_backend)
+    grew = {k: ray_backend.stats[k] - before.get(k, 0) for k in ("maps", "tasks", "tasks_done", "simulations")}
+    assert grew["maps"] == 1 and grew["tasks"] == grew["tasks_done"] >= len(ray_backend.actors)
+    assert sum(w["tasks"] for w in ray_backend.workers()) - tasks_before == grew["tasks"]
+    assert grew["simulations"] < result.stats.simulations / 10  # the driver's own backend calls: level 1
+
+
 def test_sigkill_of_a_worker_during_a_depth2_plan(ray_backend):
-    ray_backend.batch_size = 250
+    """Killed while the workers settle level 2: its groups are run again elsewhere, the plan
+    is unchanged, and the dead worker is replaced."""
     cfg = PlanConfig(depth=2, seed=6, kinematic_mode="without-constraints")
     victim = ray_backend.workers()[1]["pid"]
-    start = ray_backend.stats["chunks"]
+    start = ray_backend.stats["tasks_done"]
     seen = {}
 
     def kill_during_level_two():
         end = time.monotonic() + 300
-        while ray_backend.stats["calls"] < calls_before + 2 and time.monotonic() < end:
-            time.sleep(0.005)  # level 1 is one call; level 2 the next
-        seen["chunks_at_kill"] = ray_backend.stats["chunks"] - start
+        while ray_backend.stats["maps"] < maps_before + 1 and time.monotonic() < end:
+            time.sleep(0.002)  # level 1 is a run call; level 2 one map
+        seen["done_at_kill"] = ray_backend.stats["tasks_done"] - start
         os.kill(victim, signal.SIGKILL)
 
-    calls_before = ray_backend.stats["calls"]
+    maps_before = ray_backend.stats["maps"]
     killer = threading.Thread(target=kill_during_level_two)
     killer.start()
     on_ray = plan(OPEN_PLAY, cfg, ray_backend)
     killer.join()
-    assert seen["chunks_at_kill"] < ray_backend.stats["chunks"] - start, "the kill came after the plan"
+    assert seen["done_at_kill"] < ray_backend.stats["tasks_done"] - start, "the kill came after the plan"
     assert_same_plan(on_ray, plan(OPEN_PLAY, cfg, LOCAL))
     assert victim not in {w["pid"] for w in ray_backend.workers()}
 

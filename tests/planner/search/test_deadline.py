@@ -8,19 +8,11 @@ import threading
 import time
 
 import pytest
+from search_games import FREE, GAME
 
-from physics import Table, TableState
-from planner.game.state import GameState, Group
 from planner.search import PlanCancelled, PlanConfig, plan
 from planner.search.tree import MIN_CHUNK, SearchContext
 from workers import LocalBackend
-
-TABLE = Table.preset("8ft")
-OPEN = {0: (0.55, 0.55), 1: (0.25, 0.25), 2: (0.95, 0.95), 3: (1.5, 0.8), 9: (1.9, 0.3), 10: (2.0, 0.9),
-        11: (1.2, 0.3), 8: (1.6, 0.55)}
-GAME = GameState(balls=TableState.from_positions(OPEN), groups=(Group.SOLIDS, Group.STRIPES), to_move=0,
-                 ball_in_hand=False, strokes=10, is_break=False, winner=None, draw=False, table=TABLE)
-FREE = "without-constraints"
 
 
 @pytest.fixture(scope="module")

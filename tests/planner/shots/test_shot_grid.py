@@ -13,10 +13,10 @@ from physics import Stroke, Table, TableState, break_stroke, rack, simulate
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.human.model import HumanModel
 from planner.robot.reach import admissible
+from planner.shots import grid as grid_kernels
 from planner.shots.actions import best_probability, placement_spots
 from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, pocket_outward
 from planner.shots.geometric_aad import geometric_aad
-from planner.shots import grid as grid_kernels
 from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, ps_code, shot_grid
 from planner.shots.judge import Judge
 

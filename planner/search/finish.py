@@ -1,0 +1,113 @@
+"""The last level of a search, a group of nodes at a time (SPEC §8, §11).
+
+Below the last prepared level every node's subtree is its own: its candidates, their
+simulated samples, the rules' verdicts and the leaf values need nothing from any other
+node, and the parent needs back only the node's value V.  ``finish_level`` therefore hands
+the level over in groups: to the backend's workers when the backend can run planner work
+(``map``, as ``workers.RayBackend`` does), so the driver no longer prepares, judges and
+values ~300 nodes in series while the cluster waits; in this process otherwise.  Each
+group is settled by the same ``settle`` (``prepare_level``, ``expand`` of the last level,
+``backup``), so a plan is the same, bit for bit, wherever its groups ran and however the
+level was cut.
+
+A worker builds its own ``SearchContext`` from a ``Shared`` (the root and the config, sent
+once a level) and its ``Group``; it counts nodes, simulations and backend calls into a
+``Settled`` that the driver adds up.  With a deadline the group carries the seconds left
+when it was sent, and a worker out of time answers ``Settled.out_of_time`` (the driver's
+own clock still decides: it stops waiting at its deadline).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from itertools import pairwise
+
+import numpy as np
+
+from planner.game.state import GameState
+from planner.search.backup import backup
+from planner.search.config import PlanConfig
+from planner.search.expand import NODE_GROUP, expand, prepare_level
+from planner.search.tree import Deadline, Node, SearchContext
+from planner.simulation import SimulationBackend
+
+#: Groups per worker of a backend that maps (a worker gets a few, so a slow one is
+#: balanced by the others).
+GROUPS_PER_WORKER = 3
+
+
+@dataclass(frozen=True)
+class Shared:
+    """What every group of a level needs: the root (its table and the robot's seat) and the config."""
+
+    root: GameState
+    config: PlanConfig
+
+
+@dataclass(frozen=True)
+class Group:
+    """Nodes of the last level: (game, path, robot's turn) each; seconds left when sent (None: no deadline)."""
+
+    nodes: tuple[tuple[GameState, tuple[int, ...], bool], ...]
+    seconds_left: float | None = None
+
+
+@dataclass(frozen=True)
+class Settled:
+    """The values V of a group's nodes (in order) and what settling them counted."""
+
+    values: np.ndarray
+    nodes: int
+    simulations: int
+    batches: int
+    out_of_time: bool = False
+
+
+def settle(ctx: SearchContext, nodes: list[Node]) -> np.ndarray:
+    """Prepare, simulate and back up ``nodes`` as the tree's last level: their values V."""
+    prepare_level(ctx, nodes)
+    expand(ctx, nodes, last=True)
+    return np.array([backup(ctx, n) for n in nodes], dtype=np.float64)
+
+
+def settle_group(shared: Shared, group: Group, backend: SimulationBackend) -> Settled:
+    """``settle`` a group on ``backend`` in a context of its own (what a worker runs)."""
+    deadline = None if group.seconds_left is None else time.perf_counter() + group.seconds_left
+    ctx = SearchContext(shared.root, shared.config, backend, deadline)
+    nodes = [Node(game, path, turn) for game, path, turn in group.nodes]
+    try:
+        values = settle(ctx, nodes)
+    except Deadline:
+        return Settled(np.zeros(0), ctx.nodes, ctx.simulations, ctx.batches, out_of_time=True)
+    return Settled(values, ctx.nodes, ctx.simulations, ctx.batches)
+
+
+def finish_level(ctx: SearchContext, level: list[Node]) -> None:
+    """Settle the last prepared level: each node's ``settled`` value, on the backend's
+    workers when it maps, else here ``NODE_GROUP`` nodes at a time."""
+    if not level:
+        return
+    mapper = getattr(ctx.backend, "map", None)
+    if mapper is None:
+        for lo in range(0, len(level), NODE_GROUP):
+            ctx.check_time()
+            group = level[lo:lo + NODE_GROUP]
+            for node, value in zip(group, settle(ctx, group)):
+                node.settled = float(value)
+        return
+    width = max(1, int(getattr(ctx.backend, "width", 1)))
+    n_groups = min(len(level), GROUPS_PER_WORKER * width)
+    cuts = [len(level) * i // n_groups for i in range(n_groups + 1)]
+    left = None if ctx.deadline is None else max(0.0, ctx.deadline - time.perf_counter())
+    groups = [Group(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), left) for a, b in pairwise(cuts)]
+    ctx.check_time()
+    results = mapper(settle_group, Shared(ctx.root_game, ctx.cfg), groups, ctx.check_time)
+    for (a, b), done in zip(pairwise(cuts), results, strict=True):
+        ctx.nodes += done.nodes
+        ctx.simulations += done.simulations
+        ctx.batches += done.batches
+        if done.out_of_time:
+            raise Deadline
+        for node, value in zip(level[a:b], done.values):
+            node.settled = float(value)
