@@ -56,7 +56,8 @@ def main() -> None:
         from workers import RayBackend
 
         with RayBackend(num_cpus=2, auth_mode="disabled") as ray_backend:
-            plan(games[0], PlanConfig(depth=1), ray_backend)  # warm the workers
+            # warm the workers: the last level of a depth-2 plan runs there (planner kernels)
+            plan(games[0], PlanConfig(depth=2, kinematic_mode=args.kinematics), ray_backend)
             out["ray"] = [measure(ray_backend, games, b, args.depth, args.kinematics) for b in budgets]
     emit(out, args)
 

@@ -12,9 +12,10 @@ level was cut.
 
 A worker builds its own ``SearchContext`` from a ``Shared`` (the root and the config, sent
 once a level) and its ``Group``; it counts nodes, simulations and backend calls into a
-``Settled`` that the driver adds up.  With a deadline the group carries the seconds left
-when it was sent, and a worker out of time answers ``Settled.out_of_time`` (the driver's
-own clock still decides: it stops waiting at its deadline).
+``Settled`` that the driver adds up.  With a deadline the group carries the plan's deadline
+as wall-clock time, so a group that waited in a worker's queue does not run past it, and a
+worker out of time answers ``Settled.out_of_time``.  The driver's own clock still decides: it
+stops waiting at its deadline and cancels the groups not yet started.
 """
 
 from __future__ import annotations
@@ -47,10 +48,11 @@ class Shared:
 
 @dataclass(frozen=True)
 class Group:
-    """Nodes of the last level: (game, path, robot's turn) each; seconds left when sent (None: no deadline)."""
+    """Nodes of the last level: (game, path, robot's turn) each; ``until``: the plan's
+    deadline as wall-clock time (``time.time()``; None: no deadline)."""
 
     nodes: tuple[tuple[GameState, tuple[int, ...], bool], ...]
-    seconds_left: float | None = None
+    until: float | None = None
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,7 @@ def settle(ctx: SearchContext, nodes: list[Node]) -> np.ndarray:
 
 def settle_group(shared: Shared, group: Group, backend: SimulationBackend) -> Settled:
     """``settle`` a group on ``backend`` in a context of its own (what a worker runs)."""
-    deadline = None if group.seconds_left is None else time.perf_counter() + group.seconds_left
+    deadline = None if group.until is None else time.perf_counter() + (group.until - time.time())
     ctx = SearchContext(shared.root, shared.config, backend, deadline)
     nodes = [Node(game, path, turn) for game, path, turn in group.nodes]
     try:
@@ -99,8 +101,8 @@ def finish_level(ctx: SearchContext, level: list[Node]) -> None:
     width = max(1, int(getattr(ctx.backend, "width", 1)))
     n_groups = min(len(level), GROUPS_PER_WORKER * width)
     cuts = [len(level) * i // n_groups for i in range(n_groups + 1)]
-    left = None if ctx.deadline is None else max(0.0, ctx.deadline - time.perf_counter())
-    groups = [Group(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), left) for a, b in pairwise(cuts)]
+    until = None if ctx.deadline is None else time.time() + (ctx.deadline - time.perf_counter())
+    groups = [Group(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), until) for a, b in pairwise(cuts)]
     ctx.check_time()
     results = mapper(settle_group, Shared(ctx.root_game, ctx.cfg), groups, ctx.check_time)
     for (a, b), done in zip(pairwise(cuts), results, strict=True):

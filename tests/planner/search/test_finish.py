@@ -58,7 +58,7 @@ def test_a_group_out_of_time_says_so():
     nodes = ((GAME.replace(to_move=1), (0, 0), False), (GAME, (1, 0), True))
     done = settle_group(shared, NodeGroup(nodes), LocalBackend())
     assert not done.out_of_time and done.values.shape == (2,) and done.simulations > 0
-    assert settle_group(shared, NodeGroup(nodes, seconds_left=0.0), LocalBackend()).out_of_time
+    assert settle_group(shared, NodeGroup(nodes, until=time.time()), LocalBackend()).out_of_time
 
 
 def test_the_budget_holds_when_the_last_level_is_mapped():
