@@ -56,7 +56,7 @@ from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from planner.search.expand import expand, prepare
-from planner.search.finish import GROUPS_PER_WORKER, Group, Shared, settle_group
+from planner.search.finish import GROUPS_PER_WORKER, NodeGroup, Shared, settle_group
 from planner.search.tree import Node, SearchContext
 from workers import LocalBackend, RayBackend
 from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
@@ -157,15 +157,15 @@ def node_costs(game, cfg) -> dict:
     prepare(ctx, root, root=True)
     level = [kid for kid in expand(ctx, [root], last=False) if not kid.game.over]
     shared = Shared(game, cfg)
-    settle_group(shared, Group(((level[0].game, level[0].path, level[0].robot_turn),)), LocalBackend())  # warm
+    settle_group(shared, NodeGroup(((level[0].game, level[0].path, level[0].robot_turn),)), LocalBackend())  # warm
     c = time.process_time()
     for _ in range(5):
-        settle_group(shared, Group(()), LocalBackend())
+        settle_group(shared, NodeGroup(()), LocalBackend())
     setup = (time.process_time() - c) / 5
     costs = []
     for n in level:
         c = time.process_time()
-        settle_group(shared, Group(((n.game, n.path, n.robot_turn),)), LocalBackend())
+        settle_group(shared, NodeGroup(((n.game, n.path, n.robot_turn),)), LocalBackend())
         costs.append(max(0.0, time.process_time() - c - setup))
     return {"nodes": len(level), "group_setup_s": setup, "node_cpu_s": costs, "total_cpu_s": sum(costs)}
 

@@ -70,6 +70,7 @@ from typing import Any, Self
 import numpy as np
 
 from physics import BatchResult, Params, Table, break_stroke, rack, simulate_batch
+from planner.search.finish import warm
 from planner.simulation import LocalBackend
 
 log = logging.getLogger(__name__)
@@ -106,8 +107,9 @@ class RayBackendError(RuntimeError):
 class SimulationWorker:
     """A Ray actor's body: simulates chunks of a batch in its own process.
 
-    Its constructor runs one stroke so the compiled kernels are loaded (from numba's disk
-    cache, ``NUMBA_CACHE_DIR``, or compiled) before the first chunk arrives.
+    Its constructor runs one stroke and settles two small nodes (``planner.search.finish.warm``)
+    so the compiled kernels are loaded (from numba's disk cache, ``NUMBA_CACHE_DIR``, or
+    compiled) before the first chunk or group arrives.
     """
 
     def __init__(self) -> None:
@@ -116,6 +118,7 @@ class SimulationWorker:
         stroke = break_stroke(table, state)
         simulate_batch(table, state, stroke.as_array()[None, :], validate=False)
         self._local = LocalBackend(threads=1)
+        warm(self._local)
         self._chunks = 0
         self._tasks = 0
         self._busy = 0.0

@@ -11,7 +11,7 @@ group is settled by the same ``settle`` (``prepare_level``, ``expand`` of the la
 level was cut.
 
 A worker builds its own ``SearchContext`` from a ``Shared`` (the root and the config, sent
-once a level) and its ``Group``; it counts nodes, simulations and backend calls into a
+once a level) and its ``NodeGroup``; it counts nodes, simulations and backend calls into a
 ``Settled`` that the driver adds up.  With a deadline the group carries the plan's deadline
 as wall-clock time, so a group that waited in a worker's queue does not run past it, and a
 worker out of time answers ``Settled.out_of_time``.  The driver's own clock still decides: it
@@ -26,9 +26,11 @@ from itertools import pairwise
 
 import numpy as np
 
-from planner.game.state import GameState
+from physics import Table, TableState
+from planner.game.state import GameState, Group
 from planner.search.backup import backup
 from planner.search.config import PlanConfig
+from planner.robot.reach import KinematicMode
 from planner.search.expand import NODE_GROUP, expand, prepare_level
 from planner.search.tree import Deadline, Node, SearchContext
 from planner.simulation import SimulationBackend
@@ -47,7 +49,7 @@ class Shared:
 
 
 @dataclass(frozen=True)
-class Group:
+class NodeGroup:
     """Nodes of the last level: (game, path, robot's turn) each; ``until``: the plan's
     deadline as wall-clock time (``time.time()``; None: no deadline)."""
 
@@ -73,7 +75,7 @@ def settle(ctx: SearchContext, nodes: list[Node]) -> np.ndarray:
     return np.array([backup(ctx, n) for n in nodes], dtype=np.float64)
 
 
-def settle_group(shared: Shared, group: Group, backend: SimulationBackend) -> Settled:
+def settle_group(shared: Shared, group: NodeGroup, backend: SimulationBackend) -> Settled:
     """``settle`` a group on ``backend`` in a context of its own (what a worker runs)."""
     deadline = None if group.until is None else time.perf_counter() + (group.until - time.time())
     ctx = SearchContext(shared.root, shared.config, backend, deadline)
@@ -102,7 +104,7 @@ def finish_level(ctx: SearchContext, level: list[Node]) -> None:
     n_groups = min(len(level), GROUPS_PER_WORKER * width)
     cuts = [len(level) * i // n_groups for i in range(n_groups + 1)]
     until = None if ctx.deadline is None else time.time() + (ctx.deadline - time.perf_counter())
-    groups = [Group(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), until) for a, b in pairwise(cuts)]
+    groups = [NodeGroup(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), until) for a, b in pairwise(cuts)]
     ctx.check_time()
     results = mapper(settle_group, Shared(ctx.root_game, ctx.cfg), groups, ctx.check_time)
     for (a, b), done in zip(pairwise(cuts), results, strict=True):
@@ -113,3 +115,16 @@ def finish_level(ctx: SearchContext, level: list[Node]) -> None:
             raise Deadline
         for node, value in zip(level[a:b], done.values):
             node.settled = float(value)
+
+
+def warm(backend: SimulationBackend) -> None:
+    """Load every kernel that settling a group uses (from numba's cache, or compile it), so a
+    worker's first group costs what the others do: two small nodes settled, one of them with
+    ball in hand, for a robot with and without its reach."""
+    table = Table.preset("8ft")
+    balls = TableState.from_positions({0: (0.6, 0.6), 1: (1.2, 0.5), 2: (0.9, 1.0), 9: (1.8, 0.9), 8: (1.5, 0.3)})
+    game = GameState(balls=balls, groups=(Group.SOLIDS, Group.STRIPES), to_move=0, ball_in_hand=False, strokes=6,
+                     is_break=False, winner=None, draw=False, table=table)
+    nodes = ((game, (0, 0), True), (game.replace(to_move=1, ball_in_hand=True), (0, 1), False))
+    for mode in (KinematicMode.WITHOUT_CONSTRAINTS, KinematicMode.WITHOUT_REPOSITIONING):
+        settle_group(Shared(game, PlanConfig(depth=2, kinematic_mode=mode)), NodeGroup(nodes), backend)

@@ -12,8 +12,7 @@ import pytest
 from search_games import FREE, GAME
 
 from planner.search import PlanConfig, plan
-from planner.search.finish import Group as NodeGroup
-from planner.search.finish import Shared, settle_group
+from planner.search.finish import NodeGroup, Shared, settle_group
 from workers import LocalBackend
 
 
