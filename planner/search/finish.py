@@ -28,9 +28,9 @@ import numpy as np
 
 from physics import Table, TableState
 from planner.game.state import GameState, Group
+from planner.robot.reach import KinematicMode
 from planner.search.backup import backup
 from planner.search.config import PlanConfig
-from planner.robot.reach import KinematicMode
 from planner.search.expand import NODE_GROUP, expand, prepare_level
 from planner.search.tree import Deadline, Node, SearchContext
 from planner.simulation import SimulationBackend
