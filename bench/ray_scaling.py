@@ -56,7 +56,7 @@ from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.search import PlanConfig, plan
 from planner.search.expand import expand, prepare
-from planner.search.finish import GROUPS_PER_WORKER, NodeGroup, Shared, settle_group
+from planner.search.finish import NodeGroup, Shared, cuts, settle_group
 from planner.search.tree import Node, SearchContext
 from workers import LocalBackend, RayBackend
 from workers.ray_backend import DEFAULT_BATCH_SIZE, DEFAULT_MIN_BATCH, chunk_bounds
@@ -171,14 +171,11 @@ def node_costs(game, cfg) -> dict:
 
 
 def map_time(costs: list[float], setup: float, t_task: float, t_call: float, W: int) -> float:
-    """The last level on W workers as ``planner.search.finish`` cuts it (min(N, 3W) contiguous
-    groups), each group going to the worker that is free first (list scheduling): the
-    makespan, plus the call's fixed overhead."""
-    n = len(costs)
-    g = min(n, GROUPS_PER_WORKER * W)
-    cuts = [n * i // g for i in range(g + 1)]
+    """The last level on W workers as ``planner.search.finish`` cuts it (``cuts``), each group
+    going to the worker that is free first (list scheduling): the makespan, plus the call's
+    fixed overhead."""
     free = [0.0] * W
-    for a, b in pairwise(cuts):
+    for a, b in pairwise(cuts(len(costs), W)):
         k = free.index(min(free))
         free[k] += setup + sum(costs[a:b]) + t_task
     return t_call + max(free)
@@ -305,7 +302,7 @@ def main() -> None:
         on_ray = plans["ray_2_cpu"]
         driver_s = on_ray["planner_cpu_seconds"] + on_ray["driver_cpu_in_map_seconds"]
         runs = project(t_sim, ov["per_task_s"], t_call, on_ray["backend_calls"], driver_s)
-        out["last_level"] = {k: v for k, v in costs.items() if k != "node_cpu_s"}
+        out["last_level"] = dict(costs)
         out["last_level"]["node_cpu_s_quantiles"] = [float(np.quantile(costs["node_cpu_s"], q))
                                                      for q in (0.0, 0.5, 0.9, 0.99, 1.0)]
         out["projected"]["model_inputs"].update(driver_s=driver_s, run_calls=on_ray["backend_calls"],

@@ -22,7 +22,13 @@ from physics import BatchResult, Params, Table, simulate_batch
 
 @runtime_checkable
 class SimulationBackend(Protocol):
-    """Runs batches of strokes.  Implementations: ``LocalBackend``, ``workers.RayBackend``."""
+    """Runs batches of strokes.  Implementations: ``LocalBackend``, ``workers.RayBackend``.
+
+    Optional, outside the protocol: ``map(fn, shared, parts, check) -> list`` and ``width``
+    (workers, 0 for none), for a backend whose workers can run planner work
+    (``planner.search.finish``).  A wrapper around a backend must forward both, or the
+    planner settles its last level in its own process (the same plan, slower on a cluster).
+    """
 
     name: str
 

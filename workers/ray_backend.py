@@ -81,6 +81,7 @@ DEFAULT_BATCH_SIZE = 2000
 DEFAULT_MIN_BATCH = 1000
 DEFAULT_TEMP_DIR = "/tmp/rp-ray"
 CHECK_EVERY = 0.02  # s: how often ``map`` asks its caller whether to go on while it waits
+_MISSING = object()  # a part of ``map`` not run yet
 _MAX_SOCKET_DIR = 60  # leaves room for Ray's session_<date>_<pid>/sockets/<name> under 107 bytes
 
 
@@ -105,7 +106,8 @@ class RayBackendError(RuntimeError):
 
 
 class SimulationWorker:
-    """A Ray actor's body: simulates chunks of a batch in its own process.
+    """A Ray actor's body: simulates chunks of a batch (``run``) and runs planner work
+    (``call``: a plan's last level, a group of nodes at a time) in its own process.
 
     Its constructor runs one stroke and settles two small nodes (``planner.search.finish.warm``)
     so the compiled kernels are loaded (from numba's disk cache, ``NUMBA_CACHE_DIR``, or
@@ -260,8 +262,8 @@ class RayBackend:
         ``"fail"``: raise ``RayBackendError`` when the cluster cannot run the batch;
         ``"fallback-local"``: simulate the missing chunks in this process instead.
     timeout:
-        seconds a ``run`` call may take on the cluster (and the worker pool to start) before
-        the policy applies.
+        seconds a ``run`` call may take on the cluster (and the worker pool to start), or a
+        ``map`` call may wait for its next part, before the policy applies.
     connect_timeout:
         seconds to find a Ray cluster answering at ``address``.
     auth_mode:
@@ -430,8 +432,8 @@ class RayBackend:
         return list(self._actors)
 
     def workers(self) -> list[dict]:
-        """``[{"pid", "node_ip", "chunks", "busy_s", "cpu_s"}]`` of the worker actors (for
-        operators, drills and benchmarks)."""
+        """``[{"pid", "node_ip", "chunks", "tasks", "busy_s", "cpu_s"}]`` of the worker actors
+        (for operators, drills and benchmarks)."""
         if not self.connected:
             return []
         return self._ray.get([a.info.remote() for a in self._actors], timeout=self.timeout)
@@ -514,39 +516,50 @@ class RayBackend:
     def map(self, fn: Callable, shared: Any, parts: Sequence[Any], check: Callable[[], None] | None = None) -> list:
         """``[fn(shared, part, backend) for part in parts]``, the parts run on the worker actors
         (each simulating on its own in-process backend), in order; ``shared`` goes to the
-        object store once.  ``check`` is called while waiting (it may raise to stop: the
-        parts still out are cancelled).  The policy applies as in ``run``: with
-        ``"fallback-local"`` the parts the cluster did not run are run in this process.
-        Results equal ``fn``'s in this process when ``fn`` depends on its inputs alone."""
-        out: list = [None] * len(parts)
+        object store once.
+
+        One part at a time per worker, so a caller that stops does not leave queued parts
+        behind (Ray runs a queued task of a plain actor even after ``ray.cancel``): ``check``
+        is called while waiting and before each part run here, and when it raises, the
+        parts not yet sent are dropped and each worker finishes at most the one it is on.
+        ``timeout`` bounds the wait for the next part, not the whole map.  The policy
+        applies as in ``run``: with ``"fallback-local"`` the parts the cluster did not run
+        are run in this process.  Results equal ``fn``'s in this process when ``fn``
+        depends on its inputs alone."""
+        out: list = [_MISSING] * len(parts)
         self.stats["maps"] += 1
         self.stats["tasks"] += len(parts)
         if parts and self.connected:
             try:
                 ref = self._put(lambda: self._ray.put(shared))
-                self._collect(lambda actor, i: actor.call.remote(fn, ref, parts[i]), out, check, "tasks_done")
+                self._collect(lambda actor, i: actor.call.remote(fn, ref, parts[i]), out, check, "tasks_done",
+                              per_worker=1, progress=True)
             except RayBackendError as err:
                 if self.policy != "fallback-local":
                     raise
                 log.warning("Ray backend failed (%s); running %d task(s) in this process", err,
-                            sum(r is None for r in out))
+                            sum(r is _MISSING for r in out))
         for i, r in enumerate(out):
-            if r is None:
+            if r is _MISSING:
+                if check is not None:
+                    check()
                 out[i] = fn(shared, parts[i], self.local)
                 self.stats["tasks_local"] += 1
         return out
 
     @property
     def width(self) -> int:
-        """How many parts the cluster runs at once (its worker actors; 1 when not connected)."""
-        return max(1, len(self._actors)) if self.connected else 1
+        """How many parts the cluster runs at once: its worker actors (0 when not connected:
+        a caller then does the work itself)."""
+        return len(self._actors) if self.connected else 0
 
     def _collect(self, submit: Callable, parts: list, check: Callable[[], None] | None = None,
-                 counter: str = "chunks") -> None:
+                 counter: str = "chunks", per_worker: int | None = None, progress: bool = False) -> None:
         """Fill ``parts[i]`` with the result of ``submit(actor, i)`` (an actor method call) for
-        every i, up to ``max_in_flight`` at a time on the least loaded actors, resubmitting
-        the calls of dead workers; raise ``RayBackendError`` on cluster failure.  ``check``
-        is called between waits of at most ``CHECK_EVERY`` s."""
+        every i, up to ``max_in_flight`` (or ``per_worker`` per actor) at a time on the least
+        loaded actors, resubmitting the calls of dead workers; raise ``RayBackendError`` on
+        cluster failure: no result within ``timeout`` of the call (with ``progress``, of the
+        previous result).  ``check`` is called between waits of at most ``CHECK_EVERY`` s."""
         ray = self._ray
         exc = ray.exceptions
         deadline = time.monotonic() + self.timeout
@@ -555,6 +568,8 @@ class RayBackend:
         except exc.RayError as err:
             raise RayBackendError(f"the Ray cluster failed: {err}") from err
         limit = self.max_in_flight or 2 * max(1, len(pool))
+        if per_worker is not None:
+            limit = min(limit, per_worker * max(1, len(pool)))
         todo = collections.deque(range(len(parts)))
         load = {id(a): 0 for a in pool}
         pending: dict = {}  # object ref -> (chunk, actor)
@@ -584,6 +599,8 @@ class RayBackend:
                 try:
                     parts[i] = ray.get(ref)
                     self.stats[counter] += 1
+                    if progress:
+                        deadline = time.monotonic() + self.timeout
                 except exc.ActorDiedError:
                     # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
                     if actor in pool:

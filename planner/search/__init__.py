@@ -3,8 +3,8 @@
 
 A tree of game states expanded by simulation, one level at a time: every node of a level
 proposes its candidate strokes (``planner.shots.actions``), each executed K times with the
-mover's Gaussian noise (9), and the whole level goes to the ``SimulationBackend`` as one
-batch.  Depth n means n simulated levels; the states they reach are leaves valued by
+mover's Gaussian noise (9), and the level's strokes go to the ``SimulationBackend`` as one
+batch (the last level a group of nodes at a time, ``finish``).  Depth n means n simulated levels; the states they reach are leaves valued by
 (24)/(25) without further simulation.  Backward induction (26)/(27), with the opponent
 modes ``minimax`` (the paper: the human minimises, judged by Ph = fp(κh)), ``predictive``
 (the human plays the stroke the human model predicts, SPEC §7) and ``rational`` (the

@@ -1,5 +1,5 @@
-"""Expanding the tree (SPEC §8): a node's candidate strokes, and a whole level simulated in
-one backend call.
+"""Expanding the tree (SPEC §8): a node's candidate strokes, and a level's nodes simulated
+together in one backend call.
 
 Every node of a level proposes its candidate strokes (``planner.shots.actions``); each
 candidate is executed K times with the mover's Gaussian noise (9), the noise of candidate

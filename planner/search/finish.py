@@ -15,7 +15,9 @@ once a level) and its ``NodeGroup``; it counts nodes, simulations and backend ca
 ``Settled`` that the driver adds up.  With a deadline the group carries the plan's deadline
 as wall-clock time, so a group that waited in a worker's queue does not run past it, and a
 worker out of time answers ``Settled.out_of_time``.  The driver's own clock still decides: it
-stops waiting at its deadline and cancels the groups not yet started.
+stops waiting at its deadline or when its stop event is set.  The workers do not see the
+stop event: each finishes the group it is on (at most ``NODE_GROUP`` nodes, ~0.3 s of
+work here) and gets no other.
 """
 
 from __future__ import annotations
@@ -35,8 +37,7 @@ from planner.search.expand import NODE_GROUP, expand, prepare_level
 from planner.search.tree import Deadline, Node, SearchContext
 from planner.simulation import SimulationBackend
 
-#: Groups per worker of a backend that maps (a worker gets a few, so a slow one is
-#: balanced by the others).
+#: Groups per worker of a backend that maps (``cuts``).
 GROUPS_PER_WORKER = 3
 
 
@@ -87,33 +88,41 @@ def settle_group(shared: Shared, group: NodeGroup, backend: SimulationBackend) -
     return Settled(values, ctx.nodes, ctx.simulations, ctx.batches)
 
 
+def cuts(n: int, width: int) -> list[int]:
+    """Where a level of ``n`` nodes is cut for ``width`` workers: into contiguous groups, at
+    least ``GROUPS_PER_WORKER`` per worker (a slow one is balanced by the others) and of at
+    most ``NODE_GROUP`` nodes (so a worker that must stop has little left of its group)."""
+    groups = min(n, max(GROUPS_PER_WORKER * width, -(-n // NODE_GROUP)))
+    return [n * i // groups for i in range(groups + 1)]
+
+
 def finish_level(ctx: SearchContext, level: list[Node]) -> None:
     """Settle the last prepared level: each node's ``settled`` value, on the backend's
-    workers when it maps, else here ``NODE_GROUP`` nodes at a time."""
+    workers when it maps and has workers (``width`` ≥ 1), else here ``NODE_GROUP`` nodes at
+    a time."""
     if not level:
         return
     mapper = getattr(ctx.backend, "map", None)
-    if mapper is None:
+    width = int(getattr(ctx.backend, "width", 0)) if mapper is not None else 0
+    if width < 1:
         for lo in range(0, len(level), NODE_GROUP):
             ctx.check_time()
             group = level[lo:lo + NODE_GROUP]
-            for node, value in zip(group, settle(ctx, group)):
+            for node, value in zip(group, settle(ctx, group), strict=True):
                 node.settled = float(value)
         return
-    width = max(1, int(getattr(ctx.backend, "width", 1)))
-    n_groups = min(len(level), GROUPS_PER_WORKER * width)
-    cuts = [len(level) * i // n_groups for i in range(n_groups + 1)]
+    bounds = list(pairwise(cuts(len(level), width)))
     until = None if ctx.deadline is None else time.time() + (ctx.deadline - time.perf_counter())
-    groups = [NodeGroup(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), until) for a, b in pairwise(cuts)]
+    groups = [NodeGroup(tuple((n.game, n.path, n.robot_turn) for n in level[a:b]), until) for a, b in bounds]
     ctx.check_time()
     results = mapper(settle_group, Shared(ctx.root_game, ctx.cfg), groups, ctx.check_time)
-    for (a, b), done in zip(pairwise(cuts), results, strict=True):
+    for (a, b), done in zip(bounds, results, strict=True):
         ctx.nodes += done.nodes
         ctx.simulations += done.simulations
         ctx.batches += done.batches
         if done.out_of_time:
             raise Deadline
-        for node, value in zip(level[a:b], done.values):
+        for node, value in zip(level[a:b], done.values, strict=True):
             node.settled = float(value)
 
 

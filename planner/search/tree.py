@@ -3,7 +3,8 @@
 ``SearchContext`` holds what one search of one root needs: its config, the simulation
 backend, the judges of both players' pot chances, the leaf-shot geometry, the counters and
 the deadline; ``Node`` one decision state of the tree.  The steps are functions over them:
-``expand`` (a whole level per backend call), ``leaves``, ``backup``, ``deepening``.
+``expand`` (a level's strokes per backend call), ``leaves``, ``backup``, ``finish`` (the last
+level a group of nodes at a time, here or on the backend's workers), ``deepening``.
 """
 
 from __future__ import annotations

@@ -136,7 +136,8 @@ def get_plan(plan_id: PlanId, storage: StorageDep, runner: PlansDep) -> Response
 )
 async def cancel_plan(plan_id: PlanId, storage: StorageDep, runner: PlansDep) -> Response:
     """Cancel a queued or running plan: a queued one at once, a running one at the search's
-    next chunk (a few tens of milliseconds).  200 with the cancelled plan, or 202 while it
+    next chunk (a few tens of milliseconds; on Ray the workers still finish the group of
+    nodes each is on, docs/ray.md).  200 with the cancelled plan, or 202 while it
     stops; 409 if it has already finished."""
     stored = await run_in_threadpool(runner.cancel, plan_id)
     if stored is None:

@@ -226,6 +226,24 @@ DRIVER = textwrap.dedent("""
         out["connected"] = backend.connected
         out["ready"] = backend.ready()
         out["same"] = bool(np.array_equal(got.final_positions, want.final_positions, equal_nan=True))
+        if not backend.connected:  # a plan on it settles its last level here, and stops when told
+            import threading
+            from planner.game.state import GameState, Group
+            from planner.search import PlanCancelled, PlanConfig, plan
+            from physics import TableState
+            balls = {0: (0.55, 0.55), 1: (0.25, 0.25), 2: (0.95, 0.95), 3: (1.5, 0.8), 9: (1.9, 0.3),
+                     10: (2.0, 0.9), 11: (1.2, 0.3), 8: (1.6, 0.55)}
+            game = GameState(balls=TableState.from_positions(balls), groups=(Group.SOLIDS, Group.STRIPES),
+                             to_move=0, ball_in_hand=False, strokes=10, is_break=False, winner=None, draw=False,
+                             table=table)
+            out["width"] = backend.width
+            stop = threading.Event()
+            threading.Timer(0.3, stop.set).start()
+            try:
+                plan(game, PlanConfig(depth=2, kinematic_mode="without-constraints"), backend, stop=stop)
+                out["cancelled"] = False
+            except PlanCancelled:
+                out["cancelled"] = True
         backend.close()
     out["import_ray"] = "ray" in sys.modules
     out["seconds"] = time.monotonic() - t0
@@ -262,8 +280,10 @@ def test_silent_listener_is_not_taken_for_a_cluster():
 
 
 def test_unreachable_address_with_fallback_runs_locally():
+    """… batches and plans, the stop event honoured (no workers: the last level is settled
+    in this process, with the plan's own context)."""
     out = drive(f"127.0.0.1:{free_port()}", "fallback-local")
-    assert out == {**out, "connected": False, "ready": True, "same": True}
+    assert out == {**out, "connected": False, "ready": True, "same": True, "width": 0, "cancelled": True}
 
 
 def test_importing_workers_does_not_import_ray():

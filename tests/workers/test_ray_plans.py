@@ -59,6 +59,42 @@ def test_the_last_level_is_settled_on_the_workers(ray_backend):
     assert grew["simulations"] < result.stats.simulations / 10  # the driver's own backend calls: level 1
 
 
+def test_a_cancelled_plan_leaves_the_workers_no_queued_groups(ray_backend):
+    """Stopped while the workers settle level 2: the driver stops at once, no group is sent
+    after that, and each worker runs at most the one it was on (Ray would run a queued
+    actor task even after ray.cancel)."""
+    from planner.search import PlanCancelled
+
+    cfg = PlanConfig(depth=2, seed=5, kinematic_mode="without-constraints")
+    started = sum(w["tasks"] for w in ray_backend.workers())
+    sent_before, done_before, maps_before = (ray_backend.stats[k] for k in ("tasks", "tasks_done", "maps"))
+    stop = threading.Event()
+
+    def stop_during_level_two():
+        end = time.monotonic() + 300
+        while ray_backend.stats["maps"] == maps_before and time.monotonic() < end:
+            time.sleep(0.002)
+        time.sleep(0.05)
+        stop.set()
+
+    stopper = threading.Thread(target=stop_during_level_two)
+    stopper.start()
+    with pytest.raises(PlanCancelled):
+        plan(OPEN_PLAY, cfg, ray_backend, stop=stop)
+    stopper.join()
+    parts = ray_backend.stats["tasks"] - sent_before
+    done_in_map = ray_backend.stats["tasks_done"] - done_before
+    ran = started
+    for _ in range(200):  # until the workers are idle again: their counters stop moving
+        before, ran = ran, sum(w["tasks"] for w in ray_backend.workers())
+        if ran == before:
+            break
+        time.sleep(0.1)
+    ran -= started
+    assert parts > 2 * len(ray_backend.actors)  # the level was cut into more groups than workers
+    assert ran <= done_in_map + len(ray_backend.actors) < parts
+
+
 def test_sigkill_of_a_worker_during_a_depth2_plan(ray_backend):
     """Killed while the workers settle level 2: its groups are run again elsewhere, the plan
     is unchanged, and the dead worker is replaced."""

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import pickle
 import time
+from itertools import pairwise
 
 import pytest
 from search_games import FREE, GAME
 
 from planner.search import PlanConfig, plan
-from planner.search.finish import NodeGroup, Shared, settle_group
+from planner.search.expand import NODE_GROUP
+from planner.search.finish import GROUPS_PER_WORKER, NodeGroup, Shared, cuts, settle_group
 from workers import LocalBackend
 
 
@@ -35,6 +37,26 @@ class MappingBackend(LocalBackend):
             out[i] = pickle.loads(pickle.dumps(done))
         self.parts += len(parts)
         return out
+
+
+@pytest.mark.parametrize(("n", "width"), [(1, 1), (5, 1), (285, 2), (285, 40), (1000, 3), (90_000, 40)])
+def test_a_level_is_cut_into_small_contiguous_groups_several_per_worker(n, width):
+    c = cuts(n, width)
+    sizes = [b - a for a, b in pairwise(c)]
+    assert c[0] == 0 and c[-1] == n and min(sizes) >= 1
+    assert max(sizes) <= NODE_GROUP and max(sizes) - min(sizes) <= 1
+    assert len(sizes) >= min(n, GROUPS_PER_WORKER * width)
+
+
+@pytest.mark.parametrize("config", [
+    {"opponent_mode": "predictive", "kinematic_mode": "with-repositioning"},
+    {"opponent_mode": "rational", "kinematic_mode": "without-repositioning"},
+])
+def test_the_plan_is_the_same_mapped_for_other_opponents_and_robots(config):
+    cfg = PlanConfig(depth=2, seed=4, **config)
+    mapped, local = plan(GAME, cfg, MappingBackend(3)), plan(GAME, cfg, LocalBackend())
+    assert (mapped.suggestions, mapped.repositioned, mapped.foul) == (local.suggestions, local.repositioned, local.foul)
+    assert (mapped.stats.nodes, mapped.stats.simulations) == (local.stats.nodes, local.stats.simulations)
 
 
 @pytest.fixture(scope="module")
