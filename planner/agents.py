@@ -65,7 +65,8 @@ class RobotPlanner:
         if result.foul:
             return Action(None, plan=result)
         best = result.best
-        return Action(best.stroke, best.placement, best.ball, best.pocket, result, result.repositioned)
+        return Action(best.stroke, best.placement, best.ball, best.pocket, result, result.repositioned,
+                      q=best.q, ps=best.ps)
 
 
 @dataclass

@@ -11,8 +11,10 @@ A record file (JSON) is::
                 "final": GameState.to_dict()}, ...]}
 
 A turn's stroke starts from ``state_before`` with the cue ball moved to ``placement``
-(ball in hand); ``executed`` is [angle rad, impulse N·s, side R, top R], null when no
-stroke was played.  (A robot's repositioning inside the runner is not in the record.)
+(ball in hand), or to ``reposition`` (where a robot moved it to reach the stroke);
+``executed`` is [angle rad, impulse N·s, side R, top R], null when no stroke was played;
+``q`` and ``ps`` the planner's value and pot probability of the stroke (null for agents
+that do not plan).
 """
 
 from __future__ import annotations
@@ -75,10 +77,13 @@ def game_table(game: dict[str, Any]) -> Table:
 
 
 def turn_start(turn: dict[str, Any]) -> TableState:
-    """The balls as the turn's stroke met them: ``state_before`` with the placement."""
+    """The balls as the turn's stroke met them: ``state_before`` with the placement, and the
+    cue ball where a robot moved it to reach (``reposition``; absent in older records)."""
     balls = TableState.from_positions({int(b): tuple(xy) for b, xy in turn["state_before"].items()})
     if turn.get("placement") is not None:
         balls = balls.with_ball(CUE, tuple(turn["placement"]))
+    if turn.get("reposition") is not None:
+        balls = balls.with_ball(CUE, tuple(turn["reposition"]))
     return balls
 
 

@@ -37,7 +37,7 @@ def random_state(table: Table, seed: int, max_strokes: int = RANDOM_STROKES_MAX)
         agent = RandomLegal()
         for number in range(1 + int(rng.integers(max_strokes + 1))):
             action = agent.act(game, decision_seed(rack_seed, number))
-            game, _, _ = execute(game, action, agent, rack_seed, number)
+            game, _, _, _ = execute(game, action, agent, rack_seed, number)
             if game.over:
                 break
         if not game.over:

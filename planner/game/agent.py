@@ -21,7 +21,9 @@ class Action:
     ``plan`` the planner's result (a ``planner.search.PlanResult``) for robot decisions,
     kept opaque here so the game never depends on the search; ``reposition`` where a
     robot moved the cue ball to reach its stroke; ``skill`` the noise this stroke is
-    executed with when it is not the agent's own (a human-like player's per-shot σ*)."""
+    executed with when it is not the agent's own (a human-like player's per-shot σ*);
+    ``q`` / ``ps`` the planner's value of the stroke and its pot probability (None for
+    agents that do not plan)."""
 
     stroke: Stroke | None
     placement: tuple[float, float] | None = None
@@ -30,6 +32,8 @@ class Action:
     plan: object | None = None
     reposition: tuple[float, float] | None = None
     skill: PlayerSkill | None = None
+    q: float | None = None
+    ps: float | None = None
 
 
 class Agent(Protocol):

@@ -37,6 +37,9 @@ class TurnRecord:
     verdict: Verdict
     state_before: dict[int, tuple[float, float]]
     groups_before: tuple[int, int]
+    reposition: tuple[float, float] | None = None  # where the robot moved the cue ball to reach
+    q: float | None = None  # the planner's value of the stroke (None: the agent does not plan)
+    ps: float | None = None  # its pot probability, as the planner judged it
 
     @property
     def successful(self) -> bool:
@@ -54,6 +57,8 @@ class TurnRecord:
             "keeps_turn": v.keeps_turn, "describe": v.describe(),
             "state_before": {str(k): list(xy) for k, xy in self.state_before.items()},
             "groups_before": list(self.groups_before),
+            "reposition": None if self.reposition is None else list(self.reposition),
+            "q": self.q, "ps": self.ps,
         }
 
 
@@ -89,9 +94,10 @@ def decision_seed(seed: int, number: int) -> int:
 def execute(
     game: GameState, action: Action, agent: Agent, seed: int, number: int,
     profile: RobotProfile = DEFAULT_PROFILE, params: Params = DEFAULT_PARAMS,
-) -> tuple[GameState, Verdict, np.ndarray | None]:
+) -> tuple[GameState, Verdict, np.ndarray | None, tuple[float, float] | None]:
     """Play ``action`` on ``game`` as the world does: placement, reach, noise, physics,
-    rules.  Returns the new game, the verdict and the executed stroke (None: no stroke)."""
+    rules.  Returns the new game, the verdict, the executed stroke (None: no stroke) and
+    where the robot moved the cue ball to reach it (None: not moved)."""
     if game.ball_in_hand:
         xy = action.placement
         if xy is None:
@@ -99,11 +105,13 @@ def execute(
         game = place_cue_ball(game, xy, params)
     if action.stroke is None:
         after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
-        return after, verdict, None
+        return after, verdict, None, None
     planned = action.stroke
     mode = agent.reach
+    moved = None
     if mode is not None and mode != KinematicMode.WITHOUT_CONSTRAINTS and not game.is_break:
         if action.reposition is not None:
+            moved = tuple(map(float, action.reposition))
             game = game.replace(balls=game.balls.with_ball(CUE, action.reposition))
         if not admissible(game.table, game.balls, planned.angle, profile, params):
             if mode == KinematicMode.WITH_REPOSITIONING:
@@ -112,15 +120,16 @@ def execute(
                 except ValueError:
                     xy = None
                 if xy is not None:
+                    moved = (float(xy[0]), float(xy[1]))
                     game = game.replace(balls=game.balls.with_ball(CUE, xy))
             if not admissible(game.table, game.balls, planned.angle, profile, params):
                 after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
-                return after, verdict, None
+                return after, verdict, None, moved
     normals = _stream(seed, 1, number).standard_normal((1, 4))
     executed = noisy_strokes(planned.as_array()[None], action.skill or agent.skill, normals)[0]
     shot = simulate(game.table, game.balls, Stroke(*map(float, executed)), params)
     after, verdict = apply_shot(game, shot, params)
-    return after, verdict, executed
+    return after, verdict, executed, moved
 
 
 def play_game(
@@ -142,13 +151,14 @@ def play_game(
         agent = agents[me]
         before = game
         action = agent.act(game, decision_seed(seed, number))
-        game, verdict, executed = execute(game, action, agent, seed, number, profile, params)
+        game, verdict, executed, moved = execute(game, action, agent, seed, number, profile, params)
         records.append(TurnRecord(
             number=number, player=me, agent=agent.name, placement=action.placement,
             planned=None if action.stroke is None else tuple(action.stroke.as_array().tolist()),
             executed=None if executed is None else tuple(float(v) for v in executed),
             ball=action.ball, pocket=action.pocket, verdict=verdict,
             state_before=_on_table(before), groups_before=tuple(int(g) for g in before.groups),
+            reposition=moved, q=action.q, ps=action.ps,
         ))
         number += 1
     return GameRecord(seed, breaker, game.winner, game.draw, tuple(records), (agents[0].name, agents[1].name), game)

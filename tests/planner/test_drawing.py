@@ -136,12 +136,8 @@ def test_a_plan_picture_draws_the_ghost_ball_of_the_chosen_stroke():
     close(fig)
 
 
-def test_a_recorded_game_replays_stroke_by_stroke(tmp_path):
-    rec = play_game((Greedy(), RandomLegal()), seed=5, table=TABLE)
-    games = read_record(write_record(tmp_path / "r.json", [rec]))
-    (game,) = games
-    assert game["table"] == "8ft" and len(game["strokes"]) == len(rec.strokes)
-    turns = game["strokes"]
+def assert_replays(turns: list[dict]) -> None:
+    """Each recorded turn, replayed, ends where the next one starts."""
     for now, nxt in itertools.pairwise(turns):
         result = replay_turn(TABLE, now)
         after = turn_start(now) if result is None else result.final
@@ -149,6 +145,15 @@ def test_a_recorded_game_replays_stroke_by_stroke(tmp_path):
             continue  # the 8 re-spotted after the break
         want = TableState.from_positions({int(b): tuple(xy) for b, xy in nxt["state_before"].items()})
         assert after == want, now["number"]
+
+
+def test_a_recorded_game_replays_stroke_by_stroke(tmp_path):
+    rec = play_game((Greedy(), RandomLegal()), seed=5, table=TABLE)
+    games = read_record(write_record(tmp_path / "r.json", [rec]))
+    (game,) = games
+    assert game["table"] == "8ft" and len(game["strokes"]) == len(rec.strokes)
+    turns = game["strokes"]
+    assert_replays(turns)
 
 
 def test_read_record_refuses_other_files(tmp_path):
@@ -163,3 +168,29 @@ def test_tile_lays_frames_in_a_grid():
     out = tile(frames, cols=2, gap=3)
     assert out.shape == (3 * 10 + 2 * 3, 2 * 20 + 3, 3)
     assert out[0, 0, 0] == 0 and out[0, 23, 0] == 1 and out[13, 0, 0] == 2 and out[26, 0, 0] == 4
+
+
+def test_a_repositioning_robot_s_record_replays_and_carries_its_plan(tmp_path):
+    """The record says where the robot moved the cue ball to reach its stroke, and the
+    planner's Q and Ps of each of its strokes; the turns replay through the reposition."""
+    from planner.agents import RobotPlanner
+    from planner.search import PlanConfig
+    from workers import LocalBackend
+
+    cfg = PlanConfig(depth=1, samples=3, candidates=3, intensities=(1.0,), safeties=1,
+                     kinematic_mode="with-repositioning")
+    robot = RobotPlanner(cfg, LocalBackend())
+    for seed in range(1, 9):
+        rec = play_game((robot, Greedy()), seed=seed, table=TABLE)
+        if any(t.reposition is not None for t in rec.strokes):
+            break
+    else:
+        pytest.fail("no robot stroke needed a reposition in eight games")
+    (game,) = read_record(write_record(tmp_path / "r.json", [rec]))
+    turns = game["strokes"]
+    planned = [t for t in turns if t["player"] == 0 and t["number"] > 0 and t["executed"] is not None]
+    assert planned and all(t["q"] is not None and 0.0 <= t["ps"] <= 1.0 for t in planned)
+    assert all(t["q"] is None and t["ps"] is None for t in turns if t["player"] == 1)
+    moved = [t for t in turns if t["reposition"] is not None]
+    assert moved and all(turn_start(t).positions[0].tolist() == t["reposition"] for t in moved)
+    assert_replays(turns)
