@@ -21,11 +21,13 @@ class Suggestion:
     placement: tuple[float, float] | None = None
 
     def to_dict(self) -> dict:
+        """JSON with the wire's names (services' ``SuggestionOut``): ``ball`` is
+        ``target_ball``, ``placement`` is ``cue_ball``."""
         s = self.stroke
         return {
             "stroke": {"angle": s.angle, "impulse": s.impulse, "side": s.side, "top": s.top},
-            "q": self.q, "ps": self.ps, "ball": self.ball, "pocket": self.pocket, "kind": self.kind,
-            "placement": None if self.placement is None else list(self.placement),
+            "q": self.q, "ps": self.ps, "target_ball": self.ball, "pocket": self.pocket, "kind": self.kind,
+            "cue_ball": None if self.placement is None else list(self.placement),
         }
 
 
