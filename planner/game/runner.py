@@ -91,6 +91,33 @@ def decision_seed(seed: int, number: int) -> int:
     return int(np.random.SeedSequence(seed, spawn_key=(2, number)).generate_state(1)[0])
 
 
+def reach(game: GameState, action: Action, mode: KinematicMode | None, profile: RobotProfile = DEFAULT_PROFILE,
+          params: Params = DEFAULT_PARAMS) -> tuple[GameState, bool, tuple[float, float] | None]:
+    """The game as the player's stroke meets it, in the player's kinematic ``mode``: the cue
+    ball where the robot moved it (the planner's ``action.reposition``, or with
+    ``with-repositioning`` the smallest move that reaches), whether the stroke can be
+    played, and where the cue ball was moved to (None: not moved).  Players without a
+    reach, ``without-constraints`` and the break reach every stroke."""
+    if mode is None or mode == KinematicMode.WITHOUT_CONSTRAINTS or game.is_break or action.stroke is None:
+        return game, True, None
+    angle = action.stroke.angle
+    moved = None
+    if action.reposition is not None:
+        moved = (float(action.reposition[0]), float(action.reposition[1]))
+        game = game.replace(balls=game.balls.with_ball(CUE, moved))
+    if admissible(game.table, game.balls, angle, profile, params):
+        return game, True, moved
+    if mode == KinematicMode.WITH_REPOSITIONING:
+        try:
+            xy = reposition(game.table, game.balls, angle, profile, params)
+        except ValueError:
+            xy = None
+        if xy is not None:
+            moved = (float(xy[0]), float(xy[1]))
+            game = game.replace(balls=game.balls.with_ball(CUE, moved))
+    return game, admissible(game.table, game.balls, angle, profile, params), moved
+
+
 def execute(
     game: GameState, action: Action, agent: Agent, seed: int, number: int,
     profile: RobotProfile = DEFAULT_PROFILE, params: Params = DEFAULT_PARAMS,
@@ -103,30 +130,12 @@ def execute(
         if xy is None:
             raise ValueError(f"{agent.name}: ball in hand but no placement given")
         game = place_cue_ball(game, xy, params)
-    if action.stroke is None:
+    game, reachable, moved = reach(game, action, agent.reach, profile, params)
+    if action.stroke is None or not reachable:
         after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
-        return after, verdict, None, None
-    planned = action.stroke
-    mode = agent.reach
-    moved = None
-    if mode is not None and mode != KinematicMode.WITHOUT_CONSTRAINTS and not game.is_break:
-        if action.reposition is not None:
-            moved = tuple(map(float, action.reposition))
-            game = game.replace(balls=game.balls.with_ball(CUE, action.reposition))
-        if not admissible(game.table, game.balls, planned.angle, profile, params):
-            if mode == KinematicMode.WITH_REPOSITIONING:
-                try:
-                    xy = reposition(game.table, game.balls, planned.angle, profile, params)
-                except ValueError:
-                    xy = None
-                if xy is not None:
-                    moved = (float(xy[0]), float(xy[1]))
-                    game = game.replace(balls=game.balls.with_ball(CUE, xy))
-            if not admissible(game.table, game.balls, planned.angle, profile, params):
-                after, verdict = foul_without_shot(game, Foul.UNREACHABLE)
-                return after, verdict, None, moved
+        return after, verdict, None, moved
     normals = _stream(seed, 1, number).standard_normal((1, 4))
-    executed = noisy_strokes(planned.as_array()[None], action.skill or agent.skill, normals)[0]
+    executed = noisy_strokes(action.stroke.as_array()[None], action.skill or agent.skill, normals)[0]
     shot = simulate(game.table, game.balls, Stroke(*map(float, executed)), params)
     after, verdict = apply_shot(game, shot, params)
     return after, verdict, executed, moved

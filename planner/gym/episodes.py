@@ -5,8 +5,8 @@ opponent strokes again one batch) until it is the agent's turn or the game is ov
 The single environment is K = 1 of the same code, so one environment and the vectorised
 form play identical games for identical seeds.
 
-Execution follows ``planner.game.runner.execute``: ball-in-hand placement, the player's
-reach (an unreachable stroke is a foul; ``with-repositioning`` moves the cue ball),
+Execution is ``planner.game.runner.execute``'s: ball-in-hand placement, the player's
+reach (``runner.reach``: an unreachable stroke is a foul; ``with-repositioning`` moves the cue ball),
 Gaussian noise of the player's skill (9), physics, the rules.  Rewards per SPEC §8 from
 the agent's side, summed over its stroke and the opponent's strokes that follow:
 +1 per ball of the agent's group pocketed, −1 per ball of the opponent's group, ±w for
@@ -20,15 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from physics import CUE, DEFAULT_PARAMS, Params, Table, simulate_batch
+from physics import DEFAULT_PARAMS, Params, Table, simulate_batch
 from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
 from planner.game.agent import Action, Agent
 from planner.game.rules import Foul, Verdict, apply_shot, foul_without_shot
+from planner.game.runner import reach
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill, noisy_strokes
 from planner.game.state import GameState, RulesConfig, new_game, place_cue_ball
 from planner.gym.spaces import decode
 from planner.human.model import HumanModel
-from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile, admissible, reposition
+from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile
 from planner.search import PlanConfig
 from planner.simulation import LocalBackend, SimulationBackend
 
@@ -81,9 +82,9 @@ def play_strokes(games: list[GameState], actions: list[Action], players: list[Ag
             if action.placement is None:
                 raise ValueError(f"{player.name}: ball in hand but no placement given")
             game = place_cue_ball(game, action.placement, params)
-        game = _reached(game, action, player, profile, params)
-        if game is None or action.stroke is None:
-            out[k] = foul_without_shot(games[k] if game is None else game, Foul.UNREACHABLE)
+        game, reachable, _ = reach(game, action, player.reach, profile, params)
+        if action.stroke is None or not reachable:
+            out[k] = foul_without_shot(game, Foul.UNREACHABLE)
             continue
         skill = action.skill or player.skill
         strokes.append(noisy_strokes(action.stroke.as_array()[None], skill, normals[k][None])[0])
@@ -96,29 +97,6 @@ def play_strokes(games: list[GameState], actions: list[Action], players: list[Ag
         for i, k in enumerate(rows):
             out[k] = apply_shot(starts[i], batch.result(i), params)
     return out
-
-
-def _reached(game: GameState, action: Action, player: Agent | Player, profile: RobotProfile,
-             params: Params) -> GameState | None:
-    """The game as the stroke meets it after the robot's reach (None: unreachable)."""
-    mode = player.reach
-    if mode is None or mode == KinematicMode.WITHOUT_CONSTRAINTS or game.is_break or action.stroke is None:
-        return game
-    angle = action.stroke.angle
-    if action.reposition is not None:
-        game = game.replace(balls=game.balls.with_ball(CUE, action.reposition))
-    if admissible(game.table, game.balls, angle, profile, params):
-        return game
-    if mode == KinematicMode.WITH_REPOSITIONING:
-        try:
-            xy = reposition(game.table, game.balls, angle, profile, params)
-        except ValueError:
-            xy = None
-        if xy is not None:
-            game = game.replace(balls=game.balls.with_ball(CUE, xy))
-            if admissible(game.table, game.balls, angle, profile, params):
-                return game
-    return None
 
 
 def reward_of(verdict: Verdict, agent: int, w: float, reward: str) -> float:
