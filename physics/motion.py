@@ -128,16 +128,19 @@ def advance(pos, vel, spin, motion, i, dt, prm) -> None:
         spin[i, 1] += k * ux
     elif m == ROLLING:
         sp = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
-        dx = vel[i, 0] / sp
-        dy = vel[i, 1] / sp
-        a = prm[P_MU_R] * g
-        pos[i, 0] += vel[i, 0] * dt - 0.5 * a * dt * dt * dx
-        pos[i, 1] += vel[i, 1] * dt - 0.5 * a * dt * dt * dy
-        nsp = max(sp - a * dt, 0.0)
-        vel[i, 0] = nsp * dx
-        vel[i, 1] = nsp * dy
-        spin[i, 0] = -vel[i, 1] / R
-        spin[i, 1] = vel[i, 0] / R
+        # sp is 0 only for a ball whose roll ran out a rounding error before its stop event
+        # (an earlier advance clamped its speed to 0): it stays where it is.
+        if sp > 0.0:
+            dx = vel[i, 0] / sp
+            dy = vel[i, 1] / sp
+            a = prm[P_MU_R] * g
+            pos[i, 0] += vel[i, 0] * dt - 0.5 * a * dt * dt * dx
+            pos[i, 1] += vel[i, 1] * dt - 0.5 * a * dt * dt * dy
+            nsp = max(sp - a * dt, 0.0)
+            vel[i, 0] = nsp * dx
+            vel[i, 1] = nsp * dy
+            spin[i, 0] = -vel[i, 1] / R
+            spin[i, 1] = vel[i, 0] / R
     w = spin[i, 2]
     if w != 0.0:
         d = spin_decel(prm) * dt

@@ -49,3 +49,23 @@ def test_a_pickled_table_leaves_its_geometry_cache_behind():
     for name in ("cushions", "jaws", "pockets", "mouths"):
         assert np.array_equal(getattr(again, name), getattr(geo, name))
     assert table._cache  # the original keeps its own
+
+
+def test_a_roll_that_runs_out_a_rounding_error_early_does_not_divide_by_zero():
+    """Found by the modes study (game 94): a post-break cluster where a rolling ball's speed
+    was clamped to 0 a rounding error before its stop event, and the next event's advance
+    divided by that speed (numba raised ZeroDivisionError and the game died).  The stroke
+    now completes like any other, within every invariant."""
+    balls = {0: (1.4639662344076063, 0.21792999784810324), 1: (0.17455791737432375, 0.04369496865380829),
+             2: (1.6768586468090665, 0.5588855541777572), 3: (1.775020678997893, 0.6269302604724328),
+             4: (1.825883904417707, 0.5300337823737574), 5: (1.7278415284888897, 0.5279960418992315),
+             6: (1.8256660148954413, 0.5874063882134272), 7: (1.8274445426913926, 0.468201412911944),
+             8: (1.7760687766126368, 0.5589167470692552), 9: (1.777517894652542, 0.4994683281415812),
+             10: (1.7276777177649754, 0.5898222173801709), 12: (1.8891588632365524, 0.557918871389674),
+             13: (1.8756716229739074, 0.6166419143035262), 14: (1.8780500067956438, 0.49844357607420653),
+             15: (1.8280324821030842, 0.648289299950507)}
+    state = TableState.from_positions(balls)
+    stroke = np.array([[0.8672103222906943, 0.2613800277009056, 0.0, 0.0]])
+    batch = simulate_batch(Table.preset("8ft"), state, stroke, check=True)
+    assert not batch.capped[0] and batch.n_events[0] > 100
+    assert (batch.violations[0] < 1e-9).all()
