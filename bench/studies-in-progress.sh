@@ -15,7 +15,7 @@
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PY:-$ROOT/.venv/bin/python}
-COMMIT=9e1ee88
+COMMIT=f3def02
 WT=${WT:-/work/study-$COMMIT}
 # docs/results/<run dir> : worktree checkpoint
 PAIRS=("fig7h-d2-run:results/d2/fig7h" "modes-human-like-run:results/modes-hl/modes"
