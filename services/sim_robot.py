@@ -7,8 +7,9 @@ The game is ``planner.game.runner.play_game`` between two agents that live at th
   that answers exactly that picture (``state_seq``); the game runner then executes it as the
   world does (``planner.game.runner.execute``: placement, the robot's reach in its kinematic mode,
   its execution noise, physics, rules);
-- ``WatchedHuman`` shows the table to the camera and plays the human's turn with the model
-  human (``planner.agents.ModelHuman``, SPEC §7) and the human's noise.
+- the model human (``planner.agents.ModelHuman``, SPEC §7) plays its turns with its noise,
+  ``Watched`` by the camera: it shows the table before each of the human's strokes and
+  reports the stroke itself with the table that follows.
 
 ``Camera`` publishes ``PerceptionState`` messages (seq from 0, a new stream per run), and
 ``GameOver`` once the game ends.  It also reports each human stroke it saw
@@ -28,6 +29,7 @@ from typing import Any
 
 from physics import Table
 from planner.agents import Action, ModelHuman
+from planner.game.agent import Watched
 from planner.game.runner import GameRecord, play_game
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
 from planner.game.state import GameState, RulesConfig
@@ -185,30 +187,6 @@ class RemoteRobot:
         return action_from(self.actuation.wait(self.camera.show(game), self.timeout_s))
 
 
-@dataclass
-class WatchedHuman:
-    """The model human, seen by the camera before each of its strokes (and the stroke
-    itself: the camera reports it with the table that follows)."""
-
-    camera: Camera
-    human: ModelHuman
-    reach: None = None
-
-    @property
-    def name(self) -> str:
-        return self.human.name
-
-    @property
-    def skill(self) -> PlayerSkill:
-        return self.human.skill
-
-    def act(self, game: GameState, seed: int) -> Action:
-        self.camera.show(game)
-        action = self.human.act(game, seed)
-        self.camera.watcher.watch(game, action)
-        return action
-
-
 def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -> GameRecord:
     """Play one game against the bridge of ``config.table_id`` on ``session`` (the caller
     owns the session and the backend, which the model human's choices use)."""
@@ -218,7 +196,7 @@ def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -
     try:
         camera.wait_for_subscriber(config.connect_timeout_s)
         robot = RemoteRobot(camera, actuation, config.robot, config.kinematic_mode, config.stroke_timeout_s)
-        human = WatchedHuman(camera, ModelHuman(config.human, backend))
+        human = Watched(ModelHuman(config.human, backend), before=camera.show, after=camera.watcher.watch)
         agents = (robot, human) if config.robot_player == 0 else (human, robot)
         record = play_game(agents, config.seed, Table.preset(config.preset), breaker=config.breaker,
                            rules=RulesConfig(stroke_cap=config.stroke_cap))

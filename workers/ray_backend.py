@@ -47,8 +47,8 @@ Current Ray's traps, handled here (docs/ray.md has the operator's side):
 
 Ray is imported only inside this module's functions: importing ``workers`` never imports
 Ray, and nothing here runs at import time.  Ray lives in this one module (STYLE.md,
-principle 7), which is why it runs past 500 lines: connecting, the actor pool and the
-chunked runs share the one connection's state.
+principle 7), which is why it runs past 500 lines: connecting, the actor pool, the
+chunked runs and ``map``'s groups share the one connection's state.
 """
 
 from __future__ import annotations

@@ -53,21 +53,15 @@ def write_record(path: str | Path, records: list[GameRecord]) -> Path:
     return p
 
 
-def read_record(path: str | Path) -> list[dict[str, Any]]:
-    """The games of a record file; raises ValueError when it is not one."""
-    p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"{p}: no such file") from None
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{p}: not valid JSON ({err})") from None
-    if not isinstance(data, dict) or data.get("format") != RECORD_FORMAT:
-        raise ValueError(f"{p}: not a game record (expected \"format\": \"{RECORD_FORMAT}\"; "
+def record_games(data: dict[str, Any], source: str = "record") -> list[dict[str, Any]]:
+    """The games of a record file's JSON object (``record_dict``'s shape); raises ValueError,
+    naming ``source``, when it is not one."""
+    if data.get("format") != RECORD_FORMAT:
+        raise ValueError(f"{source}: not a game record (expected \"format\": \"{RECORD_FORMAT}\"; "
                          "write one with `robopool play --record FILE`)")
     games = data.get("games")
     if not isinstance(games, list) or not games:
-        raise ValueError(f"{p}: the record holds no games")
+        raise ValueError(f"{source}: the record holds no games")
     return games
 
 

@@ -1,7 +1,7 @@
 """Games against one opponent with online adaptation (beyond the paper; its §VII names it
 as future work): ``AdaptiveRobot`` plans with ``planner.human.online.OnlineHumanModel``'s
-current model; ``ObservedHuman`` wraps the opponent agent so that model sees each of its
-pot decisions and, at the next decision of either player, the outcome; ``play_session``
+current model; the opponent agent is ``Watched`` so that model sees each of its pot
+decisions and, at the next decision of either player, the outcome (``observed``); ``play_session``
 plays a series of games with the model carried across them.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from planner.agents import HumanLike, ModelHuman, RobotPlanner
-from planner.game.agent import Action, Agent
+from planner.game.agent import Action, Agent, Watched
 from planner.game.runner import play_game
 from planner.game.state import GameState
 from planner.human.model import HumanModel
@@ -19,27 +19,10 @@ from planner.search import PlanConfig
 from planner.simulation import SimulationBackend
 
 
-@dataclass
-class ObservedHuman:
-    """An opponent agent whose pot decisions ``online`` sees (same decisions, same play)."""
-
-    agent: Agent
-    online: OnlineHumanModel
-    name: str = "observed-human"
-
-    @property
-    def skill(self):
-        return self.agent.skill
-
-    @property
-    def reach(self):
-        return self.agent.reach
-
-    def act(self, game: GameState, seed: int) -> Action:
-        self.online.settle(game)
-        action = self.agent.act(game, seed)
-        self.online.watch(game, action)
-        return action
+def observed(agent: Agent, online: OnlineHumanModel) -> Watched:
+    """``agent`` playing as itself, its pot decisions seen by ``online`` (each settled at
+    the next decision)."""
+    return Watched(agent, before=online.settle, after=online.watch)
 
 
 @dataclass
@@ -87,7 +70,7 @@ def play_session(robot_config: PlanConfig, human: HumanModel, backend, seeds: li
     else:
         online = OnlineHumanModel(prior, backend, adapt_fp=adapt == "gamma+fp")
         robot = AdaptiveRobot(robot_config, backend, online)
-        rival = ObservedHuman(rival, online)
+        rival = observed(rival, online)
     games = []
     for seed, breaker in seeds:
         rec = play_game((robot, rival), seed, table=table, breaker=breaker)

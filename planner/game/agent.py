@@ -1,10 +1,12 @@
 """What a player is to the game runner: an ``Agent`` that turns a game state into an
 ``Action`` (SPEC §8, §10).  The runner executes the action with the agent's noise
 (``skill``) and, for a robot, its reach (``reach``: the kinematic mode enforced at
-execution; None for a human).  Players themselves live in ``planner.agents``."""
+execution; None for a human).  Players themselves live in ``planner.agents``; ``Watched``
+lets a caller see each decision of one."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -42,3 +44,34 @@ class Agent(Protocol):
     reach: KinematicMode | None
 
     def act(self, game: GameState, seed: int) -> Action: ...
+
+
+@dataclass
+class Watched:
+    """Plays exactly as ``agent`` does (same name, noise, reach and decisions) and lets
+    callers see each decision: ``before(game)`` ahead of it, ``after(game, action)``
+    once it is made (a camera, an online model, a log of plans)."""
+
+    agent: Agent
+    before: Callable[[GameState], object] | None = None
+    after: Callable[[GameState, Action], object] | None = None
+
+    @property
+    def name(self) -> str:
+        return self.agent.name
+
+    @property
+    def skill(self) -> PlayerSkill:
+        return self.agent.skill
+
+    @property
+    def reach(self) -> KinematicMode | None:
+        return self.agent.reach
+
+    def act(self, game: GameState, seed: int) -> Action:
+        if self.before is not None:
+            self.before(game)
+        action = self.agent.act(game, seed)
+        if self.after is not None:
+            self.after(game, action)
+        return action

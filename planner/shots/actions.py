@@ -14,6 +14,7 @@ opponent mode, by Ps (11) with the human's σθ.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -182,7 +183,7 @@ def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, l
     kind, stance = np.full(n * m, KIND_POT, np.int8), np.zeros(n * m, np.int64)
     cut = np.searchsorted(own, np.arange(len(states) + 1)) * m
     return [Actions(strokes[a:b], ball[a:b], pocket[a:b], prob[a:b], kind[a:b], stance[a:b],
-                    simulations=simulations, half_width=half[a:b]) for a, b in zip(cut[:-1], cut[1:])]
+                    simulations=simulations, half_width=half[a:b]) for a, b in itertools.pairwise(cut)]
 
 
 def _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge: Judge, params: Params) -> np.ndarray:

@@ -468,7 +468,7 @@ def _ph_bound(d1, d2, judge) -> float:
         return math.inf
     kappa = 1.0 / (d1 ** judge[CODE_C1] * d2 ** judge[CODE_C2])
     bound = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
-    return bound if bound == bound else math.inf  # (NaN: no bound)
+    return math.inf if math.isnan(bound) else bound  # (NaN: no bound)
 
 
 @njit(nogil=True, cache=True, inline="always")

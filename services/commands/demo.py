@@ -7,7 +7,6 @@ import argparse
 import math
 import tempfile
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from physics import DEFAULT_PARAMS, Table
@@ -15,9 +14,9 @@ from planner.agents import ModelHuman, RobotPlanner
 from planner.drawing.games import replay_turn, turn_start, write_record
 from planner.drawing.pictures import shot_figure, text_below, write
 from planner.drawing.table import draw_balls, table_figure
-from planner.game.agent import Action, Agent
+from planner.game.agent import Action, Watched
 from planner.game.runner import play_game
-from planner.game.state import GameState, RulesConfig
+from planner.game.state import RulesConfig
 from planner.human.model import HumanModel
 from planner.robot.reach import KinematicMode
 from planner.search import PlanConfig
@@ -34,31 +33,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="folder for the pictures and record.json (default: a new temporary folder)")
     p.add_argument("--no-pictures", action="store_true", help="print only")
     p.set_defaults(func=run)
-
-
-@dataclass
-class Watched:
-    """An agent whose decisions are kept in order (the runner's record keeps no plans)."""
-
-    agent: Agent
-    actions: list[Action] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return self.agent.name
-
-    @property
-    def skill(self):
-        return self.agent.skill
-
-    @property
-    def reach(self):
-        return self.agent.reach
-
-    def act(self, game: GameState, seed: int) -> Action:
-        action = self.agent.act(game, seed)
-        self.actions.append(action)
-        return action
 
 
 def plan_text(turn: dict, action: Action) -> str:
@@ -93,15 +67,16 @@ def run(args: argparse.Namespace) -> int:
     table = Table.preset(args.table)
     backend = LocalBackend()
     config = PlanConfig(depth=args.depth, kinematic_mode=KinematicMode.WITHOUT_REPOSITIONING, seed=args.seed)
-    robot = Watched(RobotPlanner(config, backend))
-    human = Watched(ModelHuman(HumanModel(), backend))
+    actions: dict[int, list[Action]] = {0: [], 1: []}  # each player's decisions in order (the record keeps no plans)
+    robot = Watched(RobotPlanner(config, backend), after=lambda _, action: actions[0].append(action))
+    human = Watched(ModelHuman(HumanModel(), backend), after=lambda _, action: actions[1].append(action))
     print(f"robopool demo: the planner (depth {args.depth}, the robot's reach: "
           f"{KinematicMode.WITHOUT_REPOSITIONING.value}) against the simulated human, rack seed {args.seed}")
     record = play_game((robot, human), args.seed, table, rules=RulesConfig(stroke_cap=args.max_strokes))
     played = time.perf_counter() - started
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="robopool-demo-"))
     out.mkdir(parents=True, exist_ok=True)
-    taken = {0: iter(robot.actions), 1: iter(human.actions)}
+    taken = {player: iter(decisions) for player, decisions in actions.items()}
     for turn in record.to_dict()["strokes"]:
         action = next(taken[turn["player"]])
         result = replay_turn(table, turn)

@@ -14,7 +14,7 @@ import math
 from collections.abc import Callable
 
 from physics import DEFAULT_PARAMS, Stroke, Table, simulate
-from planner.drawing.games import game_frames, read_record, tile, write_gif, write_image
+from planner.drawing.games import game_frames, record_games, tile, write_gif, write_image
 from planner.drawing.pictures import plan_figure, shot_figure, write
 from planner.robot.reach import DEFAULT_PROFILE, RobotProfile
 from planner.robot.reach_plot import plot_reach
@@ -152,7 +152,7 @@ def stroke_slice(text: str) -> slice:
 
 
 def run_game(args: argparse.Namespace) -> int:
-    games = read_record(args.record)
+    games = record_games(load_json(args.record), str(args.record))
     if not 0 <= args.game < len(games):
         raise ValueError(f"--game {args.game}: the record holds games 0 to {len(games) - 1}")
     game = games[args.game]

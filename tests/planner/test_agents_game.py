@@ -12,6 +12,7 @@ import pytest
 
 from physics import Table
 from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.game.agent import Watched
 from planner.game.rules import Foul
 from planner.game.runner import play_game
 from planner.game.state import RulesConfig
@@ -40,6 +41,21 @@ def test_a_game_ends_and_replays_bit_for_bit(backend):
     for prev, nxt in zip(a.strokes, a.strokes[1:], strict=False):
         assert nxt.player == (prev.player if prev.verdict.keeps_turn else 1 - prev.player)
     assert a.strokes[0].number == 0 and a.strokes[0].player == 0
+
+
+def test_a_watched_agent_plays_as_itself_and_shows_each_decision():
+    """``Watched`` changes nothing in the game, and its callers see every decision of the
+    watched player, before and after it, in order."""
+    seen = []
+    watched = Watched(Greedy(), before=lambda game: seen.append(("before", game.to_move)),
+                      after=lambda game, action: seen.append(("after", action.stroke)))
+    plain = play_game((Greedy(), RandomLegal()), seed=3, table=TABLE, rules=RulesConfig(stroke_cap=40))
+    game = play_game((watched, RandomLegal()), seed=3, table=TABLE, rules=RulesConfig(stroke_cap=40))
+    assert game.to_dict() == plain.to_dict()
+    assert watched.name == Greedy().name and watched.reach == Greedy().reach
+    own = [t for t in game.strokes if t.player == 0]
+    assert seen[0::2] == [("before", 0)] * len(own)
+    assert [None if s is None else tuple(s.as_array().tolist()) for _, s in seen[1::2]] == [t.planned for t in own]
 
 
 def test_breaker_alternates_and_seeds_differ(backend):

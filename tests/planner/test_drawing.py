@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import re
 from pathlib import Path
@@ -22,7 +23,14 @@ from physics import (
     simulate,
 )
 from planner.agents import Greedy, RandomLegal
-from planner.drawing.games import read_record, replay_turn, tile, turn_start, write_record
+from planner.drawing.games import (
+    record_dict,
+    record_games,
+    replay_turn,
+    tile,
+    turn_start,
+    write_record,
+)
 from planner.drawing.pictures import close, plan_figure, shot_figure
 from planner.drawing.strokes import ghost_ball
 from planner.drawing.table import (
@@ -149,18 +157,18 @@ def assert_replays(turns: list[dict]) -> None:
 
 def test_a_recorded_game_replays_stroke_by_stroke(tmp_path):
     rec = play_game((Greedy(), RandomLegal()), seed=5, table=TABLE)
-    games = read_record(write_record(tmp_path / "r.json", [rec]))
+    games = record_games(json.loads(write_record(tmp_path / "r.json", [rec]).read_text()))
     (game,) = games
     assert game["table"] == "8ft" and len(game["strokes"]) == len(rec.strokes)
     turns = game["strokes"]
     assert_replays(turns)
 
 
-def test_read_record_refuses_other_files(tmp_path):
-    path = tmp_path / "x.json"
-    path.write_text('{"table": "8ft"}')
-    with pytest.raises(ValueError, match="not a game record"):
-        read_record(path)
+def test_record_games_refuses_other_files():
+    with pytest.raises(ValueError, match="x.json: not a game record"):
+        record_games({"table": "8ft"}, "x.json")
+    with pytest.raises(ValueError, match="holds no games"):
+        record_games({**record_dict([]), "games": []})
 
 
 def test_tile_lays_frames_in_a_grid():
@@ -186,7 +194,7 @@ def test_a_repositioning_robot_s_record_replays_and_carries_its_plan(tmp_path):
             break
     else:
         pytest.fail("no robot stroke needed a reposition in eight games")
-    (game,) = read_record(write_record(tmp_path / "r.json", [rec]))
+    (game,) = record_games(json.loads(write_record(tmp_path / "r.json", [rec]).read_text()))
     turns = game["strokes"]
     planned = [t for t in turns if t["player"] == 0 and t["number"] > 0 and t["executed"] is not None]
     assert planned and all(t["q"] is not None and 0.0 <= t["ps"] <= 1.0 for t in planned)

@@ -5,14 +5,10 @@ observations a camera at its table would report."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
 from physics import Table
 from planner.agents import HumanLike
-from planner.game.agent import Action
+from planner.game.agent import Watched
 from planner.game.runner import play_game
-from planner.game.skill import PlayerSkill
 from planner.game.state import GameState, RulesConfig
 from planner.human.model import HumanModel
 from planner.simulation import SimulationBackend
@@ -22,33 +18,16 @@ from services.observations import StrokeWatcher
 STROKE_CAP = 60
 
 
-@dataclass
-class Observed:
-    """An agent whose strokes ``watcher`` sees; settled observations go to ``sink``."""
+def settle_into(watcher: StrokeWatcher, sink: list[s.ObservationIn]):
+    """A ``Watched.before``: the watcher settles its last stroke on ``game`` (the table that
+    followed it) and the settled observation goes to ``sink``."""
 
-    agent: Any
-    watcher: StrokeWatcher
-    sink: list[s.ObservationIn]
-    reach: None = None
-
-    @property
-    def name(self) -> str:
-        return self.agent.name
-
-    @property
-    def skill(self) -> PlayerSkill:
-        return self.agent.skill
-
-    def settle(self, game: GameState) -> None:
-        obs = self.watcher.settle(game)
+    def settle(game: GameState) -> None:
+        obs = watcher.settle(game)
         if obs is not None:
-            self.sink.append(obs)
+            sink.append(obs)
 
-    def act(self, game: GameState, seed: int) -> Action:
-        self.settle(game)
-        action = self.agent.act(game, seed)
-        self.watcher.watch(game, action)
-        return action
+    return settle
 
 
 def human_like_observations(truth: HumanModel, pots: int, backend: SimulationBackend,
@@ -59,8 +38,10 @@ def human_like_observations(truth: HumanModel, pots: int, backend: SimulationBac
     human = HumanLike(truth, backend)
     game = 0
     while sum(o.target_ball is not None for o in sink) < pots:
-        seen = Observed(human, StrokeWatcher(f"{prefix}{game}"), sink)
+        watcher = StrokeWatcher(f"{prefix}{game}")
+        settle = settle_into(watcher, sink)
+        seen = Watched(human, before=settle, after=watcher.watch)
         record = play_game((seen, seen), game, Table.preset("8ft"), rules=RulesConfig(stroke_cap=STROKE_CAP))
-        seen.settle(record.final)
+        settle(record.final)
         game += 1
     return sink

@@ -110,6 +110,15 @@ def test_plot_game_writes_a_grid_and_a_gif(record, tmp_path):
     assert cli_main(["plot", "game", str(record), "--game", "7", "--out", str(gif)]) == 2
 
 
+def test_plot_game_refuses_a_file_that_is_not_a_record(tmp_path, capsys):
+    state = tmp_path / "state.json"
+    state.write_text('{"table": "8ft", "balls": {"0": [0.5, 0.5]}}')
+    assert cli_main(["plot", "game", str(state), "--out", str(tmp_path / "g.png")]) == 2
+    assert f"{state}: not a game record" in capsys.readouterr().err
+    assert cli_main(["plot", "game", str(tmp_path / "none.json"), "--out", str(tmp_path / "g.png")]) == 2
+    assert "none.json: no such file" in capsys.readouterr().err
+
+
 def test_demo_plays_a_game_with_a_picture_per_stroke(tmp_path, capsys):
     assert cli_main(["demo", "--depth", "0", "--max-strokes", "6", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out

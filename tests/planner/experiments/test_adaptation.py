@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planner.agents import ModelHuman
-from planner.experiments.adaptation import AdaptiveRobot, ObservedHuman, play_session
+from planner.experiments.adaptation import AdaptiveRobot, observed, play_session
 from planner.experiments.synthetic_humans import synthetic_games, synthetic_strokes
 from planner.game.runner import play_game
 from planner.human.choice import ChoiceTerms
@@ -78,7 +78,7 @@ def test_without_adaptation_the_model_is_the_prior(backend):
 def test_game_wiring_sees_each_human_pot_and_its_outcome(backend):
     online = OnlineHumanModel(HumanModel(), backend)
     robot = AdaptiveRobot(TINY, backend, online)
-    human = ObservedHuman(ModelHuman(HumanModel(gamma=0.0), backend), online)
+    human = observed(ModelHuman(HumanModel(gamma=0.0), backend), online)
     rec = play_game((robot, human), 5, breaker=1)
     pots = [s for s in rec.strokes if s.player == 1 and s.ball is not None and s.number > 0]
     assert online.decisions == len(pots) > 0
