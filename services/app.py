@@ -4,7 +4,7 @@ wire; GitHub issue 6).
 The lifespan owns what lives as long as the process: the SQLite repository, the plan
 runner and where its plans run (``services.pool``: worker processes, each with its own
 simulation backend, or this process's backend for a private Ray cluster), and the
-opponents' online models (``services.online``).  Nothing happens at import.
+opponents' online models (``services.online``, on a worker of their own).  Nothing happens at import.
 
 Routes (``services.api``, one router per resource): the versioned API under /v1, probes
 (/healthz, /readyz), /metrics, the OpenAPI page at /docs, and the operator dashboard at /.
@@ -30,7 +30,7 @@ from services.plans import PlanRunner
 from services.pool import BackendSpec, Executor, ProcessExecutor, ThreadExecutor
 from services.settings import Settings
 from services.storage import Storage
-from workers import make_backend, resolve_backend
+from workers import LocalBackend, make_backend, resolve_backend
 
 
 def backend_for(settings: Settings) -> SimulationBackend:
@@ -54,6 +54,15 @@ def executor_for(settings: Settings) -> Executor:
                                        batch_size=settings.ray_batch_size, min_batch=settings.ray_min_batch), n)
 
 
+def model_executor_for(settings: Settings) -> Executor:
+    """Where the opponents' models are updated and fitted (``services.online``): one worker
+    of their own on an in-process backend (their noise-free simulations are few), so an
+    update never waits for a plan slot, holds one, or slips past the plans' admission."""
+    if settings.plan_workers == "threads":
+        return ThreadExecutor(LocalBackend(), 1)
+    return ProcessExecutor(BackendSpec("local"), 1)
+
+
 def create_app(settings: Settings) -> FastAPI:
     """The service for ``settings``; the database opens when the app starts (lifespan)."""
     metrics = Metrics()
@@ -68,13 +77,16 @@ def create_app(settings: Settings) -> FastAPI:
         runner = PlanRunner(executor, storage, metrics, events, settings.max_queued_plans,
                             on_lost=getattr(executor, "lost", None))
         app.state.storage, app.state.plans = storage, runner
-        app.state.opponents = OpponentModels(storage, executor, settings.table)
+        models = model_executor_for(settings)
+        app.state.opponents = OpponentModels(storage, models, settings.table)
         try:
             yield
         finally:
             runner.close(settings.shutdown_grace_s)
-            if isinstance(executor, ThreadExecutor):
-                executor.backend.close()
+            models.close()
+            for done in (executor, models):
+                if isinstance(done, ThreadExecutor):
+                    done.backend.close()
             storage.close()
 
     app = FastAPI(

@@ -13,14 +13,13 @@
 Tokens are compared in constant time (``hmac.compare_digest`` on bytes).
 
 Compute-heavy open endpoints (``POST /v1/simulate``) also depend on a ``RateLimiter`` when
-``simulate_per_minute`` is set: per client (its token, else its address), a sliding minute;
-beyond it 429 with Retry-After.
+``simulate_per_minute`` is set: per client (the configured token's holder, else the address;
+any other Authorization header is ignored), a sliding minute; beyond it 429 with Retry-After.
 """
 
 from __future__ import annotations
 
 import collections
-import hashlib
 import hmac
 import math
 import threading
@@ -103,19 +102,21 @@ class RateLimiter:
             return 0
 
 
-def client_key(request: Request) -> str:
-    """Who a request comes from, for rate limits: its bearer token (hashed), else its address."""
-    header = request.headers.get("authorization")
-    if header:
-        return "token:" + hashlib.sha256(header.encode()).hexdigest()[:16]
+def client_key(request: Request, settings: Settings) -> str:
+    """Who a request comes from, for rate limits: the holder of the configured token, else
+    its address (an Authorization header that is not the token counts for nothing: made-up
+    tokens neither get buckets of their own nor push real clients out)."""
+    token = settings.api_token
+    if token is not None and token_matches(request.headers.get("authorization"), token.get_secret_value()):
+        return "token"
     return "addr:" + (request.client.host if request.client else "unknown")
 
 
-def limit_simulations(request: Request) -> None:
+def limit_simulations(request: Request, settings: Annotated[Settings, Depends(get_settings)]) -> None:
     limiter: RateLimiter | None = request.app.state.simulate_limit
     if limiter is None:
         return
-    wait = limiter.admit(client_key(request))
+    wait = limiter.admit(client_key(request, settings))
     if wait:
         raise HTTPException(status.HTTP_429_TOO_MANY_REQUESTS,
                             f"more than {limiter.per_minute} simulations a minute (ROBOPOOL_SIMULATE_PER_MINUTE)",

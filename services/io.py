@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from physics import Stroke, Table, TableState
+from physics import Stroke, Table, TableState, validate_state
 
 if TYPE_CHECKING:
     from planner.game.state import GameState
@@ -84,9 +84,16 @@ def game_from_file(data: dict[str, Any]) -> GameState:
     """A planner GameState from a state file: ``table`` and ``balls`` as above, and the
     optional game fields ``groups`` (["open", "open"] or ["solids", "stripes"] per player),
     ``to_move`` (0/1), ``ball_in_hand``, ``strokes``, ``is_break`` (defaults: open table,
-    player 0 to move, no ball in hand)."""
+    player 0 to move, no ball in hand).  Raises ValueError naming the first ball off the
+    table, in a pocket or overlapping another (``physics.validate_state``), as the REST
+    API's 422 does."""
     from planner.game.state import GameState
 
     merged = {**GAME_DEFAULTS, "table": data.get("table", "8ft"), **data}
     merged.pop("stroke", None)
-    return GameState.from_dict(merged)
+    game = GameState.from_dict(merged)
+    try:
+        validate_state(game.table, game.balls, need_cue=not (game.ball_in_hand or game.over))
+    except ValueError as err:
+        raise ValueError(f"state.balls: {err}") from None
+    return game

@@ -17,8 +17,10 @@ So the model is a function of the ordered observations: the same observations in
 order give the same model, whenever and however often it is built.
 
 ``OpponentModels`` caches each opponent's online model with the number of observations it
-has seen, and applies only the new ones when more are stored (``update_job`` in a plan
-worker: the decisions need noise-free simulations on a backend).
+has seen, and applies only the new ones when more are stored (``update_job`` on the
+models' own executor, ``services.app.model_executor_for``: the decisions need noise-free
+simulations on a backend, and a plan slot is never borrowed for them); ``fit`` runs an
+explicit fit there too.
 
 Which model a plan uses: the explicit fit (``POST /v1/opponents/{id}/fit``) while it is
 the newest, that is while it has seen every stored observation; once another observation
@@ -41,9 +43,9 @@ from planner.shots.difficulty import human_difficulty
 from planner.simulation import SimulationBackend
 from services import schemas as s
 from services.convert import human_model_from, human_model_out, observation_game
-from services.opponents import stroke_record
+from services.opponents import fit_job, stroke_record
 from services.pool import Executor
-from services.storage import Storage
+from services.storage import Storage, StoredObservation
 
 DEFAULT, FITTED, ONLINE = "default", "fitted", "online"
 
@@ -128,6 +130,10 @@ class OpponentModels:
         if n == 0:
             return CurrentModel(DEFAULT, HumanModel(), 0, 0)
         return self.online(opponent_id)
+
+    def fit(self, opponent_id: str, observations: list[StoredObservation]) -> tuple[HumanModel, dict[str, Any]]:
+        """``services.opponents.fit_opponent`` on the models' executor."""
+        return self._executor.call(f"fit-{uuid.uuid4().hex}", fit_job, opponent_id, observations, self._table)
 
     def online(self, opponent_id: str) -> CurrentModel:
         """The online model over every observation stored for ``opponent_id`` now."""

@@ -10,8 +10,9 @@ table, the player's group, the chosen ball and pocket).  Safeties (no target) ca
 difficulty and no pot choice: they are counted and skipped.
 
 ``fit_human_model`` fits fp (16)/(17) and then γh (18) under that fp; when the records
-cannot be fitted (fp needs pocketed and missed strokes) the opponent keeps the default
-model and the report says why.  The execution noise and κh's coefficients stay the
+cannot be fitted (fp needs pocketed and missed strokes) the fit is refused
+(``NothingToFit``) and the opponent keeps the model it had (the online one, an earlier
+fit, or the default).  The execution noise and κh's coefficients stay the
 shipped defaults.
 """
 
@@ -31,7 +32,8 @@ from services.storage import StoredObservation
 
 
 class NothingToFit(ValueError):
-    """No stored observation of the opponent is a pot."""
+    """The opponent's stored observations give no model: none is a pot, or fp cannot be
+    fitted from their pots (it needs pocketed and missed ones)."""
 
 
 def stroke_record(opponent_id: str, obs: s.ObservationIn, default_table: str) -> StrokeRecord | None:
@@ -77,8 +79,8 @@ def fit_opponent(
     try:
         fit = fit_human_model(strokes=log, backend=backend, player=opponent_id)
     except ValueError as err:
-        report["pocket"] = report["gamma"] = {"default": str(err)}
-        return HumanModel(), report
+        raise NothingToFit(f"opponent {opponent_id!r}: {len(records)} pot observations, no model from them: {err}") \
+            from None
     report["pocket"] = fit.pocket.to_dict()
     report["gamma"] = fit.gamma.to_dict() if fit.gamma is not None else {"default": "; ".join(fit.notes)}
     return fit.model, report

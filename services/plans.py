@@ -11,7 +11,8 @@ plan persisted and announced (GitHub issues 6 and 16).
   failed or cancelled when they end, so ``GET /v1/plans/{id}`` answers at any moment;
   ``PlanEvents`` hears each step (the dashboard follows a table live).
 - ``cancel`` drops a queued plan, or sets a running plan's stop event: the search raises
-  ``PlanCancelled`` at its next chunk (``planner.search.plan``).
+  ``PlanCancelled`` at its next chunk (``planner.search.plan``); a plan that has its slot
+  but still waits for a worker process (one starting) starts with its stop event set.
 - A worker lost mid-plan (a Ray cluster gone) fails that plan and calls ``on_lost``.
 - ``plan_job`` runs one plan: the checked GameState and the options' PlanConfig
   (``services.convert``) → ``planner.search.plan``; the runner stores its wire form.
@@ -41,7 +42,6 @@ from services.storage import PLAN_CANCELLED, Storage, StoredPlan
 
 log = logging.getLogger("robopool.plans")
 TYPICAL_WEIGHT = 0.3  # weight of the latest plan in the running mean of plan durations
-CANCEL_WAIT_S = 2.0  # how long cancel() retries a plan between its slot and its worker
 
 
 class PlanBusy(Exception):
@@ -182,7 +182,8 @@ class PlanRunner:
                 return
             self._publish("started", self._storage.get_plan(plan_id))
             try:
-                result = self.executor.call(plan_id, self._job, game, request.options, human)
+                result = self.executor.call(plan_id, self._job, game, request.options, human,
+                                            cancelled=lambda: entry.cancelled)
             except PlanCancelled:
                 stored = self._storage.finish_plan(plan_id, error="cancelled by DELETE /v1/plans/{id}", status=PLAN_CANCELLED)
                 log.info("plan cancelled", extra={"plan_id": plan_id, "table_id": request.table_id})
@@ -245,9 +246,7 @@ class PlanRunner:
             log.info("plan cancelled", extra={"plan_id": plan_id, "table_id": entry.table_id})
             self._end(plan_id, entry, stored)
             return stored
-        deadline = time.monotonic() + CANCEL_WAIT_S
-        while not self.executor.cancel(plan_id) and not entry.future.done() and time.monotonic() < deadline:
-            time.sleep(0.01)  # between its slot and its worker
+        self.executor.cancel(plan_id)  # a plan still waiting for its worker starts stopped (``cancelled``)
         return self._storage.get_plan(plan_id)
 
     def in_flight(self) -> int:

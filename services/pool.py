@@ -68,12 +68,16 @@ class BackendSpec:
 class Executor(Protocol):
     size: int
 
-    def call(self, job_id: str, fn: Job, *args: Any) -> Any:
-        """Run ``fn(backend, stop, *args)`` to its end; its result, or its exception."""
+    def call(self, job_id: str, fn: Job, *args: Any, cancelled: Callable[[], bool] | None = None) -> Any:
+        """Run ``fn(backend, stop, *args)`` to its end; its result, or its exception.
+        ``cancelled``: asked once the job has its worker (and ``cancel`` can reach it); when
+        true the job starts with its stop event set (a cancel while it waited for a worker
+        is not lost)."""
         ...
 
     def cancel(self, job_id: str) -> bool:
-        """Set the stop event of a running job; False if it is not running."""
+        """Set the stop event of a running job; False if it is not running (yet: see
+        ``call``'s ``cancelled``)."""
         ...
 
     def ready(self) -> bool:
@@ -92,10 +96,12 @@ class ThreadExecutor:
         self._stops: dict[str, threading.Event] = {}
         self._lock = threading.Lock()
 
-    def call(self, job_id: str, fn: Job, *args: Any) -> Any:
+    def call(self, job_id: str, fn: Job, *args: Any, cancelled: Callable[[], bool] | None = None) -> Any:
         stop = threading.Event()
         with self._lock:
             self._stops[job_id] = stop
+        if cancelled is not None and cancelled():
+            stop.set()
         try:
             return fn(self.backend, stop, *args)
         finally:
@@ -230,11 +236,13 @@ class ProcessExecutor:
                 self._started -= 1
             raise
 
-    def call(self, job_id: str, fn: Job, *args: Any) -> Any:
-        worker = self._take()
+    def call(self, job_id: str, fn: Job, *args: Any, cancelled: Callable[[], bool] | None = None) -> Any:
+        worker = self._take()  # (may wait for a worker to start or to free)
         worker.stop.clear()  # here, not in the worker: a cancel from now on is never lost
         with self._lock:
             self._busy[job_id] = worker
+        if cancelled is not None and cancelled():
+            worker.stop.set()  # cancelled while it waited for the worker
         try:
             return worker.run(fn, args)
         except WorkerLost:

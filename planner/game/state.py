@@ -302,6 +302,27 @@ def place_cue_ball(game: GameState, xy: tuple[float, float], params: Params = DE
     return game.replace(balls=state, ball_in_hand=False)
 
 
+BREAK_SPOTS = (0.5, 0.4, 0.6, 0.3, 0.7)  # across the table (share of its width), first free one taken
+
+
+def place_for_break(game: GameState, params: Params = DEFAULT_PARAMS) -> tuple[GameState, tuple[float, float]]:
+    """The breaker with ball in hand and no cue ball on the table places it behind the
+    head string (SPEC §3): one radius behind it, on the long axis or, where a ball is in
+    the way, the nearest free spot of ``BREAK_SPOTS``.  Returns the game with the cue ball
+    placed and the spot (m).  Raises ValueError when it is not such a break or no spot is
+    free."""
+    if not (game.is_break and game.ball_in_hand and not game.balls.has(CUE)):
+        raise ValueError("place_for_break: not a break with ball in hand and no cue ball on the table")
+    x = game.table.head_string_x - params.radius
+    for share in BREAK_SPOTS:
+        spot = (x, share * game.table.width)
+        try:
+            return place_cue_ball(game, spot, params), spot
+        except ValueError:
+            continue
+    raise ValueError(f"place_for_break: balls lie on every break spot at x = {x:.3f} m")
+
+
 SOLID_MASK = np.int64(sum(1 << b for b in SOLIDS))
 STRIPE_MASK = np.int64(sum(1 << b for b in STRIPES))
 OBJECT_MASK = SOLID_MASK | STRIPE_MASK

@@ -5,7 +5,8 @@ budget.
 ``time_budget`` the planner deepens (depth 0, 1, … up to ``depth``), does not start a depth
 when less time is left than the previous depth took (a deeper tree costs more), abandons
 one that overruns the budget, and returns the deepest completed plan.  Depth 0 always
-completes.  The break is not planned: the robot breaks at its own strength (``own_break``).
+completes.  The break is not planned: the robot breaks at its own strength (``own_break``),
+from behind the head string when it has the cue ball in hand (``place_for_break``).
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import time
 
 import numpy as np
 
-from physics import Stroke
+from physics import CUE, Stroke
 from planner.game.skill import own_break
-from planner.game.state import GameState
+from planner.game.state import GameState, place_for_break
 from planner.search.backup import backup_tree, depth0
 from planner.search.config import PlanConfig
 from planner.search.expand import expand, prepare, prepare_level
@@ -90,8 +91,11 @@ def plan(game: GameState, config: PlanConfig, backend: SimulationBackend,
         raise ValueError("plan: the game is over")
     started = time.perf_counter()
     if game.is_break:
+        placement = None
+        if game.ball_in_hand and not game.balls.has(CUE):
+            game, placement = place_for_break(game, config.params)
         stroke = own_break(game.table, game.balls, config.robot, config.params)
-        best = Suggestion(stroke, 0.0, 0.0, None, None, "break")
+        best = Suggestion(stroke, 0.0, 0.0, None, None, "break", placement=placement)
         return PlanResult((best,), TreeStats(0, 0, 0, time.perf_counter() - started, 0), game.to_move)
     if config.time_budget is None:
         ctx = SearchContext(game, config, backend, None, stop)

@@ -4,7 +4,6 @@ observations."""
 
 from __future__ import annotations
 
-import uuid
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, HTTPException, status
@@ -13,11 +12,11 @@ from fastapi.encoders import jsonable_encoder
 from fastapi.responses import JSONResponse
 
 from services import schemas as s
-from services.api.deps import V1, OpponentsDep, PlansDep, SettingsDep, StorageDep
+from services.api.deps import V1, OpponentsDep, SettingsDep, StorageDep
 from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS
 from services.auth import require_read, require_write
 from services.convert import human_model_out, observation_game, observation_out
-from services.opponents import NothingToFit, fit_job
+from services.opponents import NothingToFit
 from services.storage import ObservationConflict
 
 router = APIRouter(prefix=V1, tags=["opponents"], responses=READ_ERRORS)
@@ -86,11 +85,11 @@ def get_opponent(opponent_id: OpponentId, storage: StorageDep, opponents: Oppone
     "/opponents/{opponent_id}/fit",
     response_model=s.OpponentOut,
     dependencies=[Depends(require_write)],
-    responses={422: ERRORS[422] | {"description": "invalid, or no stored observation of the opponent is a pot"}},
+    responses={422: ERRORS[422] | {"description": "invalid, or the stored observations give no model: none is a pot, "
+                                                  "or fp cannot be fitted from them (every pot went in, or none); "
+                                                  "the opponent keeps the model it had"}},
 )
-def fit_opponent_model(
-    opponent_id: OpponentId, storage: StorageDep, settings: SettingsDep, runner: PlansDep
-) -> s.OpponentOut:
+def fit_opponent_model(opponent_id: OpponentId, storage: StorageDep, opponents: OpponentsDep) -> s.OpponentOut:
     """Fit the opponent's human model (fp and γh, SPEC §7) from every observation stored
     for them, store it, and use it in the plans that name this opponent until the next
     observation arrives (then the online model, built from all of them, takes over).
@@ -98,7 +97,7 @@ def fit_opponent_model(
     measure, the γh likelihood curve."""
     observations = storage.list_observations(opponent_id)
     try:
-        model, report = runner.executor.call(f"fit-{uuid.uuid4().hex}", fit_job, opponent_id, observations, settings.table)
+        model, report = opponents.fit(opponent_id, observations)
     except NothingToFit as err:
         raise s.FieldError(("path", "opponent_id"), str(err)) from None
     stored = storage.save_opponent_model(opponent_id, {"model": human_model_out(model).model_dump(), "fit": report})

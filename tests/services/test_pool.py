@@ -3,6 +3,9 @@ first plan's time budget is spent planning, not compiling (services.pool, issue 
 
 from __future__ import annotations
 
+import threading
+import time
+
 from services.pool import BackendSpec, ProcessExecutor
 
 
@@ -23,3 +26,34 @@ def test_a_worker_is_warm_before_its_first_job():
         executor.close()
     # a fresh spawned process holds none until it plans (without the warm-up this fails)
     assert all(n >= 1 for n in loaded.values()), loaded
+
+
+def hold_until_stopped(backend, stop, seconds: float) -> str:
+    """A job: wait for its stop event (at most ``seconds``); whether it was stopped."""
+    return "stopped" if stop.wait(seconds) else "ran to its end"
+
+
+def test_a_job_cancelled_while_it_waits_for_a_worker_starts_stopped():
+    """The only worker is busy; a second job, cancelled before it has a worker (``cancel``
+    cannot reach it yet: ``cancelled`` says so), starts stopped once it gets one."""
+    executor = ProcessExecutor(BackendSpec("local"), 1)
+    answers: dict[str, str] = {}
+
+    def call(job_id: str, **kw) -> None:
+        answers[job_id] = executor.call(job_id, hold_until_stopped, 60.0, **kw)
+
+    try:
+        executor.warm()
+        first = threading.Thread(target=call, args=("first",))
+        first.start()
+        time.sleep(0.5)  # the first job has the worker
+        second = threading.Thread(target=call, args=("second",), kwargs={"cancelled": lambda: True})
+        second.start()
+        time.sleep(0.2)  # the second waits for it
+        assert not executor.cancel("second")  # not running: nothing to reach
+        assert executor.cancel("first")
+        first.join(30)
+        second.join(30)
+    finally:
+        executor.close()
+    assert answers == {"first": "stopped", "second": "stopped"}

@@ -78,3 +78,15 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "cue ball" in capsys.readouterr().err
     assert cli_main(["shots", write(tmp_path), "--threads", "0"]) == 2
     assert "--threads" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["shots", "plan"])
+def test_an_impossible_table_is_refused_naming_the_ball(tmp_path, capsys, command):
+    """Overlapping balls or a ball off the table: the same check as ``simulate`` and the
+    REST API's 422, before anything is computed."""
+    for balls, expected in (({"0": [0.5, 0.5], "8": [0.51, 0.5]}, "state.balls: balls 0 and 8 overlap"),
+                            ({"0": [-3.0, 0.5], "8": [1.0, 0.5]}, "state.balls: ball 0")):
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps({"table": "8ft", "balls": balls}))
+        assert cli_main([command, str(path)]) == 2
+        assert expected in capsys.readouterr().err

@@ -214,6 +214,27 @@ def test_break_is_the_break_stroke(backend):
     assert result.stats.simulations == 0 and result.stats.nodes == 0
 
 
+def test_a_break_with_the_cue_ball_in_hand_is_played_from_behind_the_head_string(backend):
+    """No cue ball on the table, ball in hand: the plan places it one radius behind the
+    head string (beside the long axis when a ball lies there) and breaks from there; the
+    stroke opens the rack as ``break_stroke`` from that spot does."""
+    from planner.game.state import new_game, place_for_break
+
+    racked = new_game(TABLE, 3)
+    g = racked.replace(balls=racked.balls.with_ball(0, None), ball_in_hand=True)
+    result = plan(g, PlanConfig(), backend)
+    x, y = result.placement
+    R = DEFAULT_PARAMS.radius
+    assert result.best.kind == "break" and (x, y) == (TABLE.head_string_x - R, 0.5 * TABLE.width)
+    placed = g.balls.with_ball(0, (x, y))
+    assert result.stroke.angle == break_stroke(TABLE, placed, DEFAULT_PARAMS).angle
+    assert result.stroke.impulse == ROBOT_DEFAULT.p_max
+    blocked = g.replace(balls=g.balls.with_ball(1, (x + 0.01, y)))
+    assert place_for_break(blocked)[1] == (x, 0.4 * TABLE.width)
+    with pytest.raises(ValueError, match="not a break"):
+        place_for_break(racked)
+
+
 def test_human_samples_follow_what_the_arm_believes(backend):
     """Minimax (human judged by Ph): each human pot's σ* matches its Ph over its AAD;
     safeties keep the human's σθ.  Rational, or human_noise 'skill': the constant σθ."""

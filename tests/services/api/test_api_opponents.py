@@ -154,3 +154,19 @@ def test_fit_from_observations(client: TestClient) -> None:
     request = s.PlanRequest.model_validate({"state": state, "options": options}, strict=False)
     direct = compute_plan(game_from_wire(request.state, "8ft"), request.options, fitted, LocalBackend())
     assert [sg["q"] for sg in plan["suggestions"]] == [sg.q for sg in direct.suggestions]
+
+
+def test_a_fit_that_gives_no_model_is_refused_and_the_model_stays(client: TestClient) -> None:
+    """Pots that all went in leave fp unfittable: the fit answers 422 naming why, stores
+    nothing, and plans keep the model they had (here the online one)."""
+    posted = [o for o in map(observe, range(1, 12)) if o is not None and o["target_ball"] is not None][:4]
+    for obs in posted:
+        obs["outcome"] = {"pocketed": [obs["target_ball"]], "foul": False}
+        assert client.post("/v1/opponents/erin/observations", json=obs, headers=AUTH).status_code == 201
+    before = client.get("/v1/opponents/erin").json()
+    assert before["source"] == "online" and before["n_pots"] == len(posted)
+    resp = client.post("/v1/opponents/erin/fit", headers=AUTH)
+    assert resp.status_code == 422, resp.text
+    detail = resp.json()["detail"][0]
+    assert detail["loc"] == ["path", "opponent_id"] and "no model from them" in detail["msg"]
+    assert client.get("/v1/opponents/erin").json() == before

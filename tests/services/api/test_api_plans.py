@@ -134,6 +134,18 @@ def test_the_break(client: TestClient) -> None:
     assert body["stroke"]["impulse"] == pytest.approx(min(break_stroke(TABLE, rack(TABLE, seed=1)).impulse, robot.p_max))
 
 
+def test_the_break_with_the_cue_ball_in_hand(client: TestClient) -> None:
+    """The breaker has ball in hand and the camera sees no cue ball: the plan says where to
+    place it (behind the head string) and the break from there."""
+    balls = {b: xy for b, xy in rack(TABLE, seed=1).to_dict().items() if b != 0}
+    state = {"balls": [{"id": b, "x": x, "y": y} for b, (x, y) in balls.items()], "is_break": True,
+             "ball_in_hand": True}
+    resp = client.post("/v1/plans", json={"state": state}, headers=AUTH)
+    assert resp.status_code == 200, resp.text
+    body = resp.json()
+    assert body["kind"] == "break" and body["cue_ball"][0] < TABLE.head_string_x
+
+
 def test_time_budget_bounds_the_depth(client: TestClient) -> None:
     body = client.post("/v1/plans", json=plan_body(depth=3, time_budget_s=0.5), headers=AUTH).json()
     assert body["status"] == "done" and body["stats"]["depth"] < 3

@@ -157,6 +157,9 @@ def test_simulate_rate_limit_and_request_ids(tmp_path) -> None:
         limited = c.post("/v1/simulate", json=sim_body(CUE_AND_ONE))
         assert limited.status_code == 429 and 1 <= int(limited.headers["retry-after"]) <= 60
         assert c.post("/v1/simulate", json=sim_body(CUE_AND_ONE), headers=AUTH).status_code == 200  # another client
+        made_up = [c.post("/v1/simulate", json=sim_body(CUE_AND_ONE), headers={"Authorization": f"Bearer x{k}"})
+                   for k in range(3)]
+        assert [r.status_code for r in made_up] == [429] * 3  # a token that is not ours is the same address
         assert c.get("/healthz", headers={"X-Request-ID": "robot-1.42"}).headers["x-request-id"] == "robot-1.42"
         made = c.get("/healthz", headers={"X-Request-ID": "bad id with spaces"}).headers["x-request-id"]
         assert len(made) == 32 and " " not in made  # an unsafe id is replaced, never echoed
