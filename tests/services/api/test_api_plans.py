@@ -309,3 +309,33 @@ def test_delete_stops_a_running_search(tmp_path: Path) -> None:
             time.sleep(0.02)
         assert stop.status_code in (200, 202) and c.get(location).json()["status"] == "cancelled"
         assert time.monotonic() - started < 30  # at its next chunk, not at the end of a depth-3 search
+
+
+@pytest.mark.slow
+def test_opponent_models_are_learnt_beside_the_plans_never_in_a_plan_slot(tmp_path: Path) -> None:
+    """Worker processes, one plan slot, no queue, a long plan running: the opponent's model
+    still updates at once (its own worker), and a plan naming the opponent is refused
+    with 429 like any other, instead of waiting for the plan slot."""
+    from api_client import observation
+
+    with make_client(tmp_path, plan_workers="processes", max_concurrent_plans=1, max_queued_plans=0) as c:
+        assert c.post("/v1/plans", json=plan_body("warm", depth=0), headers=AUTH).status_code == 200
+        assert c.post("/v1/opponents/ann/observations", json=observation("o1"), headers=AUTH).status_code == 201
+        assert c.get("/v1/opponents/ann").json()["source"] == "online"
+        long = c.post("/v1/plans", json=plan_body("long", depth=3, time_budget_s=120),
+                      headers=AUTH | {"Prefer": "respond-async"})
+        location = long.headers["location"]
+        deadline = time.monotonic() + 60
+        while c.get(location).json()["status"] != "running" and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert c.post("/v1/opponents/ann/observations", json=observation("o2"), headers=AUTH).status_code == 201
+        shown = c.get("/v1/opponents/ann").json()
+        assert shown["source"] == "online" and shown["n_observations"] == 2
+        assert c.get(location).json()["status"] == "running"  # the update did not wait for it
+        named = c.post("/v1/plans", json=plan_body("named", depth=0, opponent_id="ann"), headers=AUTH)
+        assert named.status_code == 429, named.text
+        assert c.get(location).json()["status"] == "running"
+        c.delete(location, headers=AUTH)
+        while c.get(location).status_code == 202 and time.monotonic() < deadline + 60:
+            time.sleep(0.05)
+        assert c.get(location).json()["status"] == "cancelled"
