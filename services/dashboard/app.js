@@ -271,12 +271,17 @@
     return answer.data;
   }
 
-  // Simulate the chosen stroke of the last plan from its state (placing the cue ball first).
+  // Where a plan's strokes start: the cue ball's placement (ball in hand), else where the
+  // robot moved it to reach (with repositioning), else null (where it lies).
+  const cueSpot = (sg, plan) => sg.cue_ball || (plan && plan.repositioned) || null;
+
+  // Simulate the chosen stroke of the last plan from its state (placing or moving the cue ball first).
   async function playChosen() {
     const plan = app.lastPlan;
     if (!plan) throw new Error("no plan to play");
-    const balls = plan.state.balls.filter((b) => !(plan.cue_ball && b.id === 0));
-    if (plan.cue_ball) balls.push({ id: 0, x: plan.cue_ball[0], y: plan.cue_ball[1] });
+    const spot = cueSpot(plan, plan);
+    const balls = plan.state.balls.filter((b) => !(spot && b.id === 0));
+    if (spot) balls.push({ id: 0, x: spot[0], y: spot[1] });
     renderState({ ...plan.state, balls, ball_in_hand: false });
     $("stroke-angle").value = fmt((plan.stroke.angle * 180) / Math.PI, 2);
     $("stroke-speed").value = fmt(plan.stroke.impulse / app.geometry.ball_mass, 2);
@@ -328,9 +333,14 @@
     g.dataset.kind = sg.kind || "";
     const R = app.geometry.ball_radius;
     const ball = (id) => app.state && app.state.balls.find((b) => b.id === id);
-    const cue = sg.cue_ball ? { x: sg.cue_ball[0], y: sg.cue_ball[1] } : ball(0);
+    const spot = cueSpot(sg, app.lastPlan);
+    const cue = spot ? { x: spot[0], y: spot[1] } : ball(0);
     if (!cue) return;
-    if (sg.cue_ball) el("circle", { class: "cue-placement", cx: cue.x, cy: sy(cue.y), r: 1.6 * R }, g);
+    if (spot) {
+      el("circle", { class: sg.cue_ball ? "cue-placement" : "cue-reposition", cx: cue.x, cy: sy(cue.y), r: 1.6 * R }, g);
+      const from = ball(0);
+      if (!sg.cue_ball && from) el("line", { class: "cue-move", x1: from.x, y1: sy(from.y), x2: cue.x, y2: sy(cue.y) }, g);
+    }
     const dx = Math.cos(sg.stroke.angle), dy = Math.sin(sg.stroke.angle);
     el("line", { class: "cue-stick", x1: cue.x - dx * 1.5 * R, y1: sy(cue.y - dy * 1.5 * R), x2: cue.x - dx * 0.8, y2: sy(cue.y - dy * 0.8) }, g);
     const target = sg.target_ball == null ? null : ball(sg.target_ball);

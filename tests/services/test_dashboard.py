@@ -92,10 +92,11 @@ def attrs(element, *names: str) -> list[float]:
 
 
 def check_cue_line(driver, plan: dict) -> None:
-    """The cue line starts at the cue ball (or its placement) and points along the stroke."""
+    """The cue line starts at the cue ball (or its placement, or where the robot moved it)
+    and points along the stroke."""
     from selenium.webdriver.common.by import By
 
-    cue = plan["cue_ball"] or next([b["x"], b["y"]] for b in plan["state"]["balls"] if b["id"] == 0)
+    cue = plan["cue_ball"] or plan["repositioned"] or next([b["x"], b["y"]] for b in plan["state"]["balls"] if b["id"] == 0)
     line = driver.find_element(By.CSS_SELECTOR, "#layer-plan line.cue-line")
     x1, y1, x2, y2 = attrs(line, "x1", "y1", "x2", "y2")
     assert (x1, TABLE.width - y1) == pytest.approx(tuple(cue), abs=1e-9)  # SVG y points down
@@ -203,3 +204,38 @@ def test_a_plan_posted_by_another_client_appears_live(server: str, browser) -> N
     assert events[-3:] == ["queued", "started", "finished"]
     ARTIFACTS.mkdir(exist_ok=True)
     browser.save_screenshot(str(ARTIFACTS / "dashboard-follow.png"))
+
+
+def test_a_repositioning_plan_is_drawn_and_played_from_the_moved_cue_ball(server: str, browser) -> None:
+    """With repositioning the robot first moves a cue ball it cannot reach: the stroke is
+    drawn from where it moved it, with the move shown, and played from there."""
+    from selenium.webdriver.common.by import By
+
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    balls = [{"id": 0, "x": 1.0, "y": 0.5}, {"id": 3, "x": 1.9, "y": 0.3}, {"id": 8, "x": 0.4, "y": 0.8},
+             {"id": 12, "x": 1.6, "y": 0.9}]  # the cue ball beyond the robot's reach
+    state = {"table": "8ft", "balls": balls, "groups": ["solids", "stripes"], "to_move": 0}
+    posted = httpx.post(f"{server}/v1/plans", json={"table_id": "reach", "state": state, "options": {
+        "kinematic_mode": "with-repositioning", "depth": 1}}, headers=auth | {"Prefer": "respond-async"})
+    assert posted.status_code == 202, posted.text
+    for _ in range(WAIT_S * 20):  # a bound, not a pace
+        if (answer := httpx.get(server + posted.headers["location"])).status_code != 202:
+            break
+        threading.Event().wait(0.05)
+    assert answer.status_code == 200, answer.text
+    plan = answer.json()
+    moved = plan["repositioned"]
+    assert moved is not None and math.dist(moved, (1.0, 0.5)) > R
+
+    browser.get(server + "/")
+    wait_for(browser, "window.robopool && window.robopool.state")
+    browser.execute_async_script("window.robopool.showPlan(arguments[0]).then(arguments[1]);", plan)
+    check_cue_line(browser, plan)
+    move = browser.find_element(By.CSS_SELECTOR, "#layer-plan line.cue-move")
+    x1, y1, x2, y2 = attrs(move, "x1", "y1", "x2", "y2")
+    assert (x1, TABLE.width - y1, x2, TABLE.width - y2) == pytest.approx((1.0, 0.5, *moved), abs=1e-9)
+    browser.execute_async_script("window.robopool.playChosen().then(arguments[0]);")
+    wait_for(browser, "document.getElementById('status').textContent === 'stroke simulated'")
+    cue_path = browser.find_element(By.CSS_SELECTOR, '#layer-paths path.trajectory[data-ball="0"]').get_attribute("d")
+    x0, y0 = (float(v) for v in cue_path.split(" L")[0].removeprefix("M").split())
+    assert (x0, TABLE.width - y0) == pytest.approx(tuple(moved), abs=1e-4)  # (the trajectory is rounded)
