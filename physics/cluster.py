@@ -15,7 +15,8 @@ linear spring both hold at every speed), the balls' displacements during the imp
 integrated with symplectic Euler at contact_time/40 until no contact is loaded for a
 whole contact time and no pair is about to meet, and the positions are left where they
 were (the impact takes no time).  An impact of two balls with no third one that close
-stays with ``collide.ball_ball``; this only runs for three or more.  Each contact's normal impulse then drives the
+stays with ``collide.ball_ball``; this only runs for three or more (the cluster is
+``events.linked_group`` of the pair, its gap the closing speed times the contact time).  Each contact's normal impulse then drives the
 ball–ball friction of SPEC §2.4 (``collide.pair_friction``).
 
 Momentum is conserved exactly (pairwise equal and opposite forces).  The dashpot only
@@ -36,31 +37,6 @@ from .params import P_BB_MODEL, P_CONTACT_TIME, P_E_B, P_MASS, P_RADIUS
 
 STEPS_PER_CONTACT = 40
 MAX_CONTACT_TIMES = 60  # the integration stops after this many contact times at most
-
-
-@njit(nogil=True, cache=True)
-def cluster_members(pos, active, n_active, i, j, gap, R, group) -> int:
-    """Balls i and j and every ball on the table linked to them through centre distances
-    ≤ 2R + gap; writes their ids to ``group`` (i, j first) and returns how many."""
-    group[0] = i
-    group[1] = j
-    n = 2
-    q = 0
-    reach = (2.0 * R + gap) ** 2
-    while q < n:
-        a = group[q]
-        q += 1
-        for m in range(n_active):
-            b = active[m]
-            known = False
-            for k in range(n):
-                if group[k] == b:
-                    known = True
-                    break
-            if not known and (pos[a, 0] - pos[b, 0]) ** 2 + (pos[a, 1] - pos[b, 1]) ** 2 <= reach:
-                group[n] = b
-                n += 1
-    return n
 
 
 @njit(nogil=True, cache=True, _nrt=True)

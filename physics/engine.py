@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .cluster import cluster_impact, cluster_members
+from .cluster import cluster_impact
 from .collide import (
     ball_ball,
     cushion,
@@ -41,10 +41,11 @@ from .events import (
     EV_NONE,
     EV_POCKET,
     EV_STROKE,
+    TOUCH,
     ball_pair_time,
+    linked_group,
     out_of_reach,
     pair_contact,
-    pressed_group,
     rail_contact,
     rail_time,
 )
@@ -300,11 +301,11 @@ def run_shot(
         kind = ek
         if ek == EV_BALL:
             if pair_contact(pos, vel, spin, motion, ea, eb, prm) == CONTACT_PRESSED:
-                n_changed = pressed_group(pos, vel, spin, motion, active, n_active, ea, eb, prm, group)
+                n_changed = linked_group(pos, vel, spin, motion, active, n_active, ea, eb, TOUCH, True, prm, group)
                 tandem(vel, spin, group, n_changed)
             else:
                 reach = pair_approach(pos, vel, ea, eb) / (2.0 * R) * prm[P_CONTACT_TIME]
-                n_changed = cluster_members(pos, active, n_active, ea, eb, reach, R, group)
+                n_changed = linked_group(pos, vel, spin, motion, active, n_active, ea, eb, reach, False, prm, group)
                 if n_changed > 2:
                     cluster_impact(pos, vel, spin, group, n_changed, prm)
                 else:

@@ -133,7 +133,7 @@ def pair_contact(pos, vel, spin, motion, i, j, prm) -> int:
     """Classify the contact of touching balls i and j (``contact_class``); detection and
     resolution share it.  CONTACT_RIGID: both move on identical trajectories (a tandem
     pair).  A CONTACT_PRESSED pair is resolved by ``collide.tandem`` over its
-    ``pressed_group``, a CONTACT_CLOSING one by ``collide.ball_ball``."""
+    ``linked_group``, a CONTACT_CLOSING one by ``collide.ball_ball``."""
     ax, ay, bx, by, cx, cy = trajectory(pos, vel, spin, motion, i, prm)
     ax2, ay2, bx2, by2, cx2, cy2 = trajectory(pos, vel, spin, motion, j, prm)
     ax -= ax2
@@ -159,20 +159,18 @@ def rail_contact(pos, vel, spin, motion, i, nx, ny, curvature, prm) -> int:
     return contact_class(normal_speed(vel, i, nx, ny), 2.0 * (ax * nx + ay * ny), curvature * (bx * bx + by * by))
 
 
-@njit(nogil=True, cache=True, inline="always")
-def touching(pos, i, j, R) -> bool:
-    """Centres of balls i and j within 2R + TOUCH."""
-    dx = pos[i, 0] - pos[j, 0]
-    dy = pos[i, 1] - pos[j, 1]
-    return dx * dx + dy * dy <= (2.0 * R + TOUCH) ** 2
-
-
 @njit(nogil=True, cache=True)
-def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) -> int:
-    """The balls held together with the pressed pair (i, j): every ball reachable from it
-    through touching pairs that are CONTACT_PRESSED or CONTACT_RIGID (a ball pushing a
-    row of balls moves the row).  Writes their ids to ``group`` and returns how many."""
+def linked_group(pos, vel, spin, motion, active, n_active, i, j, gap, pressed, prm, group) -> int:
+    """Balls i and j and every ball on the table linked to them, through any chain of
+    links: centres within 2R + ``gap`` and, with ``pressed``, a CONTACT_PRESSED or
+    CONTACT_RIGID contact.  Writes their ids to ``group`` (i, j first) and returns how many.
+
+    With ``pressed`` and gap TOUCH: the balls held together with a pressed pair (a ball
+    pushing a row of balls moves the row; ``collide.tandem``).  Without, gap = the closing
+    speed times the contact time: the balls an impact reaches while it lasts
+    (``cluster.cluster_impact``)."""
     R = prm[P_RADIUS]
+    reach = (2.0 * R + gap) ** 2
     group[0] = i
     group[1] = j
     n = 2
@@ -187,12 +185,14 @@ def pressed_group(pos, vel, spin, motion, active, n_active, i, j, prm, group) ->
                 if group[k] == b:
                     known = True
                     break
-            if known or not touching(pos, a, b, R):
+            if known or (pos[a, 0] - pos[b, 0]) ** 2 + (pos[a, 1] - pos[b, 1]) ** 2 > reach:
                 continue
-            contact = pair_contact(pos, vel, spin, motion, min(a, b), max(a, b), prm)
-            if contact == CONTACT_PRESSED or contact == CONTACT_RIGID:
-                group[n] = b
-                n += 1
+            if pressed:
+                contact = pair_contact(pos, vel, spin, motion, min(a, b), max(a, b), prm)
+                if contact != CONTACT_PRESSED and contact != CONTACT_RIGID:
+                    continue
+            group[n] = b
+            n += 1
     return n
 
 
