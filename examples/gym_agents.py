@@ -47,12 +47,16 @@ class PlannerAgent:
         return encode(action, self.table)
 
 
-def play(env: gymnasium.Env, agent, games: int) -> tuple[int, int, float]:
-    """(wins, draws, mean return) over ``games`` games, seeds 0 … games−1, breakers alternating."""
-    wins = draws = 0
+def play(env: gymnasium.Env, agent, games: int) -> tuple[int, int, int, float]:
+    """(wins, draws, racks, mean return) over ``games`` episodes, seeds 0 … games−1,
+    breakers alternating.  ``racks`` adds to the episodes the racks the opponent finished
+    before the agent's first stroke (skipped by reset): losses, or draws at the stroke cap."""
+    wins = draws = racks = 0
     total = 0.0
     for g in range(games):
-        obs, _ = env.reset(seed=g, options={"breaker": g % 2})
+        obs, start = env.reset(seed=g, options={"breaker": g % 2})
+        racks += 1 + start["racks_skipped"]
+        draws += start["racks_skipped"] - start["racks_skipped_lost"]
         step, done = 0, False
         while not done:
             obs, reward, terminated, truncated, info = env.step(agent(obs, step))
@@ -61,7 +65,7 @@ def play(env: gymnasium.Env, agent, games: int) -> tuple[int, int, float]:
             done = terminated or truncated
         wins += info["winner"] == 0
         draws += truncated
-    return wins, draws, total / games
+    return wins, draws, racks, total / games
 
 
 def main() -> None:
@@ -74,8 +78,9 @@ def main() -> None:
     for name, agent in (("random", RandomAgent(env, seed=0)), (f"planner (depth {args.depth})",
                                                                  PlannerAgent(env, args.depth))):
         started = time.perf_counter()
-        wins, draws, mean = play(env, agent, args.games)
-        print(f"{name:<18} vs {args.opponent}: won {wins}/{args.games} (draws {draws}), "
+        wins, draws, racks, mean = play(env, agent, args.games)
+        print(f"{name:<18} vs {args.opponent}: won {wins}/{racks} racks (draws {draws}; "
+              f"{racks - args.games} finished by the opponent before the agent moved), "
               f"mean return {mean:+.1f}, {time.perf_counter() - started:.1f} s")
 
 

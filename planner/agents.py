@@ -22,7 +22,7 @@ import numpy as np
 from physics import DEFAULT_PARAMS, Params, Stroke
 from planner.game.agent import Action
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill, own_break
-from planner.game.state import GameState, free_spot, place_cue_ball
+from planner.game.state import GameState, free_spot, place_cue_ball, place_for_break
 from planner.human.choice import HUMAN_CANDIDATES, HumanChooser
 from planner.human.model import HumanModel
 from planner.robot.reach import KinematicMode
@@ -37,7 +37,9 @@ from planner.simulation import SimulationBackend
 
 
 def _break(game: GameState, skill: PlayerSkill, params: Params) -> Action:
-    return Action(own_break(game.table, game.balls, skill, params))
+    """The break at the player's own strength, from behind the head string with ball in hand."""
+    game, placement = place_for_break(game, params)
+    return Action(own_break(game.table, game.balls, skill, params), placement)
 
 
 def _stroke(row: np.ndarray) -> Stroke:

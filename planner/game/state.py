@@ -305,14 +305,16 @@ def place_cue_ball(game: GameState, xy: tuple[float, float], params: Params = DE
 BREAK_SPOTS = (0.5, 0.4, 0.6, 0.3, 0.7)  # across the table (share of its width), first free one taken
 
 
-def place_for_break(game: GameState, params: Params = DEFAULT_PARAMS) -> tuple[GameState, tuple[float, float]]:
-    """The breaker with ball in hand and no cue ball on the table places it behind the
-    head string (SPEC §3): one radius behind it, on the long axis or, where a ball is in
-    the way, the nearest free spot of ``BREAK_SPOTS``.  Returns the game with the cue ball
-    placed and the spot (m).  Raises ValueError when it is not such a break or no spot is
-    free."""
-    if not (game.is_break and game.ball_in_hand and not game.balls.has(CUE)):
-        raise ValueError("place_for_break: not a break with ball in hand and no cue ball on the table")
+def place_for_break(game: GameState, params: Params = DEFAULT_PARAMS) -> tuple[GameState, tuple[float, float] | None]:
+    """The table the breaker breaks from: as it is, unless the breaker has ball in hand;
+    then the cue ball (on the table or not) is placed behind the head string (SPEC §3),
+    one radius behind it, on the long axis or, where a ball is in the way, the first free
+    spot of ``BREAK_SPOTS``.  Returns the game and the spot (m; None: not placed).
+    Raises ValueError when the game is not at its break or no spot is free."""
+    if not game.is_break:
+        raise ValueError("place_for_break: the game is not at its break")
+    if not game.ball_in_hand:
+        return game, None
     x = game.table.head_string_x - params.radius
     for share in BREAK_SPOTS:
         spot = (x, share * game.table.width)

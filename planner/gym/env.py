@@ -25,9 +25,12 @@ class EightBallEnv(gym.Env):
     (``without-repositioning`` by default: the robot's reach; ``without-constraints`` for
     none); ``skill``: its execution noise and impulse range; ``reward``: ``spec`` (balls ±1,
     win ±``w``, SPEC §8) or ``win`` (±1 at the end only).  ``reset(options={"breaker": 0|1})``
-    chooses who breaks (random otherwise).  ``info``: the rack seed and breaker after a
-    reset; after a step the agent's ``foul`` (0/1), ``opponent_strokes``, ``strokes`` (of
-    the game) and ``winner`` (−1 none); ``game`` (the GameState) always.
+    chooses who breaks (random otherwise).  ``info``: after a reset the rack seed and
+    breaker, ``opening_reward`` (the opponent's strokes before the agent's first, added
+    to the first step's reward) and the racks the opponent finished before the agent
+    moved (``racks_skipped``, ``racks_skipped_lost``; ``planner.gym.episodes``); after a
+    step the agent's ``foul`` (0/1), ``opponent_strokes``, ``strokes`` (of the game) and
+    ``winner`` (−1 none); ``game`` (the GameState) always.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 1}

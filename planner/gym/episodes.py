@@ -12,6 +12,14 @@ the agent's side, summed over its stroke and the opponent's strokes that follow:
 +1 per ball of the agent's group pocketed, −1 per ball of the opponent's group, ±w for
 a win / loss (21)–(23); with ``reward="win"`` only ±1 for a win / loss.  A draw by the
 stroke cap truncates the episode; a win or loss terminates it.
+
+An episode starts at the agent's first turn.  The opponent's strokes before it (its break,
+and a run from there) are played at reset: their reward (``opening_reward`` in the reset
+info) is added to the first step's, so an episode's return is the whole game's.  A rack
+the opponent finishes before the agent moves (a break and run, or the stroke cap) has no
+episode: reset draws the next rack and counts it (``racks_skipped``, ``racks_skipped_lost``:
+those the opponent won; an evaluation counts them as losses), and gives up after
+``MAX_SKIPPED`` in a row.
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ from planner.simulation import LocalBackend, SimulationBackend
 OPPONENTS = ("model-human", "human-like", "greedy", "random", "planner")
 REWARDS = ("spec", "win")
 SEED_BOUND = 2**31
+MAX_SKIPPED = 100  # racks in a row the opponent may finish before the agent moves
 
 
 @dataclass(frozen=True)
@@ -115,6 +124,7 @@ class Episode:
     game: GameState
     rng: np.random.Generator
     number: int = 0  # strokes played
+    opening: float = 0.0  # reward of the opponent's strokes before the agent's first, paid at its first step
 
 
 class Episodes:
@@ -140,21 +150,32 @@ class Episodes:
 
     def reset(self, k: int, rng: np.random.Generator, breaker: int | None = None) -> dict:
         """Episode ``k`` anew from ``rng``: a rack, the breaker (random unless given), and
-        the opponent's strokes until the agent is to move.  Returns the info."""
+        the opponent's strokes until the agent is to move (racks it finishes first are
+        skipped and counted: the module docstring).  Returns the info."""
+        skipped = lost = 0
         while True:
             seed = int(rng.integers(SEED_BOUND))
             first = int(rng.integers(2)) if breaker is None else int(breaker)
             ep = Episode(new_game(self.table, seed, first, self.rules, self.params), rng)
             self.episodes[k] = ep
-            _, info = self._opponent_turns([k])
+            opening, info = self._opponent_turns([k])
             if not ep.game.over:
-                return {"rack_seed": seed, "breaker": first, **info[0]}
+                ep.opening = float(opening[0])
+                return {"rack_seed": seed, "breaker": first, **info[0], "opening_reward": ep.opening,
+                        "racks_skipped": skipped, "racks_skipped_lost": lost}
+            skipped += 1
+            lost += ep.game.winner == 1
+            if skipped >= MAX_SKIPPED:
+                self.episodes[k] = None
+                raise RuntimeError(f"the opponent finished {skipped} racks in a row before the agent's first "
+                                   f"stroke ({lost} won, the rest drawn at the stroke cap "
+                                   f"{self.rules.stroke_cap}): no episode to start")
 
     def step(self, ks: list[int], actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
         """The agent's stroke in episodes ``ks`` (actions (len(ks), 6)), then the opponent's.
         Returns rewards, terminated, truncated (each (len(ks),)) and the infos."""
         eps = [self._live(k) for k in ks]
-        acts = [decode(a, ep.game, self.player.skill) for a, ep in zip(actions, eps, strict=True)]
+        acts = [decode(a, ep.game, self.player.skill, self.params) for a, ep in zip(actions, eps, strict=True)]
         normals = np.stack([ep.rng.standard_normal(4) for ep in eps]) if eps else np.zeros((0, 4))
         played = play_strokes([ep.game for ep in eps], acts, [self.player] * len(eps), normals, self.profile,
                               self.params)
@@ -162,7 +183,8 @@ class Episodes:
         fouls = np.zeros(len(ks), np.int64)
         for i, (ep, (game, verdict)) in enumerate(zip(eps, played, strict=True)):
             ep.game, ep.number = game, ep.number + 1
-            rewards[i] = reward_of(verdict, 0, self.w, self.reward)
+            rewards[i] = reward_of(verdict, 0, self.w, self.reward) + ep.opening
+            ep.opening = 0.0
             fouls[i] = verdict.foul != Foul.NONE
         extra, infos = self._opponent_turns(ks)
         rewards += extra

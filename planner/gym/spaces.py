@@ -33,7 +33,17 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from physics import CUE, MAX_OFFSET, N_BALLS, Stroke, Table, TableState, validate_state
+from physics import (
+    CUE,
+    DEFAULT_PARAMS,
+    MAX_OFFSET,
+    N_BALLS,
+    Params,
+    Stroke,
+    Table,
+    TableState,
+    validate_state,
+)
 from planner.game.agent import Action
 from planner.game.skill import PlayerSkill
 from planner.game.state import GameState, Group, free_spot
@@ -90,9 +100,10 @@ def game_from_observation(obs: dict, table: Table) -> GameState:
                      winner=None, draw=False, table=table)
 
 
-def decode(action: np.ndarray, game: GameState, skill: PlayerSkill) -> Action:
+def decode(action: np.ndarray, game: GameState, skill: PlayerSkill, params: Params = DEFAULT_PARAMS) -> Action:
     """The robopool ``Action`` of an action array for ``game`` (bounds in the module
-    docstring; values outside them are clipped)."""
+    docstring; values outside them are clipped; a placement where the cue ball of
+    ``params`` may not stand is moved to the nearest legal spot)."""
     a = np.asarray(action, dtype=np.float64).reshape(-1)
     if a.shape != (6,) or not np.isfinite(a).all():
         raise ValueError(f"an action is 6 finite numbers [angle, impulse, side, top, x, y], got {action!r}")
@@ -107,16 +118,17 @@ def decode(action: np.ndarray, game: GameState, skill: PlayerSkill) -> Action:
     if game.ball_in_hand:
         table = game.table
         xy = (float(np.clip(a[4], 0.0, 1.0)) * table.length, float(np.clip(a[5], 0.0, 1.0)) * table.width)
-        placement = legal_spot(table, game.balls, xy)
+        placement = legal_spot(table, game.balls, xy, params)
     return Action(Stroke(angle, impulse, side, top), placement)
 
 
-def legal_spot(table: Table, balls: TableState, xy: tuple[float, float]) -> tuple[float, float]:
-    """``xy`` if the cue ball may stand there, else the nearest legal spot."""
+def legal_spot(table: Table, balls: TableState, xy: tuple[float, float],
+               params: Params = DEFAULT_PARAMS) -> tuple[float, float]:
+    """``xy`` if the cue ball (of ``params``) may stand there, else the nearest legal spot."""
     try:
-        validate_state(table, balls.with_ball(CUE, xy))
+        validate_state(table, balls.with_ball(CUE, xy), params)
     except ValueError:
-        return free_spot(table, balls, xy)
+        return free_spot(table, balls, xy, params)
     return xy
 
 

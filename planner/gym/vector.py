@@ -4,8 +4,9 @@ step sends the agent's K strokes through one ``physics.simulate_batch`` call
 
 Sub-environment i reset with ``seed`` plays as ``EightBallEnv`` reset with ``seed + i``
 (the same games).  Autoreset is Gymnasium's default ``next-step``: the step after an
-episode ends resets that sub-environment (its action ignored, reward 0).  ``infos`` hold
-arrays (with ``_name`` masks) of the single environment's numeric info.
+episode ends resets that sub-environment (its action ignored, reward 0) and its infos are
+that reset's.  ``infos`` hold arrays (with ``_name`` masks: which sub-environments have
+the key this time) of the single environment's numeric info.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from planner.gym.episodes import Episodes
 from planner.gym.spaces import action_space, observation_space, observe
 from planner.robot.reach import KinematicMode
 
-NUMERIC_INFO = ("foul", "opponent_strokes", "strokes", "winner")
+STEP_INFO = ("foul", "opponent_strokes", "strokes", "winner")
+RESET_INFO = ("rack_seed", "breaker", "opponent_strokes", "strokes", "winner", "racks_skipped", "racks_skipped_lost")
+FLOAT_INFO = ("opening_reward",)  # the rest are integers
 
 
 class EightBallVectorEnv(VectorEnv):
@@ -68,7 +71,7 @@ class EightBallVectorEnv(VectorEnv):
                 self.rngs[i] = seeding.np_random(s)[0]
             infos.append(self.episodes.reset(i, self.rngs[i], breaker))
         self.autoreset[:] = False
-        return self._observations(), self._infos(infos, np.ones(self.num_envs, bool), ("rack_seed", "breaker"))
+        return self._observations(), self._infos(infos, RESET_INFO + FLOAT_INFO)
 
     def step(self, actions: np.ndarray):
         actions = np.asarray(actions)
@@ -84,18 +87,19 @@ class EightBallVectorEnv(VectorEnv):
             rewards[live], terminated[live], truncated[live] = r, te, tr
             for i, info in zip(live, step_infos, strict=True):
                 infos[i] = info
-        mask = ~self.autoreset
         self.autoreset = terminated | truncated
-        return self._observations(), rewards, terminated, truncated, self._infos(infos, mask, NUMERIC_INFO)
+        keys = tuple(dict.fromkeys(STEP_INFO + RESET_INFO + FLOAT_INFO))
+        return self._observations(), rewards, terminated, truncated, self._infos(infos, keys)
 
     def _observations(self):
         obs = [observe(self.episodes.game(i), self.table) for i in range(self.num_envs)]
         out = create_empty_array(self.single_observation_space, self.num_envs)
         return concatenate(self.single_observation_space, obs, out)
 
-    def _infos(self, infos: list[dict], mask: np.ndarray, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    def _infos(self, infos: list[dict], keys: tuple[str, ...]) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         for key in keys:
-            out[key] = np.array([int(info.get(key, 0)) for info in infos], np.int64)
-            out[f"_{key}"] = mask & np.array([key in info for info in infos])
+            kind = np.float64 if key in FLOAT_INFO else np.int64
+            out[key] = np.array([info.get(key, 0) for info in infos], kind)
+            out[f"_{key}"] = np.array([key in info for info in infos])
         return out

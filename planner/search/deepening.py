@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from physics import CUE, Stroke
+from physics import Stroke
 from planner.game.skill import own_break
 from planner.game.state import GameState, place_for_break
 from planner.search.backup import backup_tree, depth0
@@ -91,9 +91,7 @@ def plan(game: GameState, config: PlanConfig, backend: SimulationBackend,
         raise ValueError("plan: the game is over")
     started = time.perf_counter()
     if game.is_break:
-        placement = None
-        if game.ball_in_hand and not game.balls.has(CUE):
-            game, placement = place_for_break(game, config.params)
+        game, placement = place_for_break(game, config.params)
         stroke = own_break(game.table, game.balls, config.robot, config.params)
         best = Suggestion(stroke, 0.0, 0.0, None, None, "break", placement=placement)
         return PlanResult((best,), TreeStats(0, 0, 0, time.perf_counter() - started, 0), game.to_move)

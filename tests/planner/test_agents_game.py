@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from physics import Table
-from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
 from planner.game.agent import Watched
 from planner.game.rules import Foul
-from planner.game.runner import play_game
-from planner.game.state import RulesConfig
+from planner.game.runner import execute, play_game
+from planner.game.state import RulesConfig, new_game
 from planner.human.model import HumanModel
 from planner.search import PlanConfig
 from workers import LocalBackend
@@ -56,6 +56,20 @@ def test_a_watched_agent_plays_as_itself_and_shows_each_decision():
     own = [t for t in game.strokes if t.player == 0]
     assert seen[0::2] == [("before", 0)] * len(own)
     assert [None if s is None else tuple(s.as_array().tolist()) for _, s in seen[1::2]] == [t.planned for t in own]
+
+
+def test_every_player_breaks_with_the_cue_ball_in_hand(backend):
+    """A break with ball in hand and no cue ball on the table: every agent places it behind
+    the head string and breaks from there, and the runner plays it."""
+    racked = new_game(TABLE, 2)
+    start = racked.replace(balls=racked.balls.with_ball(0, None), ball_in_hand=True)
+    players = (Greedy(), RandomLegal(), ModelHuman(HumanModel(), backend), HumanLike(HumanModel(), backend),
+               RobotPlanner(CHEAP, backend))
+    for agent in players:
+        action = agent.act(start, 1)
+        assert action.placement is not None and action.placement[0] < TABLE.head_string_x, agent.name
+        after, _, executed, _ = execute(start, action, agent, seed=1, number=0)
+        assert executed is not None and after.strokes == 1 and not after.is_break, agent.name
 
 
 def test_breaker_alternates_and_seeds_differ(backend):

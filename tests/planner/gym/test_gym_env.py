@@ -17,7 +17,7 @@ from physics import CUE, MAX_OFFSET, Stroke, Table, TableState
 from planner.agents import Greedy
 from planner.game.agent import Action
 from planner.game.skill import ROBOT_DEFAULT
-from planner.game.state import GameState, Group
+from planner.game.state import GameState, Group, new_game
 from planner.gym import ENV_ID, EightBallEnv, decode, encode, game_from_observation
 
 TABLE = Table.preset("8ft")
@@ -180,3 +180,80 @@ def test_the_human_like_opponent_plays_reproducibly_by_name():
     assert a_rew == b_rew and len(a_obs) == len(b_obs)
     for x, y in zip(a_obs, b_obs, strict=True):
         np.testing.assert_array_equal(x["balls"], y["balls"])
+
+
+def test_the_opponent_s_opening_strokes_are_paid_at_the_first_step():
+    """The opponent breaks and pots before the agent's first stroke: reset reports that
+    reward and the first step pays it, once (the same game without it differs by exactly
+    that at the first step and not after)."""
+    kw = {"opponent": "model-human", "reach": "without-constraints", "w": 0.0}  # a human's full break
+    actions = fixed_actions(3, seed=4)
+    for seed in range(40):
+        paid = EightBallEnv(**kw)
+        _, info = paid.reset(seed=seed, options={"breaker": 1})
+        if info["opening_reward"] != 0:
+            break
+    else:
+        pytest.fail("no rack in 40 where the opponent pots before the agent moves")
+    unpaid = EightBallEnv(**kw)
+    unpaid.reset(seed=seed, options={"breaker": 1})
+    unpaid.episodes.episodes[0].opening = 0.0
+    for k, a in enumerate(actions):
+        _, r_paid, te, tr, _ = paid.step(a)
+        _, r_unpaid, _, _, _ = unpaid.step(a)
+        assert r_paid - r_unpaid == (info["opening_reward"] if k == 0 else 0.0)
+        if te or tr:
+            break
+
+
+def test_racks_the_opponent_finishes_first_are_counted_not_hidden():
+    """With a stroke cap of 2 an opponent's break that keeps the turn ends the rack in a
+    draw before the agent moves: reset skips it and says so; with a cap of 1 no rack ever
+    reaches the agent, and reset gives up with a clear error instead of looping."""
+    from planner.game.state import RulesConfig
+
+    env = EightBallEnv(opponent="model-human", rules=RulesConfig(stroke_cap=2))
+    infos = []
+    for seed in range(30):
+        infos.append(env.reset(seed=seed, options={"breaker": 1})[1])
+        assert not env.game.over and env.game.to_move == 0
+    assert sum(i["racks_skipped"] for i in infos) > 0 and all(i["racks_skipped_lost"] == 0 for i in infos)
+    stuck = EightBallEnv(opponent="random", rules=RulesConfig(stroke_cap=1))
+    with pytest.raises(RuntimeError, match="before the agent's first stroke"):
+        stuck.reset(seed=0, options={"breaker": 1})
+
+
+def test_a_larger_ball_is_placed_where_it_fits():
+    """Ball in hand with the env's own (larger) ball: an in-space placement against the
+    cushion is moved to a spot where that ball may stand, and the stroke is played."""
+    from physics import Params, validate_state
+
+    big = Params(radius=0.030)
+    balls = TableState.from_positions({1: (1.0, 0.5), 8: (1.5, 0.5)})
+    game = GameState(balls=balls, groups=(Group.OPEN, Group.OPEN), to_move=0, ball_in_hand=True, strokes=3,
+                     is_break=False, winner=None, draw=False, table=TABLE)
+    act = decode(np.array([0.3, 0.2, 0.0, 0.0, 0.0295 / TABLE.length, 0.5]), game, ROBOT_DEFAULT, big)
+    validate_state(TABLE, balls.with_ball(CUE, act.placement), big)
+
+
+def test_the_vector_env_reports_an_auto_reset_s_info():
+    """Next-step autoreset: the step that resets a finished sub-environment carries that
+    reset's info (rack seed, breaker), masked in."""
+    envs = gymnasium.make_vec(ENV_ID, num_envs=2, opponent="greedy", reach="without-constraints")
+    envs.reset(seed=1)
+    actions = fixed_actions(400, seed=2).reshape(200, 2, -1)
+    done = np.zeros(2, bool)
+    for step in range(200):
+        obs, _, term, trunc, infos = envs.step(actions[step])
+        if done.any():
+            i = int(np.flatnonzero(done)[0])
+            assert infos["_rack_seed"][i] and infos["_breaker"][i] and not infos["_foul"][i]
+            assert infos["_foul"][1 - i] != infos["_rack_seed"][1 - i]  # the other one stepped
+            if infos["breaker"][i] == 0:  # the agent breaks: the table is the reported rack
+                racked = new_game(TABLE, int(infos["rack_seed"][i])).balls.positions
+                np.testing.assert_array_equal(obs["balls"][i], np.nan_to_num(racked))
+            break
+        done = term | trunc
+    else:
+        pytest.fail("no episode ended in 200 steps")
+    envs.close()

@@ -16,5 +16,5 @@ def test_the_example_reports_both_agents_win_rates():
     lines = out.strip().splitlines()
     assert [line.split()[0] for line in lines] == ["random", "planner"]
     for line in lines:
-        wins, games = map(int, re.search(r"won (\d+)/(\d+)", line).groups())
-        assert games == 2 and 0 <= wins <= 2
+        wins, racks = map(int, re.search(r"won (\d+)/(\d+) racks", line).groups())
+        assert racks >= 2 and 0 <= wins <= 2  # two episodes, and any rack the opponent ran out first

@@ -231,8 +231,9 @@ def test_a_break_with_the_cue_ball_in_hand_is_played_from_behind_the_head_string
     assert result.stroke.impulse == ROBOT_DEFAULT.p_max
     blocked = g.replace(balls=g.balls.with_ball(1, (x + 0.01, y)))
     assert place_for_break(blocked)[1] == (x, 0.4 * TABLE.width)
-    with pytest.raises(ValueError, match="not a break"):
-        place_for_break(racked)
+    assert place_for_break(racked) == (racked, None)  # no ball in hand: the cue ball stays where it lies
+    with pytest.raises(ValueError, match="not at its break"):
+        place_for_break(racked.replace(is_break=False))
 
 
 def test_human_samples_follow_what_the_arm_believes(backend):
