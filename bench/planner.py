@@ -45,9 +45,9 @@ class TimedBackend:
         self.seconds = 0.0
         self.simulations = 0
 
-    def run(self, table, params, starts, start_index, strokes):
+    def run(self, table, params, starts, start_index, strokes, check=None):
         t0 = time.perf_counter()
-        out = self.inner.run(table, params, starts, start_index, strokes)
+        out = self.inner.run(table, params, starts, start_index, strokes, check)
         self.seconds += time.perf_counter() - t0
         self.simulations += len(strokes)
         return out

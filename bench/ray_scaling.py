@@ -114,10 +114,10 @@ class TimedBackend:
             self.map_cpu += time.process_time() - c
             self.map_parts.append(len(parts))
 
-    def run(self, table, params, starts, start_index, strokes):
+    def run(self, table, params, starts, start_index, strokes, check=None):
         t, c = time.perf_counter(), time.process_time()
         try:
-            return self.inner.run(table, params, starts, start_index, strokes)
+            return self.inner.run(table, params, starts, start_index, strokes, check)
         finally:
             self.seconds += time.perf_counter() - t
             self.cpu += time.process_time() - c

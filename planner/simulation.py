@@ -13,6 +13,7 @@ starting from one of S table positions.  Every backend must return exactly what
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -39,10 +40,13 @@ class SimulationBackend(Protocol):
         starts: np.ndarray,
         start_index: np.ndarray,
         strokes: np.ndarray,
+        check: Callable[[], None] | None = None,
     ) -> BatchResult:
         """Simulate strokes (K, 4) from ``starts[start_index]`` ((S, 16, 2), (K,)).
 
-        Inputs are trusted (built by the planner); no validation is repeated.
+        Inputs are trusted (built by the planner); no validation is repeated.  ``check``:
+        a backend that waits on other processes calls it between its waits (the plan's
+        deadline and stop event raise from it); one that computes in-process ignores it.
         """
         ...
 
@@ -64,7 +68,8 @@ class LocalBackend:
         self.threads = threads
         self.simulations = 0
 
-    def run(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray) -> BatchResult:
+    def run(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray, strokes: np.ndarray,
+            check: Callable[[], None] | None = None) -> BatchResult:
         self.simulations += len(strokes)
         return simulate_batch(
             table, starts, strokes, params, start_index=start_index, threads=self.threads, validate=False

@@ -342,6 +342,7 @@ class RayBackend:
         self._owns_connection = False
         self._actor_class = None
         self._actors: list = []
+        self._starting: dict = {}  # replacement actor -> (its info() ref, when it was asked for)
         self._n_workers = 0
         self._shared: tuple | None = None  # ((table, params), object ref)
         self._pool_lock = threading.Lock()  # run() may be called from several threads at once
@@ -398,22 +399,46 @@ class RayBackend:
             self.close()
 
     def _ensure_pool(self, deadline: float) -> list:
-        """Top the pool up to ``_n_workers`` live actors, wait until they are warm; the pool."""
+        """Top the pool up to ``_n_workers`` live actors; the pool.  With no live actor
+        (the start) wait until they are warm; otherwise replacements start in the
+        background and join once warm (a call never waits for them while a worker is
+        left), and one that cannot start within ``timeout`` is given up: the pool shrinks."""
         with self._pool_lock:
-            missing = self._n_workers - len(self._actors)
-            if missing > 0:
-                fresh = [self._actor_class.remote() for _ in range(missing)]
+            ray = self._ray
+            for actor, (ref, asked) in list(self._starting.items()):
+                ready, _ = ray.wait([ref], timeout=0)
                 try:
-                    self._ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
-                except self._ray.exceptions.RayError as err:
-                    for a in fresh:
-                        self._ray.kill(a, no_restart=True)
-                    if isinstance(err, self._ray.exceptions.GetTimeoutError):
-                        raise RayBackendError(
-                            f"{missing} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
-                        ) from None
-                    raise RayBackendError(f"Ray workers failed to start: {err}") from err
-                self._actors.extend(fresh)
+                    if ready:
+                        ray.get(ready[0])
+                        self._actors.append(actor)
+                    elif time.monotonic() - asked < self.timeout:
+                        continue
+                    else:
+                        raise RayBackendError("it did not start in time")
+                except (ray.exceptions.RayError, RayBackendError) as err:
+                    log.warning("a replacement Ray worker is given up (%s): %d workers left", err, len(self._actors))
+                    ray.kill(actor, no_restart=True)
+                    self._n_workers -= 1
+                del self._starting[actor]
+            missing = self._n_workers - len(self._actors) - len(self._starting)
+            fresh = [self._actor_class.remote() for _ in range(max(0, missing))]
+            if self._actors:
+                now = time.monotonic()
+                self._starting.update({a: (a.info.remote(), now) for a in fresh})
+                return list(self._actors)
+            fresh += list(self._starting)
+            self._starting.clear()
+            try:
+                ray.get([a.info.remote() for a in fresh], timeout=max(0.0, deadline - time.monotonic()))
+            except ray.exceptions.RayError as err:
+                for a in fresh:
+                    ray.kill(a, no_restart=True)
+                if isinstance(err, ray.exceptions.GetTimeoutError):
+                    raise RayBackendError(
+                        f"{len(fresh)} Ray worker(s) did not start in time (cluster CPUs busy or lost?)"
+                    ) from None
+                raise RayBackendError(f"Ray workers failed to start: {err}") from err
+            self._actors.extend(fresh)
             return list(self._actors)
 
     def _drop(self, actor) -> None:
@@ -450,7 +475,8 @@ class RayBackend:
     def close(self) -> None:
         """Kill this backend's workers; shut Ray down only if this backend started it."""
         ray, self._ray = self._ray, None
-        actors, self._actors = self._actors, []
+        actors, self._actors = self._actors + list(self._starting), []
+        self._starting = {}
         self._shared = None
         if ray is None or not ray.is_initialized():
             return
@@ -482,7 +508,10 @@ class RayBackend:
         return self._shared[1]
 
     def run(self, table: Table, params: Params, starts: np.ndarray, start_index: np.ndarray,
-            strokes: np.ndarray) -> BatchResult:
+            strokes: np.ndarray, check: Callable[[], None] | None = None) -> BatchResult:
+        """The batch on the workers in chunks (module docstring); ``check`` is called between
+        waits (a plan's deadline and stop event raise from it, never lost to a worker
+        Ray is restarting)."""
         K = len(strokes)
         self.stats["calls"] += 1
         self.stats["simulations"] += K
@@ -501,7 +530,7 @@ class RayBackend:
 
         try:
             refs.extend(self._put(lambda: (self._shared_ref(table, params), self._ray.put(starts))))
-            self._collect(submit, parts)
+            self._collect(submit, parts, check)
         except RayBackendError as err:
             if self.policy != "fallback-local":
                 raise
@@ -573,8 +602,11 @@ class RayBackend:
         todo = collections.deque(range(len(parts)))
         load = {id(a): 0 for a in pool}
         pending: dict = {}  # object ref -> (chunk, actor)
+        retries = collections.Counter()  # per part: resubmissions after worker failures
         try:
             while todo or pending:
+                if time.monotonic() > deadline:
+                    raise RayBackendError(f"the Ray cluster returned no result within the {self.timeout:g} s deadline")
                 while todo and pool and len(pending) < limit:
                     actor = min(pool, key=lambda a: load[id(a)])
                     i = todo.popleft()
@@ -601,14 +633,17 @@ class RayBackend:
                     self.stats[counter] += 1
                     if progress:
                         deadline = time.monotonic() + self.timeout
-                except exc.ActorDiedError:
-                    # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
-                    if actor in pool:
-                        pool.remove(actor)
-                    self._drop(actor)
-                    todo.appendleft(i)
-                    self.stats["resubmitted"] += 1
-                except (exc.ActorUnavailableError, exc.WorkerCrashedError, exc.ObjectLostError):
+                except (exc.ActorDiedError, exc.ActorUnavailableError, exc.WorkerCrashedError,
+                        exc.ObjectLostError) as err:
+                    if isinstance(err, exc.ActorDiedError):
+                        # Restarts used up (or its node is gone for good): drop it, rerun the chunk elsewhere.
+                        if actor in pool:
+                            pool.remove(actor)
+                        self._drop(actor)
+                    retries[i] += 1
+                    if retries[i] > self.max_restarts + 1:
+                        raise RayBackendError(f"a batch part failed on {retries[i]} workers in a row: "
+                                              f"{type(err).__name__}: {err}") from err
                     todo.appendleft(i)
                     self.stats["resubmitted"] += 1
         finally:

@@ -94,8 +94,9 @@ class HumanChooser:
         return Judge(JudgeKind.HUMAN, self.model.skill, self.model)
 
     def geometry(self, game: GameState) -> GridGeometry:
-        """The leaf-shot geometry of the game's table (built once per table)."""
-        key = id(game.table)
+        """The leaf-shot geometry of the game's table (built once per table: keyed by the
+        table's dimensions, so equal tables share it and no other table ever gets it)."""
+        key = game.table
         if key not in self._geom:
             self._geom[key] = GridGeometry.build(game.table, self.params)
         return self._geom[key]

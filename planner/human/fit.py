@@ -142,7 +142,10 @@ def fit_human_model(
             gamma = fit_gamma(log, model, backend, gammas=gammas)
             model = replace(model, gamma=gamma.gamma)
         if np.isfinite(log.arrays()["aad"]).any():
-            baseline = fit_sigma_theta(log)
+            try:
+                baseline = fit_sigma_theta(log)
+            except ValueError as err:  # the comparison arm's σθ: optional, the model stands without it
+                notes.append(f"no baseline σθ: {err}")
     else:
         notes.append("no stroke log: fp and γh keep their defaults")
     return HumanModelFit(model, player, difficulty, pocket, gamma, tuple(notes), baseline)

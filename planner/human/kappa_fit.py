@@ -327,15 +327,26 @@ class HumanDifficultyFit:
 
 def rank_variance(exp2: Experiment2, seed: int = 0, n_boot: int = _BOOTSTRAP) -> float:
     """σ̂²: the bootstrap variance of β_k,25 (participants resampled with replacement, each
-    with all their rankings), averaged over the scenarios.  0 with a single participant."""
+    with all their rankings), averaged over the scenarios.  0 with a single participant.
+    Where participants rank different sets, a resample that leaves a scenario unranked
+    has no β_k,25 for it and is drawn again (at most ``n_boot`` redraws in all)."""
     by: dict[str, list] = {}
     for r in exp2.rankings:
         by.setdefault(r.participant, []).append(r)
     people = list(by.values())
+    ranked = [{sid for r in rankings for sid in r.easiest_to_hardest} for rankings in people]
+    every = {sc.id for sc in exp2.scenarios}
     rng = np.random.default_rng(seed)
     draws = []
-    for _ in range(n_boot):
+    redraws = 0
+    while len(draws) < n_boot:
         pick = rng.integers(0, len(people), len(people))
+        if set().union(*(ranked[i] for i in pick)) != every:
+            redraws += 1
+            if redraws > n_boot:
+                raise ValueError(f"{exp2.source}: rank_variance: {redraws} bootstrap resamples of the participants "
+                                 "left a scenario unranked; too few participants rank each scenario")
+            continue
         rankings = tuple(r for i in pick for r in people[i])
         draws.append(Experiment2(exp2.scenarios, rankings, exp2.source).trimmed_ranks())
     return float(np.var(np.array(draws), axis=0).mean())

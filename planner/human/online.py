@@ -82,7 +82,8 @@ class OnlineHumanModel:
         self.log_posterior = np.zeros(g.size)
         self.kappa_seen: list[float] = []
         self.pocketed_seen: list[bool] = []
-        self.decisions = 0
+        self.decisions = 0  # pot decisions seen
+        self.weighed = 0  # of them, those with an option to weigh (in the γh posterior)
         self._fp = self.prior.fp
         self._pending: int | None = None  # the ball of the last human pot attempt not yet settled
         self._pending_kappa = 0.0
@@ -97,9 +98,9 @@ class OnlineHumanModel:
 
     @property
     def gamma(self) -> float:
-        """The posterior mean of γh (the prior's γh until a decision is seen, or when not
-        adapting it)."""
-        if not self.adapt_gamma or self.decisions == 0:
+        """The posterior mean of γh (the prior's γh until a decision has been weighed, or
+        when not adapting it)."""
+        if not self.adapt_gamma or self.weighed == 0:
             return self.prior.gamma
         return float(self.posterior @ self.gammas)
 
@@ -116,6 +117,7 @@ class OnlineHumanModel:
         option = options_at(HumanChooser(self.model(), self.backend, self.params), game, ball, pocket)
         if option is not None:
             self.log_posterior += np.log(choice_likelihood(option, self.gammas, self.lapse))
+            self.weighed += 1
 
     def observe_outcome(self, kappa_h: float, pocketed: bool) -> None:
         """A human stroke of difficulty κh (15) and whether it potted: refit fp."""

@@ -238,9 +238,12 @@ def fit_pocket_model(
     if not np.isfinite(kh).all():
         raise ValueError(f"{log.source}: κh ({kappa_form}) is not finite for some strokes")
     measures: dict[str, MeasureBins] = {}
-    try:
-        if np.isfinite(cols["aad"]).all():
+    if np.isfinite(cols["aad"]).all():
+        try:  # a comparison only (Fig. 4's other measure): skipped when it cannot be binned
             measures["aad"] = bin_measure("aad", cols["aad"], hit, n_bins)
+        except ValueError:
+            pass
+    try:
         measures["kappa"] = bin_measure("kappa", expert_difficulty(cols["d1"], cols["d2"], cols["theta_c"]), hit,
                                         n_bins)
         measures["kappa_h"] = mh = bin_measure("kappa_h", kh, hit, n_bins)

@@ -135,7 +135,7 @@ class SearchContext:
             step = self.chunk()
             began = time.perf_counter()
             parts.append(self.backend.run(self.table, self.cfg.params, starts, start_index[lo:lo + step],
-                                          strokes[lo:lo + step]))
+                                          strokes[lo:lo + step], check=self.check_time))
             took = time.perf_counter() - began
             n = len(parts[-1])
             if took > 0:

@@ -33,6 +33,7 @@ from planner.shots.candidates import (
     pocket_outward,
     segment_blocked,
 )
+from planner.shots.difficulty import human_difficulty
 from planner.shots.geometric_aad import default_impulse, geometric_aad
 from planner.shots.grid import GridGeometry, best_shot, best_shot_hand
 from planner.shots.judge import Judge, JudgeKind
@@ -164,11 +165,12 @@ def _plannable(table: Table, cands, imp: np.ndarray, max_cut: float, params: Par
 def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, limit: int, intensities,
             params: Params, simulations: int) -> list[Actions]:
     """Each state's Actions: its candidates ``rows`` judged, those with a chance kept, best
-    first (ties in row order), cut to ``limit``, each at every intensity."""
+    first (a human's ties, at fp's cap of 1, the larger κh first; other ties in row
+    order), cut to ``limit``, each at every intensity."""
     prob = _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge, params)
     keep = prob > 0
     rows, prob = rows[keep], prob[keep]
-    order = np.lexsort((-prob, owner[rows]))  # by state, then best first; stable
+    order = np.lexsort((-_ease(cands, rows, judge), -prob, owner[rows]))  # by state, then best first; stable
     rows, prob = rows[order], prob[order]
     own = owner[rows]
     first = np.searchsorted(own, np.arange(len(states)))
@@ -184,6 +186,15 @@ def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, l
     cut = np.searchsorted(own, np.arange(len(states) + 1)) * m
     return [Actions(strokes[a:b], ball[a:b], pocket[a:b], prob[a:b], kind[a:b], stance[a:b],
                     simulations=simulations, half_width=half[a:b]) for a, b in itertools.pairwise(cut)]
+
+
+def _ease(cands, rows, judge: Judge) -> np.ndarray:
+    """How easy a human perceives each pot, κh (15): fp caps Ph at 1 for every κh past
+    its saturation, and among those the human takes the one that looks easiest (SPEC §7:
+    with γh = 0, the largest κh).  Zeros for the robot (Ps has no cap to tie at)."""
+    if judge.kind != JudgeKind.HUMAN:
+        return np.zeros(len(rows))
+    return human_difficulty(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows], judge.model.coeffs)
 
 
 def _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge: Judge, params: Params) -> np.ndarray:

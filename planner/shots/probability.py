@@ -130,8 +130,13 @@ class PocketProbabilityMap:
         return (1.0 - self.intercept) / self.slope if self.slope > 0 else math.inf
 
     def __call__(self, difficulty) -> np.ndarray:
+        """fp of ``difficulty`` (any shape), clipped to [0, 1]; an unknown difficulty (NaN)
+        pots with 0, an infinite one (κh of a shot at distance 0) at fp's limit there."""
         d = np.asarray(difficulty, dtype=np.float64)
-        return np.where(np.isfinite(d), np.clip(self.slope * d + self.intercept, 0.0, 1.0), 0.0)
+        with np.errstate(invalid="ignore"):
+            p = self.slope * d + self.intercept
+        p = np.where(np.isinf(d) & (self.slope == 0.0), self.intercept, p)  # (0 · ∞)
+        return np.where(np.isnan(d), 0.0, np.clip(p, 0.0, 1.0))
 
     def to_dict(self) -> dict:
         return {"slope": self.slope, "intercept": self.intercept, "difficulty": self.difficulty}

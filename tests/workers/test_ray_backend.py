@@ -153,6 +153,49 @@ def test_dead_pool_fails_or_falls_back_and_heals(ray_backend):
     assert len(ray_backend.workers()) == 2
 
 
+def test_a_worker_lost_for_good_is_replaced_beside_the_batches(ray_backend):
+    """One worker gone for good and its CPU taken: batches run on the worker left, never
+    waiting for the replacement, which joins once a CPU is free again."""
+    import ray
+
+    @ray.remote(num_cpus=1)
+    class Squatter:
+        def ping(self) -> int:
+            return 1
+
+    ray_backend.timeout = 60.0  # a replacement waited for would hold each batch this long, then fail
+    ray.kill(ray_backend.actors[1], no_restart=True)
+    squatter = Squatter.remote()
+    ray.get(squatter.ping.remote())
+    for seed in (12, 13, 14):  # the first finds the dead worker; the others must not wait for its replacement
+        got, want = both(ray_backend, 2500, seed)
+        assert_same_batch(got, want)
+    assert len(ray_backend.workers()) == 1
+    ray.kill(squatter)
+    deadline = time.monotonic() + 120
+    while len(ray_backend.actors) < 2 and time.monotonic() < deadline:
+        both(ray_backend, 10, 15)
+        time.sleep(0.2)
+    assert len(ray_backend.workers()) == 2
+
+
+def test_a_batch_asks_its_caller_whether_to_go_on(ray_backend):
+    """``run``'s ``check`` is called while the batch is out (the plan's deadline and stop
+    event raise from it): what it raises comes through, and the next batch is whole."""
+
+    class Stop(Exception):
+        pass
+
+    def stop() -> None:
+        raise Stop
+
+    starts, idx, strokes = random_batch(3000, 16)
+    with pytest.raises(Stop):
+        ray_backend.run(TABLE, DEFAULT_PARAMS, starts, idx, strokes, check=stop)
+    got, want = both(ray_backend, 3000, 16)
+    assert_same_batch(got, want)
+
+
 def test_deadline_raises_or_falls_back(ray_backend):
     assert len(ray_backend.workers()) == 2  # the deadline below must hit the batch, not a pool start
     ray_backend.timeout = 1e-3  # no chunk of 1000 strokes comes back within a millisecond

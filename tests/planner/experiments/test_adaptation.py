@@ -110,3 +110,32 @@ def test_play_session_against_the_human_like_opponent(backend):
     assert a["games"] != model["games"]
     with pytest.raises(ValueError, match="opponent must be 'model-human' or 'human-like'"):
         play_session(TINY, HumanModel(), backend, seeds, opponent="greedy")
+
+
+def test_a_decision_with_nothing_to_weigh_leaves_gamma_at_the_prior(backend):
+    """The only target ball is hidden behind the opponent's: no pot is on offer, the
+    decision says nothing about γh, and the model keeps the prior's."""
+    from planner.human.data.strokes import Decision
+
+
+    hidden = Decision(table="8ft", balls={0: (0.5, 0.55), 1: (1.2, 0.55), 9: (1.1, 0.55), 10: (1.3, 0.55),
+                                          11: (1.2, 0.45), 12: (1.2, 0.65)}, group="solids", ball=1, pocket=3)
+    online = OnlineHumanModel(HumanModel(gamma=0.1), backend, adapt_fp=False)
+    online.observe_decision(decision_game(hidden), 1, 3)
+    assert online.decisions == 1 and online.weighed == 0 and online.gamma == 0.1
+
+
+def test_decisions_on_other_tables_are_judged_with_their_own_geometry(backend):
+    """One chooser weighing decisions on 7 ft and 9 ft tables, built fresh each time (as
+    a log's decisions are): each judged as a fresh chooser of its own would."""
+    from planner.human.choice import HumanChooser
+    from planner.human.data.strokes import Decision
+    from planner.human.gamma_fit import decision_options, options_at
+
+    decisions = [Decision(table=("7ft", "9ft")[i % 2], balls={0: (0.5, 0.5), 1: (0.3, 0.3), 2: (0.9, 0.8),
+                                                               3: (1.5, 0.25)}, group="solids", ball=1, pocket=0)
+                 for i in range(30)]
+    shared = decision_options(decisions, HumanModel(), backend)
+    for d, option in zip(decisions, shared, strict=True):
+        fresh = options_at(HumanChooser(HumanModel(), backend), decision_game(d), d.ball, d.pocket)
+        np.testing.assert_array_equal(option.terms.ph_next, fresh.terms.ph_next)

@@ -30,6 +30,7 @@ from planner.human.kappa_fit import (
     _Costs,
     fit_human_difficulty,
     kappa,
+    rank_variance,
 )
 from planner.human.model import HumanModel
 from planner.human.pocket_fit import bin_measure, fit_capped_line, fit_pocket_model, pearson_r
@@ -344,3 +345,74 @@ def test_capped_line_mle_does_not_depend_on_its_start():
     y = rng.random(300) < np.clip(0.30 * x + 0.35, 0, 1)
     fits = [fit_capped_line_mle(x, y, start) for start in ((0.36, 0.27), (0.2, 0.5), (0.5, 0.1), (0.3, 0.35))]
     assert np.allclose(fits, fits[0], atol=1e-4)
+
+
+def test_rank_variance_of_an_incomplete_design():
+    """Participants rank two of three sets each: a bootstrap resample can miss a scenario,
+    and is drawn again; the variance is finite and positive."""
+    rng = np.random.default_rng(0)
+    scenarios = tuple(Scenario(rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5), rng.uniform(0, 1.2), id=f"s{i}")
+                      for i in range(12))
+    sets = {"A": tuple(f"s{i}" for i in range(6)), "B": tuple(f"s{i}" for i in range(6, 12)),
+            "C": ("s0", "s6", "s3", "s9")}
+    rankings = []
+    for p, chosen in enumerate([("A", "B"), ("B", "C"), ("A", "C"), ("A", "B")]):
+        for name in chosen:
+            order = list(sets[name])
+            rng.shuffle(order)
+            rankings.append(Ranking(f"P{p}", name, tuple(order)))
+    variance = rank_variance(Experiment2(scenarios, tuple(rankings)))
+    assert math.isfinite(variance) and variance > 0
+
+
+def test_fp_of_an_infinite_or_unknown_difficulty():
+    """κh is infinite for a shot at distance 0 (the easiest): fp's limit, as the leaf
+    kernel gives; an unknown difficulty (NaN) pots with 0."""
+    fp = PocketProbabilityMap(0.3, 0.35)
+    assert fp(np.inf) == 1.0 and fp(np.nan) == 0.0 and fp(-np.inf) == 0.0
+    assert PocketProbabilityMap(0.0, 0.4)(np.inf) == pytest.approx(0.4)
+    assert HumanModel().pocket_probability(0.5, 0.0, 0.0) == HumanModel().pocket_probability(0.5, 1e-12, 0.0) == 1.0
+
+
+def test_a_fit_keeps_its_model_when_the_baseline_cannot_be_fitted():
+    """AAD recorded only on a few strokes that all went in: the no-model arm's σθ is not
+    identified; the fit still returns fp and says why the baseline is missing.  AAD equal
+    on every stroke: Fig. 4's AAD comparison is left out, fp is fitted."""
+    from planner.human.data.strokes import StrokeRecord
+    from planner.human.fit import fit_human_model
+
+    rng = np.random.default_rng(1)
+    records = []
+    for i in range(60):
+        d1, d2, th = rng.uniform(0.3, 1.5), rng.uniform(0.2, 1.2), rng.uniform(0, 1.0)
+        hit = bool(rng.random() < 0.6)
+        records.append(StrokeRecord("P1", d1, d2, th, hit, aad=0.03 if hit and i < 10 else None))
+    fit = fit_human_model(strokes=StrokeLog(tuple(records)))
+    assert fit.baseline is None and any("baseline" in n for n in fit.notes) and fit.pocket is not None
+    flat = StrokeLog(tuple(StrokeRecord(r.player, r.d1, r.d2, r.theta_c, r.pocketed, aad=0.0) for r in records))
+    assert "aad" not in fit_human_model(strokes=flat).pocket.measures
+
+
+def test_at_fp_s_cap_the_human_takes_the_shot_that_looks_easiest():
+    """Two pots both at Ph = 1 (fp's cap): a novice (γh = 0) takes the larger κh, as SPEC
+    §7 says, whatever the balls' numbers; the candidates come in that order."""
+    from planner.human.choice import HumanChooser
+    from planner.human.data.strokes import Decision
+    from planner.human.gamma_fit import decision_game
+    from planner.shots.candidates import candidate_shots
+
+    decision = Decision(table="8ft", balls={0: (0.60, 0.40), 1: (0.35, 0.22), 2: (1.00, 0.12), 9: (1.8, 0.8)},
+                        group="solids", ball=2, pocket=1)
+    game = decision_game(decision)
+    pots, terms = HumanChooser(HumanModel(gamma=0.0), LocalBackend()).options(game)
+    shots = candidate_shots(game.table, game.balls, [1, 2])
+
+    def ease(k: int) -> float:
+        r = np.flatnonzero((shots.ball == pots.ball[k]) & (shots.pocket == pots.pocket[k]) & (shots.via < 0))[0]
+        return float(human_difficulty(shots.d1[r], shots.d2[r], shots.cut_angle[r]))
+
+    capped = np.flatnonzero(terms.ph_now == 1.0)
+    assert len(capped) >= 2 and {int(pots.ball[k]) for k in capped} == {1, 2}
+    assert [ease(k) for k in capped] == sorted((ease(k) for k in capped), reverse=True)
+    chosen = terms.choose(0.0)
+    assert ease(chosen) == max(ease(k) for k in capped) and pots.ball[chosen] == 2

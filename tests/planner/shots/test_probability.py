@@ -123,7 +123,7 @@ def test_player_one_fp():
     assert PLAYER_ONE.saturation == pytest.approx(0.73 / 0.36)
     assert PLAYER_ONE(2.02) == pytest.approx(0.9972)
     assert PLAYER_ONE(2.1) == 1.0 and PLAYER_ONE(10.0) == 1.0
-    np.testing.assert_array_equal(PLAYER_ONE(np.array([np.nan, np.inf])), [0.0, 0.0])
+    np.testing.assert_array_equal(PLAYER_ONE(np.array([np.nan, np.inf])), [0.0, 1.0])  # unknown; fp's limit
     fp = PocketProbabilityMap(slope=-0.5, intercept=0.2)
     assert fp(1.0) == 0.0 and fp.saturation == math.inf
     assert PocketProbabilityMap.from_dict(PLAYER_ONE.to_dict()) == PLAYER_ONE
