@@ -21,7 +21,11 @@ Faults:
 - a worker process that dies (OOM, SIGKILL, lost node) is restarted by Ray (``max_restarts``)
   and its queued and running chunks are resubmitted (``max_task_retries``); an actor that is
   gone for good is dropped from the pool, its chunk goes to another actor, and the next
-  ``run`` call replaces it;
+  call starts its replacement in the background (``_ensure_pool``: calls wait for workers
+  only when none is left); a part that fails on ``max_restarts`` + 2 workers in a row
+  raises ``RayBackendError``;
+- ``run`` and ``map`` ask their caller's ``check`` between waits: a plan's deadline and
+  stop event hold while a batch is out;
 - an exception raised by the simulation itself (bad input) is an application error: it is
   raised to the caller at once, never retried;
 - an unreachable cluster, a pool with no live worker left, or no result before the deadline
