@@ -6,13 +6,17 @@ from the same states); the bookkeeping share is 1 − (time in the simulator / p
 Every kernel a measured plan uses is loaded beforehand (one depth-1 plan and, with
 ``--depth2``, one depth-2 plan on a rack outside the measured set): the first depth-2 plan
 of a process also loads the parallel kernels from numba's cache (~0.4 s), which a running
-service pays once.  Prints JSON.
-Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2 [--d2-states N]]
+service pays once.  Prints JSON.  ``--digest`` prints instead the digest of six depth-2
+plans (the first three broken racks × without-repositioning and without-constraints, seeds
+0–2): equal digests, identical plans (a speed change must keep it; a behaviour change says
+so).
+Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2 [--d2-states N]] | --digest
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import platform
 import statistics
@@ -128,6 +132,18 @@ def measure(games, depth: int, threads: int, kinematics: str) -> dict:
     }
 
 
+def plan_digest(threads: int) -> dict:
+    """sha1 (16 hex digits) of the suggestions of the six depth-2 plans (module docstring)."""
+    backend = LocalBackend(threads=threads)
+    games = states(3)
+    h = hashlib.sha1()
+    for i, game in enumerate(games):
+        for kinematics in ("without-repositioning", "without-constraints"):
+            result = plan(game, PlanConfig(depth=2, seed=i, kinematic_mode=kinematics), backend)
+            h.update(repr(result.suggestions).encode())
+    return {"plans": 2 * len(games), "digest": h.hexdigest()[:16]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--states", type=int, default=4)
@@ -137,7 +153,11 @@ def main() -> None:
                     help="racks timed at depth 2 (default: half of --states, at least one)")
     ap.add_argument("--kinematics", default="without-constraints")
     ap.add_argument("--scattered", action="store_true", help="mid-game tables instead of broken racks")
+    ap.add_argument("--digest", action="store_true", help="only the digest of six depth-2 plans")
     args = ap.parse_args()
+    if args.digest:
+        emit(plan_digest(args.threads), args)
+        return
     n2 = max(1, args.states // 2) if args.d2_states is None else args.d2_states
     if n2 < 1:
         raise SystemExit("--d2-states must be at least 1")
