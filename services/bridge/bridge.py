@@ -52,6 +52,24 @@ log = logging.getLogger("robopool.bridge")
 WARNINGS = ("state_rejected", "plan_failed", "query_rejected", "query_failed", "observation_rejected")
 
 
+UNDECLARE_TRIES, UNDECLARE_WAIT_S = 50, 0.02
+
+
+def _undeclare(entity: Any) -> None:
+    """Undeclare a Zenoh entity; one still in use by another thread (a callback running, a
+    put under way: Zenoh's Python objects answer "Already borrowed") is tried again for
+    about a second, then left to the session's close with a warning."""
+    for attempt in range(UNDECLARE_TRIES):
+        try:
+            entity.undeclare()
+            return
+        except RuntimeError as err:
+            if attempt == UNDECLARE_TRIES - 1:
+                log.warning("could not undeclare %s (%s): the session's close drops it", type(entity).__name__, err)
+                return
+            time.sleep(UNDECLARE_WAIT_S)
+
+
 class Bridge:
     """The bridge of one table on ``session`` (the caller owns and closes the session).
     ``start()`` declares everything, ``close()`` undeclares it and stops the threads."""
@@ -74,6 +92,8 @@ class Bridge:
         self._queries = threading.BoundedSemaphore(max_queries)
         self._pool = ThreadPoolExecutor(max_workers=max_queries, thread_name_prefix="bridge-query")
         self._counter_lock = threading.Lock()
+        self._closed = False
+        self._muted = False  # set by close(): events are logged only, never put on an undeclared publisher
         self._events = 0
         self._commands = 0
         self._declared: list[Any] = []
@@ -94,13 +114,19 @@ class Bridge:
         return self
 
     def close(self, grace_s: float = 10.0) -> None:
-        """Stop taking work, wait up to ``grace_s`` for a running plan, undeclare."""
+        """Stop taking work, wait up to ``grace_s`` for a running plan, undeclare (once: a
+        second close does nothing).  Events of callbacks still running are logged only."""
+        if self._closed:
+            return
+        self._closed = True
         self._turns.close()
         self._worker.join(grace_s)
         self._pool.shutdown(wait=False, cancel_futures=True)
         self.emit("stopped", "bridge stopping")
+        with self._counter_lock:  # no event put is under way from here on
+            self._muted = True
         for entity in reversed(self._declared):
-            entity.undeclare()
+            _undeclare(entity)
         self._declared = []
 
     # ------------------------------------------------------------ events
@@ -109,10 +135,13 @@ class Bridge:
         """Publish a BridgeEvent (and log it)."""
         with self._counter_lock:
             seq, self._events = self._events, self._events + 1
-        event = BridgeEvent(seq=seq, stamp=time.time(), table_id=self.keys.table_id, kind=kind, message=message, **fields)
-        level = logging.WARNING if kind in WARNINGS else logging.INFO
-        log.log(level, "%s: %s%s", kind, message, "".join(f"\n  {'.'.join(map(str, e.loc))}: {e.msg}" for e in event.errors))
-        self._events_pub.put(encode(event))
+            event = BridgeEvent(seq=seq, stamp=time.time(), table_id=self.keys.table_id, kind=kind, message=message,
+                                **fields)
+            level = logging.WARNING if kind in WARNINGS else logging.INFO
+            log.log(level, "%s: %s%s", kind, message,
+                    "".join(f"\n  {'.'.join(map(str, e.loc))}: {e.msg}" for e in event.errors))
+            if not self._muted:
+                self._events_pub.put(encode(event))
 
     # ------------------------------------------------------------ perception → actuation
 

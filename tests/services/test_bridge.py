@@ -350,3 +350,28 @@ def test_a_bridge_game_leaves_observations_and_the_next_plan_uses_the_online_mod
         nxt = client.post("/v1/plans", json=body, headers={"Authorization": f"Bearer {TOKEN}"}).json()
     assert nxt["opponent_model"] == {"opponent_id": "sim-person", "source": "online", "n_observations": len(human),
                                      "n_pots": shown["n_pots"], "model": shown["model"]}
+
+
+def test_close_while_the_camera_still_publishes_never_raises():
+    """A camera that keeps publishing while the bridge closes: each message's event is a
+    put on the events publisher from Zenoh's callback thread, racing the undeclare (Zenoh
+    answers "Already borrowed" to an undeclare under a put, "Undeclared publisher" to a put
+    after it).  close() mutes the events first, and a second close does nothing."""
+    for trial in range(5):
+        with rig(InProcessPlanner(LocalBackend(), tuning=TINY_TUNING)) as r:
+            stop = threading.Event()
+
+            def flood(r=r, stop=stop) -> None:
+                seq = 1000 * trial
+                while not stop.is_set():
+                    r.camera.put(perception(seq, time.time(), to_move=1))  # the human to move: nothing planned
+                    seq += 1
+
+            flooder = threading.Thread(target=flood)
+            flooder.start()
+            r.events.wait_for(lambda e: e.kind == "state_accepted")
+            try:
+                r.bridge.close()  # (rig closes it again: a second close is a no-op)
+            finally:
+                stop.set()
+                flooder.join()
