@@ -19,6 +19,11 @@ stays with ``collide.ball_ball``; this only runs for three or more (the cluster 
 ``events.linked_group`` of the pair, its gap the closing speed times the contact time).  Each contact's normal impulse then drives the
 ball–ball friction of SPEC §2.4 (``collide.pair_friction``).
 
+The integration moves the balls while it runs; at the positions they are put back to, a
+pair whose contact ended because one ball slid past the other may still be closing.  Such
+pairs are then parted pairwise by ``collide.ball_ball`` (``_part_closing_pairs``), so no
+touching pair of the cluster closes when the event loop resumes.
+
 Momentum is conserved exactly (pairwise equal and opposite forces).  The dashpot only
 removes energy and the springs return what they store, so the integration error is the
 only way energy could rise; if it did (never seen), the relative velocities are scaled
@@ -32,11 +37,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .collide import pair_friction
+from .collide import ball_ball, pair_approach, pair_friction
+from .events import TOUCH
 from .params import P_BB_MODEL, P_CONTACT_TIME, P_E_B, P_MASS, P_RADIUS
 
 STEPS_PER_CONTACT = 40
 MAX_CONTACT_TIMES = 60  # the integration stops after this many contact times at most
+PART_SWEEPS = 4  # sweeps over the group's pairs per ball, at most, parting those still closing
 
 
 @njit(nogil=True, cache=True, _nrt=True)
@@ -102,6 +109,29 @@ def cluster_impact(pos, vel, spin, group, n, prm) -> None:
             for b in range(a + 1, n):
                 if pn[a, b] > 0.0:
                     pair_friction(pos, vel, spin, group[a], group[b], pn[a, b], prm)
+    _part_closing_pairs(pos, vel, spin, group, n, prm)
+
+
+@njit(nogil=True, cache=True)
+def _part_closing_pairs(pos, vel, spin, group, n, prm) -> None:
+    """Resolve pairwise (``collide.ball_ball``) every touching pair of the group still
+    closing at the positions the impact leaves (its own: the integration moves the balls,
+    and a contact that ended there because a ball slid past may still close here; left so,
+    the event loop would meet it again at the same instant, impact after impact, until the
+    stall backstop stops the shot).  Sweeps until none closes, at most ``PART_SWEEPS`` × n."""
+    reach = (2.0 * prm[P_RADIUS] + TOUCH) ** 2
+    for _ in range(PART_SWEEPS * n):
+        parted = True
+        for a in range(n):
+            i = group[a]
+            for b in range(a + 1, n):
+                j = group[b]
+                if ((pos[i, 0] - pos[j, 0]) ** 2 + (pos[i, 1] - pos[j, 1]) ** 2 <= reach
+                        and pair_approach(pos, vel, i, j) > 0.0):
+                    ball_ball(pos, vel, spin, i, j, prm)
+                    parted = False
+        if parted:
+            return
 
 
 @njit(nogil=True, cache=True)

@@ -134,6 +134,18 @@ def validate_state(table: Table, state: TableState, params: Params = DEFAULT_PAR
         if (d < geo.pockets[:, 2]).any():
             p = int(np.argmin(d - geo.pockets[:, 2]))
             raise ValueError(f"ball {b}: position ({x:.4f}, {y:.4f}) lies inside pocket {p}")
+        if not (0.0 <= x <= geo.length and 0.0 <= y <= geo.width):
+            # In a pocket's mouth (outside_depth allows its jaw-gap disc) but behind the line
+            # of its jaw centres, outside the pocket: nothing bounds a ball there.
+            mouth = geo.mouths[:, :2]
+            inward = mouth - geo.pockets[:, :2]
+            behind = np.einsum("ij,ij->i", np.array([x, y]) - mouth, -inward) / np.maximum(
+                np.hypot(inward[:, 0], inward[:, 1]), 1e-300)
+            near = np.hypot(mouth[:, 0] - x, mouth[:, 1] - y) <= geo.mouths[:, 2]
+            if (near & (behind > OVERLAP_TOL)).any():
+                p = int(np.flatnonzero(near & (behind > OVERLAP_TOL))[0])
+                raise ValueError(f"ball {b}: position ({x:.4f}, {y:.4f}) lies behind the jaws of pocket {p} "
+                                 "(a ball stands on the table side of a pocket's jaw line)")
     if len(ids) > 1:
         p = pos[ids]
         gap = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])

@@ -22,6 +22,8 @@ R = Params().radius
         ({0: (0.5, 0.5), 5: (1.0, TABLE.width + 0.01)}, "ball 5: position"),
         ({0: (0.01, 0.01)}, "ball 0: position"),
         ({0: (0.5, 0.5), 6: (TABLE.length / 2, 0.005)}, "ball 6"),
+        # in pocket 0's jaw-gap disc but behind its jaw line, outside the pocket: unbounded
+        ({0: (-0.023, 0.0305)}, "ball 0: position .* behind the jaws of pocket 0"),
     ],
 )
 def test_bad_positions_name_the_ball(balls, message):

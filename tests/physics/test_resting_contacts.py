@@ -88,10 +88,17 @@ SLOW_ROLL = (  # the cue ball's last slide-to-roll, at mm/s, added energy
     {0: (0.33387896082987195, 1.0449313058231988), 5: (0.35559742336327094, 0.7407180975184897)},
     (-2.405374696825604, 0.6248039854352881, -0.3224293011777129, 0.004940141434232414),
 )
-CAPTURED = [BREAK_ZENO, BREAK_ROW, SPIN_LEAN, RAIL_PRESS, SLOW_ROLL]
+RAIL_PAIR_CLUSTER = (  # the cue ball into a pair frozen on the bottom rail: after the three-ball impact
+    # the pair, its contact ended because ball 4 slid past ball 1 while it was integrated, still
+    # closed at the positions put back; 64 impacts at one instant, then the stall backstop
+    {0: (1.3205802686674366, 1.089025), 1: (0.4061988188810701, 0.028575), 4: (0.41578532488157605, 0.08491522899050255)},
+    (-2.2561013145653384, 0.8, -0.12165627664185857, 0.19279027959032768),
+)
+CAPTURED = [BREAK_ZENO, BREAK_ROW, SPIN_LEAN, RAIL_PRESS, SLOW_ROLL, RAIL_PAIR_CLUSTER]
 
 
-@pytest.mark.parametrize("shot", CAPTURED, ids=["zeno-pair", "pushed-row", "spin-lean", "rail-press", "slow-roll"])
+@pytest.mark.parametrize("shot", CAPTURED, ids=["zeno-pair", "pushed-row", "spin-lean", "rail-press", "slow-roll",
+                                                "rail-pair-cluster"])
 def test_captured_cap_shots_now_finish(shot):
     balls, stroke = shot
     res = simulate(TABLE, TableState.from_positions(balls), Stroke(*stroke), record=True)
