@@ -361,8 +361,8 @@ def test_close_while_the_camera_still_publishes_never_raises():
         with rig(InProcessPlanner(LocalBackend(), tuning=TINY_TUNING)) as r:
             stop = threading.Event()
 
-            def flood(r=r, stop=stop) -> None:
-                seq = 1000 * trial
+            def flood(r=r, stop=stop, first=1000 * trial) -> None:
+                seq = first
                 while not stop.is_set():
                     r.camera.put(perception(seq, time.time(), to_move=1))  # the human to move: nothing planned
                     seq += 1
