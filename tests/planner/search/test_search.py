@@ -283,14 +283,18 @@ def test_a_level_prepared_together_equals_each_node_prepared_alone(backend, kine
     from planner.search.expand import expand, prepare, prepare_level
     from planner.search.tree import Node, SearchContext
 
-    g = broken_game()
     cfg = PlanConfig(depth=2, kinematic_mode=kinematics, samples=3, node_budget=0, candidates=4)
-    ctx = SearchContext(g, cfg, backend, None)
-    root = Node(g, (), True)
-    prepare(ctx, root, root=True)
-    kids = [k for k in expand(ctx, [root], last=False) if not k.game.over]
-    assert len(kids) > 30 and {k.robot_turn for k in kids} == {True, False}
-    assert any(k.game.ball_in_hand for k in kids)
+    for seed in range(2, 12):  # the first broken rack whose level has all the cases to compare
+        g = broken_game(seed)
+        ctx = SearchContext(g, cfg, backend, None)
+        root = Node(g, (), True)
+        prepare(ctx, root, root=True)
+        kids = [k for k in expand(ctx, [root], last=False) if not k.game.over]
+        if (len(kids) > 30 and {k.robot_turn for k in kids} == {True, False}
+                and any(k.game.ball_in_hand for k in kids)):
+            break
+    else:
+        pytest.fail("no rack of 2–11 gives a level with both players' nodes and one with ball in hand")
     together = [Node(k.game, k.path, k.robot_turn) for k in kids]
     alone = [Node(k.game, k.path, k.robot_turn) for k in kids]
     before = (ctx.nodes, ctx.simulations)

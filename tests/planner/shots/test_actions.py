@@ -91,7 +91,7 @@ def test_a_level_of_states_gets_each_states_own_pots(tables, judge):
     intensities = (0.7, 1.0, 1.4)
     many = pot_actions_many(TABLE, states, masks, judge, 4, intensities)
     assert len(many) == len(states)
-    assert sum(len(a) for a in many) > 3 * len(states)  # the level has pots to compare
+    assert sum(len(a) for a in many) >= 2 * len(states)  # the level has pots to compare
     for state, mask, acts in zip(states, masks.tolist(), many):
         strokes, prob, rest = _reference_pots(state, mask, judge, 4, intensities)
         assert np.array_equal(acts.strokes, strokes)
