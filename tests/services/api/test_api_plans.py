@@ -294,14 +294,19 @@ def test_a_bounded_queue_then_429_with_the_expected_wait_and_delete_of_a_queued_
         assert c.get("/v1/tables").json()[0]["table_id"] == "q"
 
 
+def start_running(c: TestClient, body: dict, wait_s: float = 60.0) -> str:
+    """Post ``body`` as an async plan and wait until it runs; its Location."""
+    location = c.post("/v1/plans", json=body, headers=AUTH | {"Prefer": "respond-async"}).headers["location"]
+    deadline = time.monotonic() + wait_s
+    while c.get(location).json()["status"] != "running" and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return location
+
+
 def test_delete_stops_a_running_search(tmp_path: Path) -> None:
     with make_client(tmp_path, plan_workers="threads") as c:  # the real planner, in this process
-        resp = c.post("/v1/plans", json=plan_body("stop", depth=3, time_budget_s=300),
-                      headers=AUTH | {"Prefer": "respond-async"})
-        location = resp.headers["location"]
+        location = start_running(c, plan_body("stop", depth=3, time_budget_s=300))
         deadline = time.monotonic() + 60
-        while c.get(location).json()["status"] != "running" and time.monotonic() < deadline:
-            time.sleep(0.02)
         time.sleep(0.5)  # inside the search
         started = time.monotonic()
         stop = c.delete(location, headers=AUTH)
@@ -322,12 +327,8 @@ def test_opponent_models_are_learnt_beside_the_plans_never_in_a_plan_slot(tmp_pa
         assert c.post("/v1/plans", json=plan_body("warm", depth=0), headers=AUTH).status_code == 200
         assert c.post("/v1/opponents/ann/observations", json=observation("o1"), headers=AUTH).status_code == 201
         assert c.get("/v1/opponents/ann").json()["source"] == "online"
-        long = c.post("/v1/plans", json=plan_body("long", depth=3, time_budget_s=120),
-                      headers=AUTH | {"Prefer": "respond-async"})
-        location = long.headers["location"]
+        location = start_running(c, plan_body("long", depth=3, time_budget_s=120))
         deadline = time.monotonic() + 60
-        while c.get(location).json()["status"] != "running" and time.monotonic() < deadline:
-            time.sleep(0.02)
         assert c.post("/v1/opponents/ann/observations", json=observation("o2"), headers=AUTH).status_code == 201
         shown = c.get("/v1/opponents/ann").json()
         assert shown["source"] == "online" and shown["n_observations"] == 2
