@@ -11,7 +11,7 @@ next plan uses it.
 - fp: refitted after every observed stroke by maximum likelihood on the strokes seen so
   far plus ``prior_strokes`` pseudo-strokes that follow the prior fp (fractional
   outcomes on a κh grid): a MAP estimate that starts at the prior and moves as evidence
-  comes in (``human_fit.fit_capped_line_mle``).
+  comes in (``map_fp``).
 
 ``OnlineHumanModel.model()`` is the HumanModel to plan with: γh the posterior mean.  The
 agents that use it in games are in ``planner.experiments.adaptation``.
@@ -49,6 +49,21 @@ def choice_likelihood(option: DecisionOptions, gammas: np.ndarray, lapse: float)
     if option.chosen < 0:
         return np.full(len(gammas), lapse / (n + 1))
     return (1.0 - lapse) * (option.predicted(gammas) == option.chosen) + lapse / n
+
+
+def map_fp(prior: PocketProbabilityMap, kappa_h, pocketed, prior_strokes: float = PRIOR_STROKES,
+           start: PocketProbabilityMap | None = None) -> PocketProbabilityMap:
+    """The MAP fp of strokes of difficulty ``kappa_h`` that ``pocketed`` or not: maximum
+    likelihood over them plus ``prior_strokes`` pseudo-strokes following ``prior`` (their
+    outcomes its probabilities on a κh grid), searched from ``start`` (default ``prior``);
+    the fit's lapse rate is not kept (``fit_capped_line_mle``)."""
+    start = prior if start is None else start
+    kappa_h = np.asarray(kappa_h, dtype=np.float64)
+    x = np.concatenate([_PRIOR_KAPPA, kappa_h])
+    y = np.concatenate([prior(_PRIOR_KAPPA), np.asarray(pocketed, dtype=np.float64)])
+    w = np.concatenate([np.full(_PRIOR_KAPPA.size, prior_strokes / _PRIOR_KAPPA.size), np.ones(kappa_h.size)])
+    slope, intercept, _ = fit_capped_line_mle(x, y, (start.slope, start.intercept), weights=w)
+    return PocketProbabilityMap(slope, intercept, prior.difficulty)
 
 
 @dataclass
@@ -125,13 +140,7 @@ class OnlineHumanModel:
         self.pocketed_seen.append(bool(pocketed))
         if not self.adapt_fp:
             return
-        prior = self.prior.fp
-        reps = self.prior_strokes / _PRIOR_KAPPA.size
-        x = np.concatenate([_PRIOR_KAPPA, np.array(self.kappa_seen)])
-        y = np.concatenate([prior(_PRIOR_KAPPA), np.array(self.pocketed_seen, dtype=np.float64)])
-        w = np.concatenate([np.full(_PRIOR_KAPPA.size, reps), np.ones(len(self.kappa_seen))])
-        slope, intercept = fit_capped_line_mle(x, y, (self._fp.slope, self._fp.intercept), weights=w)
-        self._fp = PocketProbabilityMap(slope, intercept, prior.difficulty)
+        self._fp = map_fp(self.prior.fp, self.kappa_seen, self.pocketed_seen, self.prior_strokes, start=self._fp)
 
     # ------------------------------------------------------------------ wiring into games
 

@@ -1,7 +1,7 @@
 """A player's pocket probability Ph = fp(κh) from recorded strokes (SPEC §7; paper §IV-2,
 eqs. (16)–(17)), with the paper's comparison of AAD, κ and κh as predictors (Tables
 III/IV, Fig. 4): binned pot rates, the capped line by least squares and by maximum
-likelihood."""
+likelihood (with a lapse rate)."""
 
 
 from __future__ import annotations
@@ -144,32 +144,61 @@ def fit_capped_line(x, y, weights=None) -> tuple[float, float]:
 
 
 MLE_RESTARTS = 20  # Nelder–Mead runs at most, each from the last one's best point
+LAPSE_MAX = 0.1  # the largest lapse rate the fit allows (a miss where fp is 1)
+_GRID_LINE = np.linspace(0.0, 1.0, 21)  # slopes and intercepts of the search's coarse grid
+_GRID_LAPSE = 3
 
 
-def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None) -> tuple[float, float]:
-    """Maximum likelihood of P(hit) = clip(slope · x + intercept, 0, 1) over the raw
-    strokes (Bernoulli; ``hit`` may be fractional, ``weights`` count strokes), from
-    ``start``: (slope, intercept).  Probabilities are kept in [1e-9, 1 − 1e-9] so a miss
-    where the line is capped costs much but stays finite."""
+def _capped_line_nll(slope, intercept, lapse, x, y, w) -> np.ndarray:
+    """−log-likelihood of P(hit) = min(clip(slope · x + intercept, 0, 1), 1 − lapse), kept
+    in [1e-9, 1 − 1e-9]; the parameters broadcast (a grid at once)."""
+    line = np.clip(np.asarray(slope)[..., None] * x + np.asarray(intercept)[..., None], 0.0, 1.0)
+    q = np.clip(np.minimum(line, 1.0 - np.asarray(lapse)[..., None]), 1e-9, 1.0 - 1e-9)
+    return -(w * (y * np.log(q) + (1.0 - y) * np.log1p(-q))).sum(axis=-1)
+
+
+def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None,
+                        lapse_max: float = LAPSE_MAX) -> tuple[float, float, float]:
+    """Maximum likelihood over the raw strokes (Bernoulli; ``hit`` may be fractional,
+    ``weights`` count strokes) of the capped line with a lapse rate λ ∈ [0, lapse_max]:
+    P(hit) = min(clip(slope · x + intercept, 0, 1), 1 − λ) — the line, except that even
+    the easiest shots are missed at rate λ.  Returns (slope, intercept, λ); fp is the line.
+
+    Why λ (as lapse rates in psychometric-function fits, Wichmann & Hill 2001): every player
+    misses a few easy shots, and without λ a miss where the line is capped costs ~21 nats,
+    so the maximum drags the cap past the easiest miss and the slope down with it.  Over 30
+    disjoint 300-pot samples of the human-like opponent (truth 0.30 κh + 0.20) the line
+    alone peaked at slope 0.19 ± 0.08 (sd), with λ at 0.29 ± 0.04 (λ ≈ 0.04; bench/RESULTS.md
+    "The fp fit's lapse rate").  (Wichmann and Hill scale the whole curve by 1 − λ; a
+    ceiling leaves the line where the opponent's pots follow it, and was the less biased
+    of the two on those samples.)  The likelihood is kinked at the cap and flat along
+    ridges, so the search starts from ``start`` and from the best point of a coarse grid,
+    each Nelder–Mead run restarting from its best point until the cost stops falling; the
+    lower cost wins."""
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(hit, dtype=np.float64)
     w = np.ones_like(x) if weights is None else np.asarray(weights, dtype=np.float64)
-    eps = 1e-9
+    if not 0.0 <= lapse_max < 1.0:
+        raise ValueError(f"lapse_max must lie in [0, 1), got {lapse_max!r}")
 
     def nll(p: np.ndarray) -> float:
-        q = np.clip(p[0] * x + p[1], eps, 1.0 - eps)
-        return float(-(w * (y * np.log(q) + (1.0 - y) * np.log1p(-q))).sum())
+        return float(_capped_line_nll(p[0], p[1], min(max(p[2], 0.0), lapse_max), x, y, w))
 
-    # The cap makes the likelihood kinked and flat along ridges, where one Nelder–Mead run
-    # stops short (the same strokes from two starts gave 0.335/0.335 and 0.284/0.387):
-    # restart from the best point with a fresh simplex until the cost stops falling.
-    x0, cost = np.asarray(start, dtype=np.float64), math.inf
-    for _ in range(MLE_RESTARTS):
-        best = minimize(nll, x0, method="Nelder-Mead", options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
-        if best.fun >= cost - 1e-10:
-            break
-        x0, cost = best.x, float(best.fun)
-    return float(x0[0]), float(x0[1])
+    grid = np.meshgrid(_GRID_LINE, _GRID_LINE, np.linspace(0.0, lapse_max, _GRID_LAPSE), indexing="ij")
+    at = np.argmin(_capped_line_nll(*grid, x, y, w))
+    starts = (np.array([start[0], start[1], 0.5 * lapse_max]), np.array([g.flat[at] for g in grid]))
+    best, best_cost = starts[0], math.inf
+    for x0 in starts:
+        cost = math.inf
+        for _ in range(MLE_RESTARTS):
+            run = minimize(nll, x0, method="Nelder-Mead", bounds=[(None, None), (None, None), (0.0, lapse_max)],
+                           options={"xatol": 1e-8, "fatol": 1e-10, "maxiter": 4000})
+            if run.fun >= cost - 1e-10:
+                break
+            x0, cost = run.x, float(run.fun)
+        if cost < best_cost:
+            best, best_cost = x0, cost
+    return float(best[0]), float(best[1]), float(min(max(best[2], 0.0), lapse_max))
 
 
 @dataclass(frozen=True)
@@ -178,7 +207,8 @@ class PocketFit:
 
     ``fp``: the capped line in κh units, as the planner uses it (``fp.saturation`` is the
     κh where it reaches 1).  ``measures`` maps "aad" (when every stroke has it), "kappa"
-    (8) and "kappa_h" to their bins, Pearson's r and regression lines.
+    (8) and "kappa_h" to their bins, Pearson's r and regression lines.  ``lapse``: the
+    fitted miss rate where fp is 1 (``fit_capped_line_mle``; None for the bins' fit).
     """
 
     player: str | None
@@ -187,6 +217,7 @@ class PocketFit:
     kappa_form: str
     kappa_params: dict[str, float]
     measures: dict[str, MeasureBins] = field(default_factory=dict)
+    lapse: float | None = None
 
     def pearson_table(self) -> dict[str, dict[str, float | None]]:
         """{"all": {measure: r}, "without_easiest": {measure: r}} — Tables III and IV."""
@@ -199,7 +230,8 @@ class PocketFit:
         return {
             "player": self.player, "n_strokes": self.n_strokes,
             "fp": {**self.fp.to_dict(), "saturation": json_float(self.fp.saturation),
-                   "kappa_form": self.kappa_form, "kappa_params": dict(self.kappa_params)},
+                   "kappa_form": self.kappa_form, "kappa_params": dict(self.kappa_params),
+                   "lapse": None if self.lapse is None else json_float(self.lapse)},
             "pearson": self.pearson_table(),
             "measures": {k: m.to_dict() for k, m in self.measures.items()},
         }
@@ -250,9 +282,11 @@ def fit_pocket_model(
     except ValueError as err:
         raise ValueError(f"{log.source}: fields 'd1', 'd2', 'theta_c': {err}") from None
     slope, intercept = fit_capped_line(mh.unnormalised(mh.mean_difficulty), mh.pocket_rate, mh.count)
+    lapse = None
     if method == "mle":
-        slope, intercept = fit_capped_line_mle(kh, hit, (slope, intercept))
+        slope, intercept, lapse = fit_capped_line_mle(kh, hit, (slope, intercept))
     return PocketFit(
         player=log.players[0], n_strokes=len(log.strokes), fp=PocketProbabilityMap(slope, intercept),
         kappa_form=kappa_form, kappa_params={k: float(v) for k, v in params.items()}, measures=measures,
+        lapse=lapse,
     )

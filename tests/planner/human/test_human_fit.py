@@ -345,6 +345,7 @@ def test_capped_line_mle_does_not_depend_on_its_start():
     y = rng.random(300) < np.clip(0.30 * x + 0.35, 0, 1)
     fits = [fit_capped_line_mle(x, y, start) for start in ((0.36, 0.27), (0.2, 0.5), (0.5, 0.1), (0.3, 0.35))]
     assert np.allclose(fits, fits[0], atol=1e-4)
+    assert fits[0][2] < 0.02  # no lapses in these strokes, and the fit finds (almost) none
 
 
 def test_rank_variance_of_an_incomplete_design():
