@@ -10,9 +10,10 @@ nearly all the energy ends in one back ball (≈ 6.3 of 8 m/s, the rest below 0.
 fewer than four balls reach a cushion in one break in six.
 
 ``cluster_impact`` resolves such a cluster as one impact: every contact is a linear
-spring–dashpot whose duration is the contact time and whose restitution is e_b (for a
-linear spring both hold at every speed), the balls' displacements during the impact are
-integrated with symplectic Euler at contact_time/40 until no contact is loaded for a
+spring–dashpot that never pulls, its duration about the contact time and its restitution
+exactly e_b under the integration used here (``contact_law``: for a linear law both hold
+at every speed), the balls' displacements during the impact are integrated with
+symplectic Euler at contact_time/40 until no contact is loaded for a
 whole contact time and no pair is about to meet, and the positions are left where they
 were (the impact takes no time).  An impact of two balls with no third one that close
 stays with ``collide.ball_ball``; this only runs for three or more (the cluster is
@@ -38,11 +39,10 @@ import numpy as np
 from numba import njit
 
 from .collide import ball_ball, pair_approach, pair_friction
+from .contact_law import MAX_CONTACT_TIMES, STEPS_PER_CONTACT, spring_ratio
 from .events import TOUCH
-from .params import P_BB_MODEL, P_CONTACT_TIME, P_E_B, P_MASS, P_RADIUS
+from .params import P_BB_MODEL, P_CLUSTER_DAMPING, P_CONTACT_TIME, P_MASS, P_RADIUS
 
-STEPS_PER_CONTACT = 40
-MAX_CONTACT_TIMES = 60  # the integration stops after this many contact times at most
 PART_SWEEPS = 4  # sweeps over the group's pairs per ball, at most, parting those still closing
 
 
@@ -53,11 +53,11 @@ def cluster_impact(pos, vel, spin, group, n, prm) -> None:
     m = prm[P_MASS]
     R = prm[P_RADIUS]
     T = prm[P_CONTACT_TIME]
-    e = max(prm[P_E_B], 1e-6)
     mr = 0.5 * m  # reduced mass of two equal balls
-    damping = -2.0 * mr * math.log(e) / T
-    stiffness = mr * ((math.pi / T) ** 2 + (damping / (2.0 * mr)) ** 2)
     dt = T / STEPS_PER_CONTACT
+    ratio = prm[P_CLUSTER_DAMPING]  # ĉ, calibrated to e_b (``contact_law``)
+    damping = ratio * mr / T
+    stiffness = spring_ratio(ratio) * mr / (T * T)
     x = np.empty((n, 2))
     v = np.empty((n, 2))
     for a in range(n):

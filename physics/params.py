@@ -14,6 +14,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from .contact_law import damping_ratio
+
 
 class BallBallModel(IntEnum):
     """How two balls exchange impulse (SPEC §2.4)."""
@@ -32,8 +34,8 @@ class CushionModel(IntEnum):
 # Indices into the kernel parameter array.
 P_MASS, P_RADIUS, P_G, P_MU_S, P_MU_R, P_MU_SP = 0, 1, 2, 3, 4, 5
 P_E_B, P_MU_B0, P_MU_B1, P_MU_B2, P_E_C, P_F_C, P_H = 6, 7, 8, 9, 10, 11, 12
-P_BB_MODEL, P_CUSH_MODEL, P_CONTACT_TIME = 13, 14, 15
-N_PARAMS = 16
+P_BB_MODEL, P_CUSH_MODEL, P_CONTACT_TIME, P_CLUSTER_DAMPING = 13, 14, 15, 16
+N_PARAMS = 17
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,7 @@ class Params:
         a[P_E_C], a[P_F_C], a[P_H] = self.e_cushion, self.f_cushion, self.nose_height
         a[P_BB_MODEL], a[P_CUSH_MODEL] = int(self.ball_ball), int(self.cushion)
         a[P_CONTACT_TIME] = self.contact_time
+        a[P_CLUSTER_DAMPING] = damping_ratio(self.e_ball)  # derived: the cluster's dashpot for e_b
         return a
 
 

@@ -61,3 +61,37 @@ def test_a_frozen_row_passes_the_impulse_to_its_last_ball():
     assert vel[3, 0] > 0.8 * 2.0
     assert (np.abs(vel[:3, 0]) < 0.3 * 2.0).all()
     assert np.allclose(vel[:4, 1], 0.0)
+
+
+@pytest.mark.parametrize("e", [0.95, 0.8, 0.5])
+def test_a_cluster_s_pair_contact_rebounds_with_e_b_as_a_pair_impact_does(e):
+    """A head-on impact with a third ball within reach (a cluster): the struck pair comes
+    apart exactly as ``collide.ball_ball`` parts it, at restitution e_b, and the ball it
+    never touches stays at rest (SPEC §2.4: the cluster model must not change what a pair
+    does)."""
+    from physics import BallBallModel
+    from physics.collide import ball_ball
+
+    prm = P.replace(e_ball=e, ball_ball=BallBallModel.FRICTIONLESS).to_array()
+    pos = np.full((16, 2), np.nan)
+    pos[0], pos[1], pos[2] = (0.5, 0.5), (0.5 + 2 * R, 0.5), (0.5 + 2 * R, 0.5 + 2 * R + 1e-4)
+    vel, spin = np.zeros((16, 2)), np.zeros((16, 3))
+    vel[0] = (2.0, 0.0)
+    pair_vel, pair_spin = vel.copy(), spin.copy()
+    cluster_impact(pos, vel, spin, np.array([0, 1, 2]), 3, prm)
+    ball_ball(pos, pair_vel, pair_spin, 0, 1, prm)
+    assert (vel[1, 0] - vel[0, 0]) / 2.0 == pytest.approx(e, abs=1e-9)
+    np.testing.assert_allclose(vel[:2], pair_vel[:2], atol=1e-9)
+    assert (vel[2] == 0.0).all()
+
+
+@pytest.mark.parametrize("e", [0.0, 0.2, 0.5, 0.8, 0.95, 1.0])
+def test_the_cluster_dashpot_gives_each_restitution_the_law_can(e):
+    """``damping_ratio`` inverts the discretised contact's restitution where the law reaches
+    it, and gives the law's least restitution below that (a no-pull spring–dashpot cannot
+    rebound slower)."""
+    from physics.contact_law import MAX_DAMPING_RATIO, damping_ratio, pair_restitution
+
+    floor = pair_restitution(MAX_DAMPING_RATIO)
+    assert pair_restitution(damping_ratio(e)) == pytest.approx(max(e, floor), abs=1e-9)
+    assert 0.16 < floor < 0.17

@@ -81,12 +81,15 @@ def test_breaker_alternates_and_seeds_differ(backend):
 
 
 def test_greedy_beats_random_more_often_than_not():
+    """Greedy won 32 of 40 games against RandomLegal (2026-12-18): at that rate, 30 games
+    give at most 15 wins with probability 2e-4 (at a rate of 0.7, 0.017)."""
+    games = 30
     wins = 0
-    for seed in range(6):
+    for seed in range(games):
         rec = play_game((Greedy(), RandomLegal()), seed=seed, table=TABLE, breaker=seed % 2,
                         rules=RulesConfig(stroke_cap=120))
         wins += rec.winner == 0
-    assert wins >= 4
+    assert wins > games // 2
 
 
 def test_deceived_robot_fouls_when_it_cannot_reach(backend):
