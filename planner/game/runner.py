@@ -123,13 +123,13 @@ def execute(
     profile: RobotProfile = DEFAULT_PROFILE, params: Params = DEFAULT_PARAMS,
 ) -> tuple[GameState, Verdict, np.ndarray | None, tuple[float, float] | None]:
     """Play ``action`` on ``game`` as the world does: placement, reach, noise, physics,
-    rules.  Returns the new game, the verdict, the executed stroke (None: no stroke) and
+    rules (an action without a stroke — a planner that found none — loses the turn, ball in
+    hand or not: the ball needs no placement then).  Returns the new game, the verdict, the executed stroke (None: no stroke) and
     where the robot moved the cue ball to reach it (None: not moved)."""
-    if game.ball_in_hand:
-        xy = action.placement
-        if xy is None:
-            raise ValueError(f"{agent.name}: ball in hand but no placement given")
-        game = place_cue_ball(game, xy, params)
+    if game.ball_in_hand and action.placement is not None:
+        game = place_cue_ball(game, action.placement, params)
+    elif game.ball_in_hand and action.stroke is not None:
+        raise ValueError(f"{agent.name}: ball in hand but no placement given")
     game, reachable, moved = reach(game, action, agent.reach, profile, params)
     if action.stroke is None or not reachable:
         after, verdict = foul_without_shot(game, Foul.UNREACHABLE)

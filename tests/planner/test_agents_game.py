@@ -72,6 +72,25 @@ def test_every_player_breaks_with_the_cue_ball_in_hand(backend):
         assert executed is not None and after.strokes == 1 and not after.is_break, agent.name
 
 
+def test_no_stroke_with_ball_in_hand_loses_the_turn_without_a_placement():
+    """A planner that finds no stroke with ball in hand (``Action(None)``, no placement):
+    the world plays it as a turn lost, not as a crash; a stroke without a placement is
+    still refused."""
+    from planner.game.agent import Action
+    from planner.game.rules import apply_shot
+    from physics import break_stroke, simulate
+
+    game = new_game(TABLE, 2)
+    game, _ = apply_shot(game, simulate(game.table, game.balls, break_stroke(game.table, game.balls)))
+    in_hand = game.replace(balls=game.balls.with_ball(0, None), ball_in_hand=True)
+    after, verdict, executed, moved = execute(in_hand, Action(None), Greedy(), seed=1, number=0)
+    assert verdict.foul == Foul.UNREACHABLE and executed is None and moved is None
+    assert after.to_move != in_hand.to_move and after.ball_in_hand and after.strokes == in_hand.strokes + 1
+    stroke = Greedy().act(in_hand, 1).stroke
+    with pytest.raises(ValueError, match="ball in hand but no placement"):
+        execute(in_hand, Action(stroke), Greedy(), seed=1, number=0)
+
+
 def test_breaker_alternates_and_seeds_differ(backend):
     agents = (Greedy(), RandomLegal())
     g1 = play_game(agents, seed=1, table=TABLE, breaker=1, rules=RulesConfig(stroke_cap=80))

@@ -375,3 +375,26 @@ def test_close_while_the_camera_still_publishes_never_raises():
             finally:
                 stop.set()
                 flooder.join()
+
+
+def test_a_slow_record_holds_up_neither_perception_nor_the_order_of_observations(
+        seen_strokes: list[s.ObservationIn]) -> None:
+    """Recording a stroke (a REST round trip, an online update) is not done in Zenoh's
+    callback: while the opponent's service is stuck on one observation the camera's states
+    are still taken in; the observations are recorded later, in the order they came."""
+    release, recorded = threading.Event(), []
+
+    class StuckService(InProcessPlanner):
+        def record(self, opponent_id: str, observation: s.ObservationIn) -> None:
+            assert release.wait(WAIT_S)
+            recorded.append(observation.observation_id)
+
+    options = OPTIONS.model_copy(update={"opponent_id": "person"})
+    with rig(StuckService(LocalBackend(), tuning=TINY_TUNING), options=options) as r:
+        for obs in seen_strokes[:2]:
+            r.client.put(r.keys.observation, obs.model_dump_json().encode())
+        assert r.send(perception(0, time.time(), to_move=1)).kind == "state_accepted"
+        assert recorded == []
+        release.set()
+        r.events.wait_for(lambda e: e.kind == "observation_recorded", nth=1)
+    assert recorded == [o.observation_id for o in seen_strokes[:2]]
