@@ -46,7 +46,7 @@ class HumanModel:
     def kernel_code(self) -> np.ndarray:
         """This Ph as ``planner.shots.grid``'s kernel code (``ph_code``)."""
         c = self.coeffs
-        return ph_code(c.c1, c.c2, c.c30, c.c31, self.fp.slope, self.fp.intercept)
+        return ph_code(c.c1, c.c2, c.c30, c.c31, self.fp.slope, self.fp.intercept, self.fp.ceiling)
 
     def grid_probability(self, grid: ShotGrid) -> np.ndarray:
         """Ph of every shot of a ShotGrid (N, 16, 6); 0 where the shot is not ok."""
@@ -70,13 +70,16 @@ class HumanModel:
         gamma = _number(data, "gamma")
         if not 0.0 <= gamma <= 1.0:
             raise ModelFieldError("gamma", f"must lie in [0, 1], got {gamma!r}")
+        ceiling = _number(fp, "ceiling", "fp.") if "ceiling" in fp else 1.0
+        if not 0.0 < ceiling <= 1.0:
+            raise ModelFieldError("fp.ceiling", f"must lie in (0, 1], got {ceiling!r}")
         difficulty = fp.get("difficulty", "kappa_h")
         if difficulty != "kappa_h":
             raise ModelFieldError("fp.difficulty", f"the planner feeds fp with κh, so it must be 'kappa_h', "
                                                    f"got {difficulty!r}")
         return cls(
             gamma=gamma,
-            fp=PocketProbabilityMap(_number(fp, "slope", "fp."), _number(fp, "intercept", "fp.")),
+            fp=PocketProbabilityMap(_number(fp, "slope", "fp."), _number(fp, "intercept", "fp."), ceiling=ceiling),
             coeffs=HumanDifficultyCoeffs(*(_number(coeffs, k, "coeffs.") for k in ("c1", "c2", "c30", "c31"))),
             skill=skill,
         )

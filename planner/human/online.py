@@ -56,14 +56,14 @@ def map_fp(prior: PocketProbabilityMap, kappa_h, pocketed, prior_strokes: float 
     """The MAP fp of strokes of difficulty ``kappa_h`` that ``pocketed`` or not: maximum
     likelihood over them plus ``prior_strokes`` pseudo-strokes following ``prior`` (their
     outcomes its probabilities on a κh grid), searched from ``start`` (default ``prior``);
-    the fit's lapse rate is not kept (``fit_capped_line_mle``)."""
+    its ceiling is 1 − the fitted lapse rate (``fit_capped_line_mle``)."""
     start = prior if start is None else start
     kappa_h = np.asarray(kappa_h, dtype=np.float64)
     x = np.concatenate([_PRIOR_KAPPA, kappa_h])
     y = np.concatenate([prior(_PRIOR_KAPPA), np.asarray(pocketed, dtype=np.float64)])
     w = np.concatenate([np.full(_PRIOR_KAPPA.size, prior_strokes / _PRIOR_KAPPA.size), np.ones(kappa_h.size)])
-    slope, intercept, _ = fit_capped_line_mle(x, y, (start.slope, start.intercept), weights=w)
-    return PocketProbabilityMap(slope, intercept, prior.difficulty)
+    slope, intercept, lapse = fit_capped_line_mle(x, y, (start.slope, start.intercept), weights=w)
+    return PocketProbabilityMap(slope, intercept, prior.difficulty, ceiling=1.0 - lapse)
 
 
 @dataclass

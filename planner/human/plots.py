@@ -43,8 +43,8 @@ def plot_pocket_probability(fit: PocketFit, out: str | Path) -> Path:
     axes[0].set_ylabel("pocket probability")
     axes[0].set_ylim(0.0, 1.05)
     fp = fit.fp
-    fig.suptitle(f"player {fit.player}: {fit.n_strokes} strokes; fp(κh) = min(1, {fp.slope:.3f} κh + "
-                 f"{fp.intercept:.3f}), 1 from κh = {fp.saturation:.2f}")
+    fig.suptitle(f"player {fit.player}: {fit.n_strokes} strokes; fp(κh) = min({fp.ceiling:.3g}, {fp.slope:.3f} κh + "
+                 f"{fp.intercept:.3f}), {fp.ceiling:.3g} from κh = {fp.saturation:.2f}")
     fig.tight_layout()
     return save(fig, out, dpi=110)
 

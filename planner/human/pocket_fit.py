@@ -286,7 +286,8 @@ def fit_pocket_model(
     if method == "mle":
         slope, intercept, lapse = fit_capped_line_mle(kh, hit, (slope, intercept))
     return PocketFit(
-        player=log.players[0], n_strokes=len(log.strokes), fp=PocketProbabilityMap(slope, intercept),
+        player=log.players[0], n_strokes=len(log.strokes),
+        fp=PocketProbabilityMap(slope, intercept, ceiling=1.0 - (lapse or 0.0)),
         kappa_form=kappa_form, kappa_params={k: float(v) for k, v in params.items()}, measures=measures,
         lapse=lapse,
     )

@@ -189,8 +189,8 @@ def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, l
 
 
 def _ease(cands, rows, judge: Judge) -> np.ndarray:
-    """How easy a human perceives each pot, κh (15): fp caps Ph at 1 for every κh past
-    its saturation, and among those the human takes the one that looks easiest (SPEC §7:
+    """How easy a human perceives each pot, κh (15): fp caps Ph at its ceiling for every κh
+    past its saturation, and among those the human takes the one that looks easiest (SPEC §7:
     with γh = 0, the largest κh).  Zeros for the robot (Ps has no cap to tie at)."""
     if judge.kind != JudgeKind.HUMAN:
         return np.zeros(len(rows))

@@ -54,7 +54,7 @@ BOUND_GAP = 1e-5
 MEASURE_PS = 0.0  # code[CODE_MEASURE]: eq. (11) with σθ = code[CODE_SIGMA]
 MEASURE_PH = 1.0  # code[CODE_MEASURE]: fp(κh) (16), κh of (15) with the coefficients below
 CODE_MEASURE, CODE_SIGMA = 0, 1
-CODE_C1, CODE_C2, CODE_C30, CODE_C31, CODE_SLOPE, CODE_INTERCEPT = 1, 2, 3, 4, 5, 6
+CODE_C1, CODE_C2, CODE_C30, CODE_C31, CODE_SLOPE, CODE_INTERCEPT, CODE_CEILING = 1, 2, 3, 4, 5, 6, 7
 
 
 def ps_code(sigma_theta: float) -> np.ndarray:
@@ -62,9 +62,11 @@ def ps_code(sigma_theta: float) -> np.ndarray:
     return np.array([MEASURE_PS, sigma_theta])
 
 
-def ph_code(c1: float, c2: float, c30: float, c31: float, slope: float, intercept: float) -> np.ndarray:
-    """The kernel code of Ph = fp(κh) (16): κh's coefficients of (15), fp's slope and intercept."""
-    return np.array([MEASURE_PH, c1, c2, c30, c31, slope, intercept])
+def ph_code(c1: float, c2: float, c30: float, c31: float, slope: float, intercept: float,
+            ceiling: float = 1.0) -> np.ndarray:
+    """The kernel code of Ph = fp(κh) (16): κh's coefficients of (15), fp's slope,
+    intercept and ceiling."""
+    return np.array([MEASURE_PH, c1, c2, c30, c31, slope, intercept, ceiling])
 
 
 @dataclass(frozen=True)
@@ -467,7 +469,7 @@ def _ph_bound(d1, d2, judge) -> float:
     if not (d1 > 0.0 and d2 > 0.0):
         return math.inf
     kappa = 1.0 / (d1 ** judge[CODE_C1] * d2 ** judge[CODE_C2])
-    bound = min(1.0, max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
+    bound = min(judge[CODE_CEILING], max(0.0, judge[CODE_SLOPE] * kappa * (1.0 + 1e-9) + judge[CODE_INTERCEPT])) + 1e-12
     return math.inf if math.isnan(bound) else bound  # (NaN: no bound)
 
 
@@ -511,7 +513,7 @@ def _value(res, judge) -> float:
     c = math.cos(res[3])
     kappa = (c ** (judge[CODE_C30] + judge[CODE_C31] * res[3])
              / (res[4] ** judge[CODE_C1] * res[5] ** judge[CODE_C2]))
-    return min(1.0, max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
+    return min(judge[CODE_CEILING], max(0.0, judge[CODE_SLOPE] * kappa + judge[CODE_INTERCEPT]))
 
 
 @njit(nogil=True, cache=True)

@@ -103,22 +103,27 @@ def matching_sigma(half_width, p, sigma_range: tuple[float, float] = MATCHED_SIG
 
 @dataclass(frozen=True)
 class PocketProbabilityMap:
-    """fp of (16)/(17): P = clip(slope · κ + intercept, 0, 1).
+    """fp of (16)/(17): P = clip(slope · κ + intercept, 0, ceiling).
 
     Default: the paper's player one, fp(κh) = 0.36 κh + 0.27, which reaches 1 at
     κh ≈ 2.02.  ``difficulty`` names the measure fp was fitted on ("kappa_h", "kappa" or
-    "aad"); the planner feeds it κh.
+    "aad"); the planner feeds it κh.  ``ceiling`` (beyond the paper; default 1, the
+    paper's cap): the player's pot rate on the easiest shots, 1 − λ for a fitted lapse
+    rate λ (``planner.human.pocket_fit.fit_capped_line_mle``).
     """
 
     slope: float = 0.36
     intercept: float = 0.27
     difficulty: str = "kappa_h"
+    ceiling: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("slope", "intercept"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value)):
                 raise ValueError(f"PocketProbabilityMap.{name} must be a finite number, got {value!r}")
+        if not (isinstance(self.ceiling, int | float) and 0.0 < self.ceiling <= 1.0):
+            raise ValueError(f"PocketProbabilityMap.ceiling must lie in (0, 1], got {self.ceiling!r}")
         if self.difficulty not in ("kappa_h", "kappa", "aad"):
             raise ValueError(
                 f"PocketProbabilityMap.difficulty must be 'kappa_h', 'kappa' or 'aad', got {self.difficulty!r}"
@@ -126,24 +131,26 @@ class PocketProbabilityMap:
 
     @property
     def saturation(self) -> float:
-        """The difficulty at which fp reaches 1 (inf for a non-positive slope)."""
-        return (1.0 - self.intercept) / self.slope if self.slope > 0 else math.inf
+        """The difficulty at which fp reaches its ceiling (inf for a non-positive slope)."""
+        return (self.ceiling - self.intercept) / self.slope if self.slope > 0 else math.inf
 
     def __call__(self, difficulty) -> np.ndarray:
-        """fp of ``difficulty`` (any shape), clipped to [0, 1]; an unknown difficulty (NaN)
+        """fp of ``difficulty`` (any shape), clipped to [0, ceiling]; an unknown difficulty (NaN)
         pots with 0, an infinite one (κh of a shot at distance 0) at fp's limit there."""
         d = np.asarray(difficulty, dtype=np.float64)
         with np.errstate(invalid="ignore"):
             p = self.slope * d + self.intercept
         p = np.where(np.isinf(d) & (self.slope == 0.0), self.intercept, p)  # (0 · ∞)
-        return np.where(np.isnan(d), 0.0, np.clip(p, 0.0, 1.0))
+        return np.where(np.isnan(d), 0.0, np.clip(p, 0.0, self.ceiling))
 
     def to_dict(self) -> dict:
-        return {"slope": self.slope, "intercept": self.intercept, "difficulty": self.difficulty}
+        return {"slope": self.slope, "intercept": self.intercept, "difficulty": self.difficulty,
+                "ceiling": self.ceiling}
 
     @classmethod
     def from_dict(cls, data: dict) -> PocketProbabilityMap:
-        return cls(float(data["slope"]), float(data["intercept"]), str(data.get("difficulty", "kappa_h")))
+        return cls(float(data["slope"]), float(data["intercept"]), str(data.get("difficulty", "kappa_h")),
+                   float(data.get("ceiling", 1.0)))
 
 
 PLAYER_ONE = PocketProbabilityMap()

@@ -54,10 +54,12 @@ class ObservationOut(BaseModel):
 
 
 class PocketMapWire(Wire):
-    """fp of (16)/(17): Ph = clip(slope · difficulty + intercept, 0, 1)."""
+    """fp of (16)/(17): Ph = clip(slope · difficulty + intercept, 0, ceiling)."""
 
     slope: float
     intercept: float
+    ceiling: float = Field(1.0, gt=0.0, le=1.0,
+                           description="the pot rate of the easiest shots: 1 − the fitted lapse rate (1: the paper's cap)")
     difficulty: Literal["kappa_h"] = Field("kappa_h", description="the measure fp maps: the planner feeds it κh")
 
 

@@ -72,11 +72,11 @@ def strokes_of(observations: list[s.ObservationIn]) -> tuple[np.ndarray, np.ndar
 def sampling(kappa: np.ndarray, truth: PocketProbabilityMap, lapse: float = 0.0,
              draws: int = DRAWS) -> tuple[np.ndarray, np.ndarray]:
     """What the service's estimator (``map_fp`` from the default prior) makes of strokes of
-    difficulty ``kappa`` that pot with probability (1 − lapse) truth(κh) (a parametric
+    difficulty ``kappa`` that pot with probability min(truth(κh), 1 − lapse) (a parametric
     bootstrap, seeded): the covariance of its (slope, intercept) errors and its curve
     errors."""
     rng = np.random.default_rng(20261218)
-    p, prior = (1.0 - lapse) * truth(kappa), HumanModel().fp
+    p, prior = np.minimum(truth(kappa), 1.0 - lapse), HumanModel().fp
     fits = [map_fp(prior, kappa, rng.random(kappa.size) < p) for _ in range(draws)]
     errors = np.array([[f.slope - truth.slope, f.intercept - truth.intercept] for f in fits])
     return np.cov(errors.T), np.array([curve_error(f, truth) for f in fits])

@@ -417,3 +417,26 @@ def test_at_fp_s_cap_the_human_takes_the_shot_that_looks_easiest():
     assert [ease(k) for k in capped] == sorted((ease(k) for k in capped), reverse=True)
     chosen = terms.choose(0.0)
     assert ease(chosen) == max(ease(k) for k in capped) and pots.ball[chosen] == 2
+
+
+def test_a_fitted_lapse_becomes_the_model_s_ceiling_and_survives_its_file():
+    """fp's ceiling is 1 − the fitted lapse rate; the model's dict carries it (and a dict
+    without one is the paper's cap of 1); a ceiling outside (0, 1] is refused by name."""
+    from planner.human.model import ModelFieldError
+    from planner.human.online import map_fp
+    from planner.shots.probability import PocketProbabilityMap
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0.3, 3.5, 4000)
+    y = rng.random(x.size) < np.minimum(np.clip(0.30 * x + 0.35, 0, 1), 0.95)
+    fp = map_fp(HumanModel().fp, x, y)
+    assert fp.ceiling == pytest.approx(0.95, abs=0.02) and fp(10.0) == fp.ceiling
+    model = HumanModel(fp=fp)
+    assert HumanModel.from_dict(model.to_dict()) == model
+    legacy = model.to_dict()
+    del legacy["fp"]["ceiling"]
+    assert HumanModel.from_dict(legacy).fp.ceiling == 1.0
+    with pytest.raises(ModelFieldError, match="fp.ceiling"):
+        HumanModel.from_dict({**legacy, "fp": {**legacy["fp"], "ceiling": 1.2}})
+    with pytest.raises(ValueError, match="ceiling"):
+        PocketProbabilityMap(0.3, 0.3, ceiling=0.0)

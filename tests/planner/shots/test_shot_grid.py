@@ -19,9 +19,11 @@ from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, pocket_ou
 from planner.shots.geometric_aad import geometric_aad
 from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, ps_code, shot_grid
 from planner.shots.judge import Judge
+from planner.shots.probability import PocketProbabilityMap
 
 TABLE = Table.preset("8ft")
 ALL = sum(1 << b for b in range(1, 16))
+LAPSING = HumanModel(fp=PocketProbabilityMap(0.36, 0.27, ceiling=0.94))  # a fitted lapse rate of 0.06
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +97,7 @@ def test_target_masks_select_balls(states):
 
 @pytest.mark.parametrize("judge", [
     Judge("robot", ROBOT_DEFAULT), Judge("rational", HUMAN_DEFAULT), Judge("human", HUMAN_DEFAULT, HumanModel()),
-    Judge("robot", ROBOT_DEFAULT, constrained=True),
+    Judge("human", HUMAN_DEFAULT, LAPSING), Judge("robot", ROBOT_DEFAULT, constrained=True),
 ])
 def test_best_probability_is_the_max_of_the_grid(states, judge):
     geom = GridGeometry.build(TABLE)
@@ -166,7 +168,8 @@ PH_STEEP[4] = -10.0  # c31
 
 
 @pytest.mark.parametrize("code", [ps_code(ROBOT_DEFAULT.sigma_theta), ps_code(0.02), ps_code(1e-5),
-                                  HumanModel().kernel_code(), PH_STEEP], ids=["ps", "ps-wide", "ps-sharp", "ph", "ph-steep"])
+                                  HumanModel().kernel_code(), LAPSING.kernel_code(), PH_STEEP],
+                         ids=["ps", "ps-wide", "ps-sharp", "ph", "ph-ceiling", "ph-steep"])
 def test_shots_skipped_by_the_bound_could_not_have_won(states, code):
     """The leaf kernels skip a shot's object side (``_pre_bound``) or its cue side
     (``_bound``, ``_ph_bound``) when its bound does not beat the best so far.  The law
