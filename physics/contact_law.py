@@ -11,6 +11,10 @@ same at every speed and for every T and mass.  The textbook ĉ = −2 ln e holds
 that may pull and exact integration; with the pull cut and at T/40 it gives 0.9524 for
 e = 0.95 (0.8124 for 0.8, 0.5577 for 0.5), so ``damping_ratio`` finds ĉ by bisection on the
 discretised contact itself (once per e: ``Params.to_array`` carries it to the kernels).
+
+The calibrated contact starts at a time step, as a cluster's first contact does; a later
+contact of the same impact begins between steps, and its restitution then lies a little
+below e (for e = 0.95: 0.9473–0.9500 over the starting phase; 0.8: 0.7913–0.8).
 """
 
 from __future__ import annotations
@@ -23,8 +27,10 @@ from numba import njit
 STEPS_PER_CONTACT = 40
 MAX_CONTACT_TIMES = 60  # an impact's integration stops after this many contact times at most
 # The stiffer dashpot needs a stiffer spring (for a contact of T), and the cut at zero
-# force then lets the balls part sooner: the restitution bottoms out near ĉ = 20 (0.162).
-MAX_DAMPING_RATIO = 20.0
+# force then lets the balls part sooner: the restitution bottoms out at ĉ ≈ 18.24 (0.1610;
+# a scan of ĉ at 0.01).  Params.e_ball below that is met by ``collide.ball_ball`` but not by
+# a cluster, whose pairs then part at 0.1610.
+MAX_DAMPING_RATIO = 18.24
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -55,7 +61,7 @@ def pair_restitution(damping_ratio) -> float:
 def damping_ratio(e: float) -> float:
     """ĉ with ``pair_restitution(ĉ) = e`` (bisection to 1e-12 relative), for e in [0, 1].
     Where the undamped discretised contact already rebounds at or below e (e = 1): 0; below
-    the law's least restitution (≈ 0.162): ``MAX_DAMPING_RATIO``, which gives it."""
+    the law's least restitution (≈ 0.161): ``MAX_DAMPING_RATIO``, which gives it."""
     if not 0.0 <= e <= 1.0:
         raise ValueError(f"restitution must lie in [0, 1], got {e!r}")
     if pair_restitution(0.0) <= e:

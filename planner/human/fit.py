@@ -36,9 +36,10 @@ Decisions where the paper is silent (docs/human-data.md explains them at length)
   Γ2/σ̂² + k ln N: σ̂² the mean bootstrap variance of β_k,25 (participants resampled), k
   the free parameters (the noise s included), N the ranked scenarios.
   ``criterion="gamma2"`` is the paper's rule.
-- fp is the capped line min(1, slope · κh + intercept) (``planner.shots.probability.
+- fp is the capped line min(ceiling, slope · κh + intercept) (``planner.shots.probability.
   PocketProbabilityMap``), in κh units: least squares on the 11 bin means weighted by
-  their counts (the paper's way), then, by default, maximum likelihood on the strokes.
+  their counts (the paper's way, ceiling 1), then, by default, maximum likelihood on the
+  strokes with a lapse rate λ, ceiling 1 − λ (``pocket_fit.fit_capped_line_mle``).
 """
 
 

@@ -29,7 +29,7 @@ from planner.game.state import GameState, place_cue_ball
 from planner.human.choice import HumanChooser
 from planner.human.gamma_fit import DecisionOptions, options_at
 from planner.human.model import HumanModel
-from planner.human.pocket_fit import fit_capped_line_mle
+from planner.human.pocket_fit import LAPSE_MAX, fit_capped_line_mle
 from planner.shots.candidates import candidate_shots
 from planner.shots.difficulty import human_difficulty
 from planner.shots.probability import PocketProbabilityMap
@@ -39,6 +39,7 @@ GAMMA_GRID = np.linspace(0.0, 1.0, 21)
 LAPSE = 0.2
 PRIOR_STROKES = 20.0
 _PRIOR_KAPPA = np.linspace(0.3, 3.0, 10)  # where the prior fp's pseudo-strokes lie
+_PRIOR_CAP_KAPPA = 10.0  # where the prior's ceiling's pseudo-strokes lie (past any saturation)
 
 
 def choice_likelihood(option: DecisionOptions, gammas: np.ndarray, lapse: float) -> np.ndarray:
@@ -55,14 +56,21 @@ def map_fp(prior: PocketProbabilityMap, kappa_h, pocketed, prior_strokes: float 
            start: PocketProbabilityMap | None = None) -> PocketProbabilityMap:
     """The MAP fp of strokes of difficulty ``kappa_h`` that ``pocketed`` or not: maximum
     likelihood over them plus ``prior_strokes`` pseudo-strokes following ``prior`` (their
-    outcomes its probabilities on a κh grid), searched from ``start`` (default ``prior``);
-    its ceiling is 1 − the fitted lapse rate (``fit_capped_line_mle``)."""
+    outcomes its probabilities on a κh grid) and as many again at κh = ``_PRIOR_CAP_KAPPA``,
+    far past any saturation, potting at the prior's ceiling (a prior on the lapse rate,
+    so one easy miss moves it by about 1 / (2 prior_strokes), not to its bound); searched
+    from ``start`` (default ``prior``).  Its ceiling is 1 − the fitted lapse rate
+    (``fit_capped_line_mle``; the bound on λ is widened to the prior's own when that is
+    lower)."""
     start = prior if start is None else start
     kappa_h = np.asarray(kappa_h, dtype=np.float64)
-    x = np.concatenate([_PRIOR_KAPPA, kappa_h])
-    y = np.concatenate([prior(_PRIOR_KAPPA), np.asarray(pocketed, dtype=np.float64)])
-    w = np.concatenate([np.full(_PRIOR_KAPPA.size, prior_strokes / _PRIOR_KAPPA.size), np.ones(kappa_h.size)])
-    slope, intercept, lapse = fit_capped_line_mle(x, y, (start.slope, start.intercept), weights=w)
+    x = np.concatenate([_PRIOR_KAPPA, [_PRIOR_CAP_KAPPA], kappa_h])
+    y = np.concatenate([prior(_PRIOR_KAPPA), [prior.ceiling], np.asarray(pocketed, dtype=np.float64)])
+    w = np.concatenate([np.full(_PRIOR_KAPPA.size, prior_strokes / _PRIOR_KAPPA.size), [prior_strokes],
+                        np.ones(kappa_h.size)])
+    lapse_max = max(LAPSE_MAX, 1.0 - prior.ceiling)
+    slope, intercept, lapse = fit_capped_line_mle(x, y, (start.slope, start.intercept, 1.0 - start.ceiling),
+                                                  weights=w, lapse_max=lapse_max)
     return PocketProbabilityMap(slope, intercept, prior.difficulty, ceiling=1.0 - lapse)
 
 

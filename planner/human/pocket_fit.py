@@ -6,12 +6,14 @@ likelihood (with a lapse rate)."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 from scipy.optimize import least_squares, minimize
 
 from planner.human.data.strokes import StrokeLog
@@ -145,24 +147,49 @@ def fit_capped_line(x, y, weights=None) -> tuple[float, float]:
 
 MLE_RESTARTS = 20  # Nelder–Mead runs at most, each from the last one's best point
 LAPSE_MAX = 0.1  # the largest lapse rate the fit allows (a miss where fp is 1)
-_GRID_LINE = np.linspace(0.0, 1.0, 21)  # slopes and intercepts of the search's coarse grid
-_GRID_LAPSE = 3
+_GRID_LINE = np.linspace(0.0, 1.0, 11)  # slopes and intercepts of the search's coarse grid
+_GRID_LAPSE = 2  # lapse rates of the grid: 0 and lapse_max / 2
+_GRID_STROKES = 512  # the grid is evaluated on at most this many strokes (every k-th)
 
 
-def _capped_line_nll(slope, intercept, lapse, x, y, w) -> np.ndarray:
+@njit(cache=True, nogil=True)
+def _capped_line_nll(slope, intercept, lapse, x, y, w) -> float:
     """−log-likelihood of P(hit) = min(clip(slope · x + intercept, 0, 1), 1 − lapse), kept
-    in [1e-9, 1 − 1e-9]; the parameters broadcast (a grid at once)."""
-    line = np.clip(np.asarray(slope)[..., None] * x + np.asarray(intercept)[..., None], 0.0, 1.0)
-    q = np.clip(np.minimum(line, 1.0 - np.asarray(lapse)[..., None]), 1e-9, 1.0 - 1e-9)
-    return -(w * (y * np.log(q) + (1.0 - y) * np.log1p(-q))).sum(axis=-1)
+    in [1e-9, 1 − 1e-9] (compiled: the search calls it some thousand times per fit)."""
+    total = 0.0
+    for k in range(x.size):
+        q = min(max(slope * x[k] + intercept, 0.0), 1.0, 1.0 - lapse)
+        q = min(max(q, 1e-9), 1.0 - 1e-9)
+        total -= w[k] * (y[k] * math.log(q) + (1.0 - y[k]) * math.log1p(-q))
+    return total
 
 
-def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None,
+def _strokes(x, hit, weights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fit's strokes as float arrays, checked: finite difficulties, outcomes in [0, 1],
+    non-negative weights, equal lengths, at least one stroke."""
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(hit, dtype=np.float64).ravel()
+    w = np.ones_like(x) if weights is None else np.asarray(weights, dtype=np.float64).ravel()
+    if not x.size == y.size == w.size:
+        raise ValueError(f"fit_capped_line_mle: x, hit and weights differ in length ({x.size}, {y.size}, {w.size})")
+    if x.size == 0:
+        raise ValueError("fit_capped_line_mle: no strokes to fit")
+    if not np.isfinite(x).all():
+        raise ValueError("fit_capped_line_mle: x (the difficulty) must be finite for every stroke")
+    if not ((y >= 0.0) & (y <= 1.0)).all():
+        raise ValueError("fit_capped_line_mle: hit must lie in [0, 1] for every stroke")
+    if not (np.isfinite(w) & (w >= 0.0)).all():
+        raise ValueError("fit_capped_line_mle: weights must be finite and non-negative")
+    return x, y, w
+
+
+def fit_capped_line_mle(x, hit, start: tuple[float, ...], weights=None,
                         lapse_max: float = LAPSE_MAX) -> tuple[float, float, float]:
     """Maximum likelihood over the raw strokes (Bernoulli; ``hit`` may be fractional,
     ``weights`` count strokes) of the capped line with a lapse rate λ ∈ [0, lapse_max]:
     P(hit) = min(clip(slope · x + intercept, 0, 1), 1 − λ) — the line, except that even
     the easiest shots are missed at rate λ.  Returns (slope, intercept, λ); fp is the line.
+    ``start``: (slope, intercept) or (slope, intercept, λ).
 
     Why λ (as lapse rates in psychometric-function fits, Wichmann & Hill 2001): every player
     misses a few easy shots, and without λ a miss where the line is capped costs ~21 nats,
@@ -171,22 +198,25 @@ def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None,
     alone peaked at slope 0.19 ± 0.08 (sd), with λ at 0.29 ± 0.04 (λ ≈ 0.04; bench/RESULTS.md
     "The fp fit's lapse rate").  (Wichmann and Hill scale the whole curve by 1 − λ; a
     ceiling leaves the line where the opponent's pots follow it, and was the less biased
-    of the two on those samples.)  The likelihood is kinked at the cap and flat along
-    ridges, so the search starts from ``start`` and from the best point of a coarse grid,
-    each Nelder–Mead run restarting from its best point until the cost stops falling; the
-    lower cost wins."""
-    x = np.asarray(x, dtype=np.float64)
-    y = np.asarray(hit, dtype=np.float64)
-    w = np.ones_like(x) if weights is None else np.asarray(weights, dtype=np.float64)
+    of the two on those samples.)  Where the fitted line stays below the ceiling on every
+    stroke the strokes say nothing about λ, and it is 0 (the paper's cap).  The likelihood
+    is kinked at the cap and flat along ridges, so the search starts from ``start`` and from
+    the best point of a coarse grid (on at most ``_GRID_STROKES`` of the strokes), each
+    Nelder–Mead run restarting from its best point until the cost stops falling; the lower
+    cost wins."""
+    x, y, w = _strokes(x, hit, weights)
     if not 0.0 <= lapse_max < 1.0:
         raise ValueError(f"lapse_max must lie in [0, 1), got {lapse_max!r}")
 
     def nll(p: np.ndarray) -> float:
-        return float(_capped_line_nll(p[0], p[1], min(max(p[2], 0.0), lapse_max), x, y, w))
+        return _capped_line_nll(float(p[0]), float(p[1]), min(max(float(p[2]), 0.0), lapse_max), x, y, w)
 
-    grid = np.meshgrid(_GRID_LINE, _GRID_LINE, np.linspace(0.0, lapse_max, _GRID_LAPSE), indexing="ij")
-    at = np.argmin(_capped_line_nll(*grid, x, y, w))
-    starts = (np.array([start[0], start[1], 0.5 * lapse_max]), np.array([g.flat[at] for g in grid]))
+    every = -(-x.size // _GRID_STROKES)
+    xs, ys, ws = (np.ascontiguousarray(a[::every]) for a in (x, y, w))
+    grid = itertools.product(_GRID_LINE, _GRID_LINE, np.linspace(0.0, 0.5 * lapse_max, _GRID_LAPSE))
+    at = min(grid, key=lambda p: _capped_line_nll(float(p[0]), float(p[1]), float(p[2]), xs, ys, ws))
+    lapse0 = min(max(float(start[2]) if len(start) > 2 else 0.5 * lapse_max, 0.0), lapse_max)
+    starts = (np.array([start[0], start[1], lapse0]), np.array(at, dtype=np.float64))
     best, best_cost = starts[0], math.inf
     for x0 in starts:
         cost = math.inf
@@ -198,7 +228,10 @@ def fit_capped_line_mle(x, hit, start: tuple[float, float], weights=None,
             x0, cost = run.x, float(run.fun)
         if cost < best_cost:
             best, best_cost = x0, cost
-    return float(best[0]), float(best[1]), float(min(max(best[2], 0.0), lapse_max))
+    slope, intercept, lapse = float(best[0]), float(best[1]), float(min(max(best[2], 0.0), lapse_max))
+    if np.max(np.clip(slope * x[w > 0] + intercept, 0.0, 1.0), initial=0.0) <= 1.0 - lapse:
+        lapse = 0.0  # the ceiling binds no stroke: λ is not identified, and none is claimed
+    return slope, intercept, lapse
 
 
 @dataclass(frozen=True)
@@ -206,7 +239,7 @@ class PocketFit:
     """A player's Ph = fp(κh) (16)/(17) and the comparison of the difficulty measures.
 
     ``fp``: the capped line in κh units, as the planner uses it (``fp.saturation`` is the
-    κh where it reaches 1).  ``measures`` maps "aad" (when every stroke has it), "kappa"
+    κh where it reaches its ceiling, 1 − ``lapse``).  ``measures`` maps "aad" (when every stroke has it), "kappa"
     (8) and "kappa_h" to their bins, Pearson's r and regression lines.  ``lapse``: the
     fitted miss rate where fp is 1 (``fit_capped_line_mle``; None for the bins' fit).
     """

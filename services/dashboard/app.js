@@ -409,7 +409,8 @@
       $("opponent").textContent = `opponent: the default human model (${plan.options.opponent_mode})`;
       return;
     }
-    const model = (m) => `γh ${fmt(m.gamma, 2)}, fp ${fmt(m.fp.slope, 2)}·κh + ${fmt(m.fp.intercept, 2)}`;
+    const model = (m) => `γh ${fmt(m.gamma, 2)}, fp ${fmt(m.fp.slope, 2)}·κh + ${fmt(m.fp.intercept, 2)}` +
+      (m.fp.ceiling !== undefined && m.fp.ceiling < 1 ? ` (at most ${fmt(m.fp.ceiling, 2)})` : "");
     const used = plan.opponent_model;
     const o = await api("GET", `/v1/opponents/${encodeURIComponent(id)}`);
     const planned = used

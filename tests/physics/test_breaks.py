@@ -94,4 +94,4 @@ def test_the_cluster_dashpot_gives_each_restitution_the_law_can(e):
 
     floor = pair_restitution(MAX_DAMPING_RATIO)
     assert pair_restitution(damping_ratio(e)) == pytest.approx(max(e, floor), abs=1e-9)
-    assert 0.16 < floor < 0.17
+    assert 0.160 < floor < 0.162

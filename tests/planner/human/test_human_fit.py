@@ -440,3 +440,39 @@ def test_a_fitted_lapse_becomes_the_model_s_ceiling_and_survives_its_file():
         HumanModel.from_dict({**legacy, "fp": {**legacy["fp"], "ceiling": 1.2}})
     with pytest.raises(ValueError, match="ceiling"):
         PocketProbabilityMap(0.3, 0.3, ceiling=0.0)
+
+
+def test_the_lapse_rate_is_claimed_only_where_strokes_reach_the_ceiling():
+    """Strokes whose fitted line stays below the ceiling say nothing about λ: it is 0 from
+    any start; bad strokes are refused with what is wrong."""
+    from planner.human.pocket_fit import fit_capped_line_mle
+
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0.3, 1.3, 300)
+    y = rng.random(x.size) < 0.30 * x + 0.20  # the line peaks at 0.59 here
+    fits = [fit_capped_line_mle(x, y, start) for start in ((0.36, 0.27), (0.2, 0.3, 0.1), (0.5, 0.0))]
+    assert all(f[2] == 0.0 for f in fits) and np.allclose(fits, fits[0], atol=1e-4)
+    for bad, match in (((np.array([]), np.array([])), "no strokes"), (([1.0, np.nan], [1, 0]), "finite"),
+                       (([1.0, 2.0], [1]), "length"), (([1.0, 2.0], [1.0, 2.0]), r"hit must lie in \[0, 1\]")):
+        with pytest.raises(ValueError, match=match):
+            fit_capped_line_mle(*bad, (0.3, 0.3))
+    with pytest.raises(ValueError, match="weights"):
+        fit_capped_line_mle([1.0, 2.0], [1, 0], (0.3, 0.3), weights=[1.0, -1.0])
+
+
+def test_the_online_lapse_rate_has_a_prior():
+    """One easy miss moves the online model's ceiling a little, not to its bound; a prior
+    with a ceiling of its own (even below the fit's usual bound) is kept when nothing is
+    seen."""
+    from planner.human.online import map_fp
+    from planner.shots.probability import PLAYER_ONE, PocketProbabilityMap
+
+    rng = np.random.default_rng(2)
+    x = rng.uniform(0.6, 2.6, 40)
+    y = rng.random(x.size) < PLAYER_ONE(x)
+    seen = map_fp(PLAYER_ONE, x, y)
+    missed = map_fp(PLAYER_ONE, np.append(x, 3.0), np.append(y, False))
+    assert missed.ceiling > 0.95 and abs(missed.slope - seen.slope) < 0.1
+    low = PocketProbabilityMap(0.36, 0.27, ceiling=0.85)
+    kept = map_fp(low, [], [])
+    assert (kept.slope, kept.intercept, kept.ceiling) == pytest.approx((0.36, 0.27, 0.85), abs=1e-4)
