@@ -195,7 +195,7 @@ def fit_capped_line_mle(x, hit, start: tuple[float, ...], weights=None,
     misses a few easy shots, and without λ a miss where the line is capped costs ~21 nats,
     so the maximum drags the cap past the easiest miss and the slope down with it.  Over 30
     disjoint 300-pot samples of the human-like opponent (truth 0.30 κh + 0.20) the line
-    alone peaked at slope 0.19 ± 0.08 (sd), with λ at 0.29 ± 0.04 (λ ≈ 0.04; bench/RESULTS.md
+    alone peaked at slope 0.19 ± 0.07 (sd), with λ at 0.29 ± 0.05 (λ ≈ 0.05; bench/RESULTS.md
     "The fp fit's lapse rate").  (Wichmann and Hill scale the whole curve by 1 − λ; a
     ceiling leaves the line where the opponent's pots follow it, and was the less biased
     of the two on those samples.)  Where the fitted line stays below the ceiling on every
