@@ -12,6 +12,7 @@ Usage: python bench/fp_heldout.py [--first-game 5000] [--pots 4000]
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 from dataclasses import replace
@@ -34,7 +35,7 @@ FITS = {"studies' fit (no lapse)": "docs/results/human-like/fit/model.json",
 
 def scores(fp, kappa: np.ndarray, hit: np.ndarray, edges: np.ndarray) -> dict:
     p = np.clip(fp(kappa), 1e-6, 1 - 1e-6)
-    err = [abs(hit[m].mean() - p[m].mean()) for a, b in zip(edges[:-1], edges[1:])
+    err = [abs(hit[m].mean() - p[m].mean()) for a, b in itertools.pairwise(edges)
            if (m := (kappa >= a) & (kappa <= b)).any()]
     return {"log_loss": round(float(-(hit * np.log(p) + (1 - hit) * np.log1p(-p)).mean()), 4),
             "decile_mae": round(float(np.mean(err)), 4), "easiest_decile_error": round(float(err[-1]), 4)}

@@ -76,9 +76,9 @@ def test_no_stroke_with_ball_in_hand_loses_the_turn_without_a_placement():
     """A planner that finds no stroke with ball in hand (``Action(None)``, no placement):
     the world plays it as a turn lost, not as a crash; a stroke without a placement is
     still refused."""
+    from physics import break_stroke, simulate
     from planner.game.agent import Action
     from planner.game.rules import apply_shot
-    from physics import break_stroke, simulate
 
     game = new_game(TABLE, 2)
     game, _ = apply_shot(game, simulate(game.table, game.balls, break_stroke(game.table, game.balls)))
