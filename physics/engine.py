@@ -29,6 +29,7 @@ from .collide import (
     cushion,
     cushion_normal,
     jaw_normal,
+    normal_speed,
     pair_approach,
     rail_stick,
     tandem,
@@ -322,10 +323,18 @@ def run_shot(
                 nx, ny = jaw_normal(pos, ea, jaws[eb, 0], jaws[eb, 1])
                 curvature = 1.0 / (R + jaws[eb, 2])
             if rail_contact(pos, vel, spin, motion, ea, nx, ny, curvature, prm) == CONTACT_PRESSED:
-                rail_stick(vel, spin, ea, nx, ny)
+                # the rail holds the ball and every ball pressed against it that moves into
+                # the rail too (a chain pushed into a cushion stops there as one: resolved
+                # ball by ball, tandem and rail_stick would halve what is left, event after
+                # event, until the stall backstop)
+                n_changed = linked_group(pos, vel, spin, motion, active, n_active, ea, -1, TOUCH, True, prm, group)
+                for k in range(n_changed):
+                    if k == 0 or normal_speed(vel, group[k], nx, ny) > 0.0:
+                        rail_stick(vel, spin, group[k], nx, ny)
             else:
                 cushion(vel, spin, ea, nx, ny, prm)
-            classify(vel, spin, motion, ea, R)
+            for k in range(n_changed):
+                classify(vel, spin, motion, group[k], R)
             if first < 0:
                 before |= 1 << ea
             else:

@@ -164,6 +164,7 @@ def linked_group(pos, vel, spin, motion, active, n_active, i, j, gap, pressed, p
     """Balls i and j and every ball on the table linked to them, through any chain of
     links: centres within 2R + ``gap`` and, with ``pressed``, a CONTACT_PRESSED or
     CONTACT_RIGID contact.  Writes their ids to ``group`` (i, j first) and returns how many.
+    j < 0: the balls linked to i alone (i first).
 
     With ``pressed`` and gap TOUCH: the balls held together with a pressed pair (a ball
     pushing a row of balls moves the row; ``collide.tandem``).  Without, gap = the closing
@@ -173,7 +174,7 @@ def linked_group(pos, vel, spin, motion, active, n_active, i, j, gap, pressed, p
     reach = (2.0 * R + gap) ** 2
     group[0] = i
     group[1] = j
-    n = 2
+    n = 1 if j < 0 else 2
     q = 0
     while q < n:
         a = group[q]

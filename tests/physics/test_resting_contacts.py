@@ -224,6 +224,21 @@ def test_spin_pressing_a_ball_into_a_cushion_slides_it_along():
     assert viol[0] <= 1e-9 and viol[1] <= 1e-9 and viol[2] <= 1e-12 and viol[3] == 0
 
 
+@pytest.mark.parametrize(("speed", "off"), [(0.001, 0.01), (0.002, 0.2)])
+def test_a_chain_pushed_into_a_cushion_stops_there_as_one(speed, off):
+    """The cue ball pushes a ball frozen on the bottom rail, beside a third (a pressed chain
+    against the cushion), at 1–2 mm/s with topspin.  Resolved ball by ball, ``tandem`` and
+    ``rail_stick`` halved what was left event after event until the stall backstop (6 of
+    1080 such shots capped in a sweep of gaps, speeds and offsets); the rail now holds the
+    chain."""
+    import math
+
+    state = TableState.from_positions({0: (1.5, 3 * R), 1: (1.5, R), 2: (1.5 + 2 * R + 1e-7, R)})
+    shot = simulate(TABLE, state, Stroke(-math.pi / 2 + off, P.mass * speed, 0.0, 0.6))
+    assert not shot.capped and shot.n_events < 40
+    assert (np.asarray(shot.violations) <= 1e-9).all()
+
+
 def test_rail_stick_holds_the_ball_and_never_adds_energy():
     rng = np.random.default_rng(5)
     prm = P.to_array()
