@@ -58,7 +58,7 @@ def map_fp(prior: PocketProbabilityMap, kappa_h, pocketed, prior_strokes: float 
     likelihood over them plus ``prior_strokes`` pseudo-strokes following ``prior`` (their
     outcomes its probabilities on a κh grid) and as many again at κh = ``_PRIOR_CAP_KAPPA``,
     far past any saturation, potting at the prior's ceiling (a prior on the lapse rate,
-    so one easy miss moves it by about 1 / (2 prior_strokes), not to its bound); searched
+    so one easy miss moves it by about 1 / prior_strokes, not to its bound); searched
     from ``start`` (default ``prior``).  Its ceiling is 1 − the fitted lapse rate
     (``fit_capped_line_mle``; the bound on λ is widened to the prior's own when that is
     lower)."""
