@@ -31,7 +31,7 @@ from planner.shots.actions import Actions, best_placements, pot_actions, safety_
 from planner.shots.candidates import candidate_shots
 from planner.shots.grid import GridGeometry
 from planner.shots.judge import Judge, JudgeKind
-from planner.shots.probability import matching_sigma
+from planner.shots.pot_set import matched_noise
 from planner.shots.simulated_aad import simulated_aad
 from planner.simulation import SimulationBackend
 
@@ -108,14 +108,18 @@ class HumanLike(ModelHuman):
     """A simulated human that behaves like the measured ones (SPEC §10): it chooses by
     Q̃h with its own γh (as ``ModelHuman``), and executes each pot with the angular noise
     σ* under which its pot probability equals its ground-truth curve p* = fp(κh(shot)):
-    aimed at the centre of the shot's simulated AAD at the planned impulse, σ* solves
-    2Φ(h/σ*) − 1 = p* (h the AAD's half-width; ``matching_sigma``, clamped into
-    ``MATCHED_SIGMA_RANGE``).  The impulse noise stays its skill's σp and misses stay
-    physical (simulated).  ``model`` is its ground truth (default: the paper's player one).
-    A pot whose simulated AAD is empty keeps its planned aim and its skill's σθ; safeties
-    and the break are played with its skill."""
+    aimed at the centre of the widest potting interval of the shot's simulated AAD at the
+    planned impulse, σ* solves Ps(σ*) = p* over the simulated pot set, its impulse noise
+    integrated (``planner.shots.pot_set.matched_noise``, clamped into
+    ``MATCHED_SIGMA_RANGE``).  Where the AAD is empty at the planned impulse it plays the
+    pot at the first of ``SPEEDS`` × that impulse (within its skill's range) that has one,
+    as a player who sees the ball would not get there would; where none has, it keeps its
+    planned stroke and its skill's σθ.  The impulse noise stays its skill's σp and misses
+    stay physical (simulated).  ``model`` is its ground truth (default: the paper's player
+    one).  Safeties and the break are played with its skill."""
 
     name: str = "human-like"
+    SPEEDS = (1.0, 1.5, 2.0, 0.7)
 
     def act(self, game: GameState, seed: int) -> Action:
         action = super().act(game, seed)
@@ -125,20 +129,25 @@ class HumanLike(ModelHuman):
         return self.matched(at, action)
 
     def matched(self, game: GameState, action: Action) -> Action:
-        """``action`` (a pot at ``game``, cue ball placed) aimed at its simulated AAD's
-        centre and carrying the matched noise σ*."""
+        """``action`` (a pot at ``game``, cue ball placed) aimed and carrying the matched
+        noise σ*."""
+        skill = self.model.skill
         cands = candidate_shots(game.table, game.balls, [action.ball], self.params)
         rows = np.flatnonzero(cands.pocket == action.pocket)
-        res = simulated_aad(game.table, game.balls, cands, self.params, impulse=action.stroke.impulse, rows=rows,
-                            backend=self.backend)
         r = int(rows[0])
-        if res.empty[r]:
+        s = action.stroke
+        for speed in self.SPEEDS:
+            impulse = float(np.clip(speed * s.impulse, skill.p_min, skill.p_max))
+            res = simulated_aad(game.table, game.balls, cands, self.params, impulse=impulse, rows=rows,
+                                backend=self.backend)
+            if not res.empty[r]:
+                break
+        else:
             return action
         target = float(self.model.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]))
-        sigma = float(matching_sigma(0.5 * (res.theta_u[r] - res.theta_l[r]), target))
-        s = action.stroke
-        return replace(action, stroke=Stroke(float(res.theta_m[r]), s.impulse, s.side, s.top),
-                       skill=replace(self.model.skill, sigma_theta=sigma))
+        aim, sigma = matched_noise(game.table, game.balls, cands, res, r, target, skill, self.params,
+                                   backend=self.backend)
+        return replace(action, stroke=Stroke(aim, impulse, s.side, s.top), skill=replace(skill, sigma_theta=sigma))
 
 
 def _safety(game: GameState, judge: Judge, placement, params: Params) -> Action:

@@ -14,15 +14,20 @@ intervals integrated exactly.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from physics import DEFAULT_PARAMS, Params, Table, TableState
 from planner.game.skill import IMPULSE_FLOOR, PlayerSkill
-from planner.shots.candidates import ShotCandidates
+from planner.shots.candidates import ShotCandidates, wrap_angle
 from planner.shots.geometric_aad import AADResult
-from planner.shots.probability import pocket_probability, pocket_probability_within
+from planner.shots.probability import (
+    MATCHED_SIGMA_RANGE,
+    matching_sigma,
+    pocket_probability,
+    pocket_probability_within,
+)
 from planner.shots.simulated_aad import PotTester
 from planner.simulation import LocalBackend, SimulationBackend
 
@@ -31,6 +36,7 @@ POT_SET_STEP = 0.25  # its grid step, in σθ (a hole narrower than this may be 
 
 POT_SET_TOL = 0.005  # its bisection tolerance at each pot/miss change, in σθ
 POT_SET_NODES = 5  # its Gauss–Hermite nodes over the impulse noise
+MATCHED_STEP = 0.125  # matched_noise's grid step, in units of its grid's σ
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,3 +165,59 @@ def _runs_of(flags: np.ndarray, angles: np.ndarray, edge: np.ndarray) -> np.ndar
     lo = np.where(starts > 0, edge[np.maximum(starts - 1, 0)], angles[starts])
     hi = np.where(stops < len(flags) - 1, edge[np.minimum(stops, len(edge) - 1)], angles[stops])
     return np.column_stack([lo, hi])
+
+
+def matched_noise(
+    table: Table,
+    state: TableState,
+    cands: ShotCandidates,
+    aad: AADResult,
+    row: int,
+    p: float,
+    skill: PlayerSkill,
+    params: Params = DEFAULT_PARAMS,
+    *,
+    sigma_range: tuple[float, float] = MATCHED_SIGMA_RANGE,
+    backend: SimulationBackend | None = None,
+) -> tuple[float, float]:
+    """The aim (rad) and angle noise σ* (rad) under which a player with ``skill``'s impulse
+    noise pots candidate ``row`` (non-empty ``aad``, at its impulse) with probability ``p``
+    (SPEC §10's matched opponent).
+
+    The aim is the centre of the widest potting interval at the planned impulse (θm, unless
+    a hole — a scratch lane, say — splits the AAD); σ* solves Ps(σ*) = p over the simulated
+    pot set (eq. (10) with the impulse noise integrated, ``pot_set_probability``) on a grid
+    spanning ±4 σg around θm, σg = max(the one-interval σ* of ``matching_sigma``, half the
+    AAD's half-width), step ``MATCHED_STEP`` σg.  σ* is clamped into ``sigma_range`` and to
+    at most σg (past which the grid would cut the integral off); where even the range's low
+    end pots less often than ``p`` (impulse noise that moves the pot set off the aim), σ*
+    is that low end: the best this player can do.
+    """
+    if aad.empty[row]:
+        raise ValueError(f"matched_noise: candidate {row} has an empty AAD (nothing to aim at)")
+    half = 0.5 * float(aad.width[row])
+    grid_sigma = max(float(matching_sigma(half, p, sigma_range)), 0.5 * half, sigma_range[0])
+    pots = pot_set_probability(table, state, cands, aad, replace(skill, sigma_theta=grid_sigma), params,
+                               rows=np.array([row]), step=MATCHED_STEP, backend=backend)
+    per_node = pots.intervals[0]
+    nominal = per_node[len(per_node) // 2]  # the node at the planned impulse (the nodes are symmetric, odd)
+    if len(nominal):
+        lo, hi = nominal[int(np.argmax(nominal[:, 1] - nominal[:, 0]))]
+        aim = 0.5 * (lo + hi)
+    else:
+        aim = float(aad.theta_m[row])
+
+    def prob(sigma: float) -> float:
+        return float(sum(w * pocket_probability(iv[:, 0], iv[:, 1], aim, sigma).sum()
+                         for w, iv in zip(pots.weights, per_node, strict=True)))
+
+    low, high = sigma_range[0], min(sigma_range[1], grid_sigma)
+    out = float(wrap_angle(aim))
+    if prob(low) <= p:
+        return out, low
+    if prob(high) >= p:
+        return out, high
+    for _ in range(60):  # Ps falls with σ here (the aim inside its interval): bisect
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if prob(mid) > p else (low, mid)
+    return out, 0.5 * (low + high)
