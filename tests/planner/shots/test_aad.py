@@ -30,7 +30,8 @@ from planner.shots.geometric_aad import (
     geometric_aad,
     throw_angle,
 )
-from planner.shots.pot_set import POT_SET_TOL, pot_set_probability
+from planner.shots.pot_set import POT_SET_TOL, matched_noise, pot_set_probability
+from planner.shots.probability import MATCHED_SIGMA_RANGE
 from planner.shots.simulated_aad import corridor_states, pot_mask, simulated_aad
 
 TABLE = Table.preset("8ft")
@@ -286,6 +287,29 @@ def test_pot_set_finds_the_follow_in_scratch_of_a_straight_shot():
     # The careful human's σp is half the robot's: the harder strokes are rarer.
     human = pot_set_probability(TABLE, state, cands, res, HUMAN_DEFAULT).probability()[0]
     assert human > ps
+
+
+@pytest.mark.parametrize("name", ["straight side", "30° cut corner"])
+@pytest.mark.parametrize("p", [0.5, 0.9])
+def test_matched_noise_pots_with_the_asked_probability_over_the_pot_set(name, p):
+    """The law of ``matched_noise``: with its aim and σ*, Ps over the simulated pot set
+    (impulse noise integrated, holes and all) is p; at p = 1 σ* is the range's low end."""
+    balls, pocket = CLEAN[name]
+    state, cands, k, res = one(balls, 1, pocket, skill=HUMAN_DEFAULT)
+    aim, sigma = matched_noise(TABLE, state, cands, res, k, p, HUMAN_DEFAULT)
+    assert res.theta_l[k] <= aim <= res.theta_u[k]
+    skill = PlayerSkill(sigma_theta=sigma, sigma_p=HUMAN_DEFAULT.sigma_p, p_max=HUMAN_DEFAULT.p_max)
+    ps = pot_set_probability(TABLE, state, cands, res, skill, mu_theta=np.full(len(cands), aim)).probability()[0]
+    assert ps == pytest.approx(p, abs=0.01)
+    _, certain = matched_noise(TABLE, state, cands, res, k, 1.0, HUMAN_DEFAULT)
+    assert certain == MATCHED_SIGMA_RANGE[0]
+
+
+def test_matched_noise_refuses_an_empty_aad():
+    state, cands, k, res = one({0: (0.6, 0.3), 1: (1.2, 0.3)}, 1, 0, impulse=0.1)
+    assert res.empty[k]
+    with pytest.raises(ValueError, match=f"candidate {k} has an empty AAD"):
+        matched_noise(TABLE, state, cands, res, k, 0.5, HUMAN_DEFAULT)
 
 
 def test_pocket_probability_over_admissible_angles():
