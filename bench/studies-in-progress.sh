@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The long studies of issue 13 that run across sessions (fig7h at depth 2 and
-# bench/adaptation.py against the human-like opponent; the modes study against it finished
-# on 2026-12-18: docs/results/modes-human-like.json), each in a worktree frozen at its
-# commit (a study refuses to resume onto other code); their checkpoints live in
-# docs/results/*-run/ between sessions.
+# The long study of issue 13 that runs across sessions (fig7h at depth 2; the modes study
+# and bench/adaptation.py against the human-like opponent finished on 2026-12-18:
+# docs/results/modes-human-like.json, adaptation-human-like.json), in a worktree frozen at
+# its commit (a study refuses to resume onto other code); its checkpoint lives in
+# docs/results/fig7h-d2-run/ between sessions.
 #   bench/studies-in-progress.sh resume   set up the worktree, copy the committed checkpoints
 #                                         in (where they are longer), start them at nice 19
 #   bench/studies-in-progress.sh save     copy the worktree's checkpoints back into docs/results
@@ -19,7 +19,7 @@ PY=${PY:-$ROOT/.venv/bin/python}
 COMMIT=f3def02
 WT=${WT:-/work/study-$COMMIT}
 # docs/results/<run dir> : worktree checkpoint
-PAIRS=("fig7h-d2-run:results/d2/fig7h" "adaptation-human-like-run:results/adaptation-hl")
+PAIRS=("fig7h-d2-run:results/d2/fig7h")
 
 lines() { [ -f "$1" ] && wc -l < "$1" || echo 0; }
 
@@ -36,10 +36,7 @@ case "${1:-}" in
     done
     cd "$WT"
     PY="$PY" nohup nice -n 19 bench/run-fig7h-d2.sh > results/fig7h-d2.log 2>&1 &
-    PYTHONPATH="$WT" nohup nice -n 19 "$PY" bench/adaptation.py --opponent human-like --gamma 0.0 --sessions 15 \
-      --games-per-session 10 --jobs 1 --out results/adaptation-hl/checkpoint.jsonl \
-      > results/adaptation-hl.json 2> results/adaptation-hl.log &
-    echo "started in $WT: fig7h depth 2 (2 processes), adaptation vs human-like (1)" ;;
+    echo "started in $WT: fig7h depth 2 (2 processes)" ;;
   save)
     for pair in "${PAIRS[@]}"; do
       live="$WT/${pair#*:}/checkpoint.jsonl"
