@@ -4,7 +4,8 @@ racks from 7 100 000 (no study's, nor the calibration's); every chosen pot with 
 (fp(κh) ≥ 0.999) that missed is re-simulated from its state and put in one class:
 
 - ``empty``: the shot's simulated AAD is empty at the impulse played (no aim pots);
-- ``centre``: the AAD's centre does not pot at that impulse (a hole splits the AAD);
+- ``aim``: the planned aim does not pot at the planned impulse (for the opponent before
+  commit ``0031a96``, which aimed at the AAD's centre: a hole splits the AAD);
 - ``impulse noise``: the executed angle with the planned impulse would have potted;
 - ``angle noise``: the planned angle with the executed impulse would have potted;
 - ``both``: neither alone.
@@ -24,13 +25,12 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np
 
-from physics import CUE, Stroke, Table, TableState, simulate
+from physics import CUE, Table, TableState, simulate_batch
 from planner.agents import HumanLike
 from planner.game.runner import play_game
 from planner.human.model import HumanModel
 from planner.shots.candidates import candidate_shots
-from planner.shots.difficulty import human_difficulty
-from planner.shots.simulated_aad import simulated_aad
+from planner.shots.simulated_aad import pot_mask, simulated_aad
 from planner.simulation import LocalBackend
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the repository, for bench.report
@@ -50,13 +50,13 @@ def classify(table: Table, truth: HumanModel, turn, backend) -> str | None:
     cands = candidate_shots(table, state, [turn.ball])
     rows = np.flatnonzero(cands.pocket == turn.pocket)
     r = int(rows[0])
-    if truth.fp(float(human_difficulty(cands.d1[r], cands.d2[r], cands.cut_angle[r], truth.coeffs))) < 0.999:
+    if truth.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]) < 0.999:
         return None
 
     def pots(angle: float, impulse: float) -> bool:
-        shot = simulate(table, state, Stroke(float(angle), float(impulse), turn.executed[2], turn.executed[3]))
-        dropped = dict(shot.pocketed)
-        return dropped.get(turn.ball) == turn.pocket and CUE not in dropped and shot.first_contact == turn.ball
+        stroke = np.array([[angle, impulse, turn.executed[2], turn.executed[3]]], dtype=np.float64)
+        batch = simulate_batch(table, state, stroke)
+        return bool(pot_mask(batch, cands.ball[[r]], cands.pocket[[r]], cands.first_ball[[r]])[0])
 
     (angle, impulse), (planned_angle, planned_impulse) = turn.executed[:2], turn.planned[:2]
     if pots(angle, impulse):
@@ -64,8 +64,8 @@ def classify(table: Table, truth: HumanModel, turn, backend) -> str | None:
     aad = simulated_aad(table, state, cands, impulse=planned_impulse, rows=rows, backend=backend)
     if aad.empty[r]:
         return "empty"
-    if not pots(aad.theta_m[r], planned_impulse):
-        return "centre"
+    if not pots(planned_angle, planned_impulse):
+        return "aim"
     if pots(angle, planned_impulse):
         return "impulse noise"
     if pots(planned_angle, impulse):

@@ -113,8 +113,9 @@ class HumanLike(ModelHuman):
     integrated (``planner.shots.pot_set.matched_noise``, clamped into
     ``MATCHED_SIGMA_RANGE``).  Where the AAD is empty at the planned impulse it plays the
     pot at the first of ``SPEEDS`` × that impulse (within its skill's range) that has one,
-    as a player who sees the ball would not get there would; where none has, it keeps its
-    planned stroke and its skill's σθ.  The impulse noise stays its skill's σp and misses
+    as a player who sees the ball would not get there would; where none has (or no stroke
+    near the AAD pots at any impulse its noise gives), it keeps its planned stroke and its
+    skill's σθ.  The impulse noise stays its skill's σp and misses
     stay physical (simulated).  ``model`` is its ground truth (default: the paper's player
     one).  Safeties and the break are played with its skill."""
 
@@ -136,8 +137,12 @@ class HumanLike(ModelHuman):
         rows = np.flatnonzero(cands.pocket == action.pocket)
         r = int(rows[0])
         s = action.stroke
+        tried: list[float] = []
         for speed in self.SPEEDS:
-            impulse = float(np.clip(speed * s.impulse, skill.p_min, skill.p_max))
+            impulse = s.impulse if speed == 1.0 else float(np.clip(speed * s.impulse, skill.p_min, skill.p_max))
+            if impulse in tried:
+                continue
+            tried.append(impulse)
             res = simulated_aad(game.table, game.balls, cands, self.params, impulse=impulse, rows=rows,
                                 backend=self.backend)
             if not res.empty[r]:
@@ -145,8 +150,11 @@ class HumanLike(ModelHuman):
         else:
             return action
         target = float(self.model.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]))
-        aim, sigma = matched_noise(game.table, game.balls, cands, res, r, target, skill, self.params,
-                                   backend=self.backend)
+        matched = matched_noise(game.table, game.balls, cands, res, r, target, skill, self.params,
+                                backend=self.backend)
+        if matched is None:
+            return action
+        aim, sigma = matched
         return replace(action, stroke=Stroke(aim, impulse, s.side, s.top), skill=replace(skill, sigma_theta=sigma))
 
 

@@ -179,45 +179,54 @@ def matched_noise(
     *,
     sigma_range: tuple[float, float] = MATCHED_SIGMA_RANGE,
     backend: SimulationBackend | None = None,
-) -> tuple[float, float]:
+) -> tuple[float, float] | None:
     """The aim (rad) and angle noise σ* (rad) under which a player with ``skill``'s impulse
     noise pots candidate ``row`` (non-empty ``aad``, at its impulse) with probability ``p``
-    (SPEC §10's matched opponent).
+    (SPEC §10's matched opponent); None when no stroke near the AAD pots at any executed
+    impulse (nothing to aim at).
 
-    The aim is the centre of the widest potting interval at the planned impulse (θm, unless
-    a hole — a scratch lane, say — splits the AAD); σ* solves Ps(σ*) = p over the simulated
-    pot set (eq. (10) with the impulse noise integrated, ``pot_set_probability``) on a grid
-    spanning ±4 σg around θm, σg = max(the one-interval σ* of ``matching_sigma``, half the
-    AAD's half-width), step ``MATCHED_STEP`` σg.  σ* is clamped into ``sigma_range`` and to
-    at most σg (past which the grid would cut the integral off); where even the range's low
-    end pots less often than ``p`` (impulse noise that moves the pot set off the aim), σ*
-    is that low end: the best this player can do.
+    The aim is the centre of the widest potting interval at the node nearest the planned
+    impulse (θm, unless a hole — a scratch lane, say — splits the AAD; at another node's
+    widest interval when that node has none).  σ* solves Ps(σ*) = p over the simulated pot
+    set (eq. (10) with the impulse noise integrated, ``pot_set_probability``) on a grid
+    spanning ±4 σg around θm, step ``MATCHED_STEP`` σg; σg starts at max(the one-interval
+    σ* of ``matching_sigma``, half the AAD's half-width) and doubles (up to the range's high
+    end) while Ps(σg) still exceeds p, so that the root lies on the grid.  σ* is clamped
+    into ``sigma_range``; where even the range's low end pots less often than ``p``
+    (impulse noise that moves the pot set off the aim), σ* is that low end.
     """
     if aad.empty[row]:
         raise ValueError(f"matched_noise: candidate {row} has an empty AAD (nothing to aim at)")
+    if not (isinstance(p, float | int) and math.isfinite(p) and 0.0 <= p <= 1.0):
+        raise ValueError(f"matched_noise: p must be a probability in [0, 1], got {p!r}")
     half = 0.5 * float(aad.width[row])
     grid_sigma = max(float(matching_sigma(half, p, sigma_range)), 0.5 * half, sigma_range[0])
-    pots = pot_set_probability(table, state, cands, aad, replace(skill, sigma_theta=grid_sigma), params,
-                               rows=np.array([row]), step=MATCHED_STEP, backend=backend)
-    per_node = pots.intervals[0]
-    nominal = per_node[len(per_node) // 2]  # the node at the planned impulse (the nodes are symmetric, odd)
-    if len(nominal):
-        lo, hi = nominal[int(np.argmax(nominal[:, 1] - nominal[:, 0]))]
-        aim = 0.5 * (lo + hi)
-    else:
-        aim = float(aad.theta_m[row])
+    while True:
+        pots = pot_set_probability(table, state, cands, aad, replace(skill, sigma_theta=grid_sigma), params,
+                                   rows=np.array([row]), step=MATCHED_STEP, backend=backend)
+        per_node = pots.intervals[0]
+        order = np.argsort(np.abs(pots.impulses[0] - aad.impulse[row]), kind="stable")  # nearest the plan first
+        potting = [per_node[j] for j in order if len(per_node[j])]
+        if not potting:
+            return None
+        widest = potting[0][int(np.argmax(potting[0][:, 1] - potting[0][:, 0]))]
+        aim = 0.5 * float(widest[0] + widest[1])
 
-    def prob(sigma: float) -> float:
-        return float(sum(w * pocket_probability(iv[:, 0], iv[:, 1], aim, sigma).sum()
-                         for w, iv in zip(pots.weights, per_node, strict=True)))
+        def prob(sigma: float, aim=aim, per_node=per_node, weights=pots.weights) -> float:
+            return float(sum(w * pocket_probability(iv[:, 0], iv[:, 1], aim, sigma).sum()
+                             for w, iv in zip(weights, per_node, strict=True)))
 
-    low, high = sigma_range[0], min(sigma_range[1], grid_sigma)
+        high = min(sigma_range[1], grid_sigma)
+        if prob(high) <= p or grid_sigma >= sigma_range[1]:
+            break
+        grid_sigma = min(2.0 * grid_sigma, sigma_range[1])
     out = float(wrap_angle(aim))
+    low = sigma_range[0]
     if prob(low) <= p:
         return out, low
     if prob(high) >= p:
         return out, high
-    for _ in range(60):  # Ps falls with σ here (the aim inside its interval): bisect
+    for _ in range(60):  # Ps(low) > p ≥ Ps(high): bisect
         mid = 0.5 * (low + high)
         low, high = (mid, high) if prob(mid) > p else (low, mid)
     return out, 0.5 * (low + high)

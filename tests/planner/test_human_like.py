@@ -15,7 +15,7 @@ from planner.game.agent import Action
 from planner.game.skill import noisy_strokes
 from planner.game.state import GameState, Group
 from planner.human.model import HumanModel
-from planner.shots.candidates import candidate_shots
+from planner.shots.candidates import candidate_shots, wrap_angle
 from planner.shots.probability import PocketProbabilityMap
 from planner.shots.simulated_aad import pot_mask, simulated_aad
 from workers import LocalBackend
@@ -43,6 +43,12 @@ def _pot_rate(g: GameState, action: Action, n: int = 2000) -> float:
     return float(pot_mask(batch, np.full(n, action.ball), np.full(n, action.pocket), np.full(n, action.ball)).mean())
 
 
+def _within_aad(aad, row: int, angle: float) -> bool:
+    """``angle`` (wrapped into (−π, π]) inside the AAD, whose bounds are unwrapped around θm."""
+    unwrapped = aad.theta_m[row] + wrap_angle(angle - aad.theta_m[row])
+    return bool(aad.theta_l[row] <= unwrapped <= aad.theta_u[row])
+
+
 def _binomial_bound(p: float, n: int = 2000) -> float:
     return 4 * np.sqrt(p * (1 - p) / n) + 0.02
 
@@ -58,7 +64,7 @@ def test_the_matched_noise_pots_at_the_true_fp(truth):
     row = int(np.flatnonzero(cands.pocket == action.pocket)[0])
     aad = simulated_aad(TABLE, g.balls, cands, impulse=action.stroke.impulse, rows=[row])
     target = float(truth.pocket_probability(cands.d1[row], cands.d2[row], cands.cut_angle[row]))
-    assert aad.theta_l[row] < action.stroke.angle < aad.theta_u[row]
+    assert _within_aad(aad, row, action.stroke.angle)
     assert action.stroke.impulse == chosen.stroke.impulse  # a clean shot: played at the chosen speed
     assert action.skill.sigma_p == truth.skill.sigma_p  # impulse noise as the skill says
     assert abs(_pot_rate(g, action) - target) < _binomial_bound(target)
@@ -80,20 +86,19 @@ def test_a_split_aad_is_played_in_its_widest_part_at_the_true_fp(slope, intercep
     target = float(truth.pocket_probability(cands.d1[row], cands.d2[row], cands.cut_angle[row]))
     planned = Action(Stroke(float(cands.aim_angle[row]), impulse, 0.0, 0.0), None, ball, pocket)
     action = HumanLike(truth, backend).matched(g, planned)
-    assert aad.theta_l[row] <= action.stroke.angle <= aad.theta_u[row]
+    assert _within_aad(aad, row, action.stroke.angle)
     assert abs(_pot_rate(g, action) - target) < _binomial_bound(target)
 
 
 def test_a_pot_too_slow_to_drop_is_played_harder_and_a_hopeless_one_as_planned():
     """At a planned impulse with an empty AAD the human-like plays the first of its speeds
-    with one (here 1.5 ×); where none has (a pot on no line at any speed tried) it keeps
+    with one (here 1.5 × 0.14 N·s); where none has (a pot on no line at any speed tried) it keeps
     the planned stroke and its skill's noise."""
     backend = LocalBackend()
     g = _game({0: (0.6, 0.3), 3: (1.2, 0.3), 8: (1.7, 0.9)})
     cands = candidate_shots(TABLE, g.balls, [3])
     truth = HumanModel()
     human = HumanLike(truth, backend)
-    assert human.SPEEDS[:2] == (1.0, 1.5)
     for pocket, planned_impulse, expected in ((2, 0.14, 0.21), (0, 0.1, None)):
         row = int(np.flatnonzero(cands.pocket == pocket)[0])
         assert simulated_aad(TABLE, g.balls, cands, impulse=planned_impulse, rows=[row]).empty[row]
@@ -104,7 +109,7 @@ def test_a_pot_too_slow_to_drop_is_played_harder_and_a_hopeless_one_as_planned()
             continue
         assert action.stroke.impulse == pytest.approx(expected)
         aad = simulated_aad(TABLE, g.balls, cands, impulse=action.stroke.impulse, rows=[row])
-        assert not aad.empty[row] and aad.theta_l[row] <= action.stroke.angle <= aad.theta_u[row]
+        assert not aad.empty[row] and _within_aad(aad, row, action.stroke.angle)
         assert action.skill is not None and action.skill.sigma_p == truth.skill.sigma_p
 
 

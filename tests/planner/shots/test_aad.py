@@ -5,6 +5,7 @@ not (throw, jaws, partial blocking), its laws, the impulse windows of eq. (10), 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,8 +20,8 @@ from physics import (
     simulate_batch,
     validate_state,
 )
-from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT, PlayerSkill
-from planner.shots.candidates import candidate_shots, shot_layout
+from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT, PlayerSkill, noisy_strokes
+from planner.shots.candidates import candidate_shots, shot_layout, wrap_angle
 from planner.shots.geometric_aad import (
     AAD_TOL,
     ARRIVE_SPEED,
@@ -31,7 +32,7 @@ from planner.shots.geometric_aad import (
     throw_angle,
 )
 from planner.shots.pot_set import POT_SET_TOL, matched_noise, pot_set_probability
-from planner.shots.probability import MATCHED_SIGMA_RANGE
+from planner.shots.probability import MATCHED_SIGMA_RANGE, matching_sigma
 from planner.shots.simulated_aad import corridor_states, pot_mask, simulated_aad
 
 TABLE = Table.preset("8ft")
@@ -297,7 +298,8 @@ def test_matched_noise_pots_with_the_asked_probability_over_the_pot_set(name, p)
     balls, pocket = CLEAN[name]
     state, cands, k, res = one(balls, 1, pocket, skill=HUMAN_DEFAULT)
     aim, sigma = matched_noise(TABLE, state, cands, res, k, p, HUMAN_DEFAULT)
-    assert res.theta_l[k] <= aim <= res.theta_u[k]
+    unwrapped = res.theta_m[k] + wrap_angle(aim - res.theta_m[k])
+    assert res.theta_l[k] <= unwrapped <= res.theta_u[k]
     skill = PlayerSkill(sigma_theta=sigma, sigma_p=HUMAN_DEFAULT.sigma_p, p_max=HUMAN_DEFAULT.p_max)
     ps = pot_set_probability(TABLE, state, cands, res, skill, mu_theta=np.full(len(cands), aim)).probability()[0]
     assert ps == pytest.approx(p, abs=0.01)
@@ -305,11 +307,44 @@ def test_matched_noise_pots_with_the_asked_probability_over_the_pot_set(name, p)
     assert certain == MATCHED_SIGMA_RANGE[0]
 
 
+def test_matched_noise_integrates_an_impulse_noise_that_stops_the_ball_short():
+    """A slow pot that drops only from about 0.17 N·s up, planned at 0.2 N·s by a player
+    with σp = 0.03 N·s: a third of its strokes cannot reach, whatever the aim.  Executed
+    through the physics, the matched noise pots at p; the one-interval σ* (the AAD at the
+    planned impulse alone) pots far less, and where p exceeds what the speed allows σ* is
+    the floor."""
+    state, cands, k, res = one({0: (0.6, 0.3), 1: (1.2, 0.3)}, 1, 2, impulse=0.2)
+    assert not res.empty[k]
+    skill = PlayerSkill(sigma_theta=HUMAN_DEFAULT.sigma_theta, sigma_p=0.03, p_max=HUMAN_DEFAULT.p_max)
+
+    def rate(aim: float, sigma: float, n: int = 3000) -> float:
+        normals = np.random.default_rng(11).standard_normal((n, 4))
+        noisy = replace(skill, sigma_theta=sigma)
+        strokes = noisy_strokes(np.repeat([[aim, 0.2, 0.0, 0.0]], n, axis=0), noisy, normals)
+        batch = simulate_batch(TABLE, state, strokes)
+        return float(pot_mask(batch, np.full(n, 1), np.full(n, 2), np.full(n, 1)).mean())
+
+    p = 0.3
+    aim, sigma = matched_noise(TABLE, state, cands, res, k, p, skill)
+    bound = 4 * math.sqrt(p * (1 - p) / 3000) + 0.02
+    assert abs(rate(aim, sigma) - p) < bound
+    closed = float(matching_sigma(0.5 * res.width[k], p))
+    assert sigma < closed and rate(float(res.theta_m[k]), closed) < p - bound  # the one-interval answer pots less
+    reach = rate(aim, MATCHED_SIGMA_RANGE[0])  # the best aim pots this often at most
+    assert reach < 0.9
+    assert matched_noise(TABLE, state, cands, res, k, min(1.0, reach + 0.05), skill)[1] == MATCHED_SIGMA_RANGE[0]
+
+
 def test_matched_noise_refuses_an_empty_aad():
     state, cands, k, res = one({0: (0.6, 0.3), 1: (1.2, 0.3)}, 1, 0, impulse=0.1)
     assert res.empty[k]
     with pytest.raises(ValueError, match=f"candidate {k} has an empty AAD"):
         matched_noise(TABLE, state, cands, res, k, 0.5, HUMAN_DEFAULT)
+    balls, pocket = CLEAN["straight side"]
+    state, cands, k, res = one(balls, 1, pocket, skill=HUMAN_DEFAULT)
+    for bad in (float("nan"), 1.5, -0.1):
+        with pytest.raises(ValueError, match="p must be a probability"):
+            matched_noise(TABLE, state, cands, res, k, bad, HUMAN_DEFAULT)
 
 
 def test_pocket_probability_over_admissible_angles():
