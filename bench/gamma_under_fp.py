@@ -35,7 +35,7 @@ def main() -> None:
     fits = {}
     for name, model in [("truth (HumanModel())", HumanModel())] + [(str(p), load_model(p)) for p in args.models]:
         g = fit_gamma(log, model, backend)
-        fits[name] = {"fp": model.fp, "gamma": g.gamma, "interval": list(g.interval),
+        fits[name] = {"fp": model.to_dict()["fp"], "gamma": g.gamma, "interval": list(g.interval),
                       "best_share": round(g.best_share, 4), "decisions": g.n_decisions}
     emit({"strokes": str(args.strokes), "fits": fits}, args)
 
