@@ -84,6 +84,14 @@ class CalibrationGame:
         return {"pots": pots, "strokes": len(rec.strokes)}
 
 
+def calibration_tasks(games: int, model: str | None) -> list[Task]:
+    """Game i on rack SEED0 + i, breaker i mod 2: a rack of its own per game.  (The two
+    players are the same agent, and the noise is keyed by the game's seed and the stroke's
+    number, so the same rack with the breaker swapped replays the same game; before
+    2026-12-18 each rack was played twice so, and every pot counted twice.)"""
+    return [Task(f"game/{i}", "game", i, CalibrationGame(SEED0 + i, i % 2, model)) for i in range(games)]
+
+
 def bins(pots: np.ndarray, n_bins: int) -> list[dict]:
     """Equal-count κh bins: predicted (mean fp) and observed pot rates with Wilson CIs."""
     order = np.argsort(pots[:, 0], kind="stable")
@@ -131,7 +139,7 @@ def main() -> None:
     games = 0
     while True:
         games += args.games_per_round
-        tasks = [Task(f"game/{i}", "game", i, CalibrationGame(SEED0 + i // 2, i % 2, args.model)) for i in range(games)]
+        tasks = calibration_tasks(games, args.model)
         report = run_tasks(tasks, out.with_suffix(".jsonl"), LocalBackend, jobs=args.jobs, label="calibration",
                            code=code_stamp())
         rows = [(key, p) for key in sorted(report.rows, key=lambda k: int(k.split("/")[1]))
