@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 import numpy as np
 
-from physics import CUE, Table, TableState, simulate_batch
+from physics import Table, simulate_batch
 from planner.agents import HumanLike
 from planner.game.runner import play_game
 from planner.game.skill import noisy_strokes
@@ -35,8 +36,11 @@ SEED0 = 7_200_000
 BANDS = ((0.0, 0.55), (0.55, 0.65), (0.65, 0.75), (0.75, 0.85), (0.85, 0.999))
 
 
+@dataclass
 class Recording(HumanLike):
     """``HumanLike`` that remembers the noise of each stroke it matched."""
+
+    noise: dict = field(default_factory=dict)
 
     def matched(self, game, action):
         out = super().matched(game, action)
@@ -56,15 +60,11 @@ def main() -> None:
     pots = []  # (p*, Monte Carlo rate, the game's outcome)
     for i in range(args.games):
         player = Recording(truth, backend)
-        player.noise = {}
         for turn in play_game((player, player), SEED0 + i, table, breaker=i % 2).strokes:
             skill = None if turn.planned is None else player.noise.get(tuple(turn.planned))
             if turn.number == 0 or turn.ball is None or skill is None:
                 continue
-            balls = dict(turn.state_before)
-            if turn.placement is not None:
-                balls[CUE] = turn.placement
-            state = TableState.from_positions(balls)
+            state = turn.struck_from()
             cands = candidate_shots(table, state, [turn.ball])
             r = int(np.flatnonzero(cands.pocket == turn.pocket)[0])
             p = float(truth.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]))

@@ -25,7 +25,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np
 
-from physics import CUE, Table, TableState, simulate_batch
+from physics import Table, simulate_batch
 from planner.agents import HumanLike
 from planner.game.runner import play_game
 from planner.human.model import HumanModel
@@ -43,10 +43,7 @@ def classify(table: Table, truth: HumanModel, turn, backend) -> str | None:
     """The class of one recorded pot at p* = 1 ("potted" or a miss's), None for other strokes."""
     if turn.number == 0 or turn.ball is None or turn.executed is None:
         return None
-    balls = dict(turn.state_before)
-    if turn.placement is not None:
-        balls[CUE] = turn.placement
-    state = TableState.from_positions(balls)
+    state = turn.struck_from()
     cands = candidate_shots(table, state, [turn.ball])
     rows = np.flatnonzero(cands.pocket == turn.pocket)
     r = int(rows[0])

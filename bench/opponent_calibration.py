@@ -29,7 +29,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 import numpy as np
 
-from physics import CUE, Stroke, Table, TableState, simulate
+from physics import CUE, Stroke, Table, simulate
 from planner.agents import HumanLike
 from planner.experiments.runner import Task, code_stamp, run_tasks
 from planner.experiments.stats import wilson
@@ -66,10 +66,8 @@ class CalibrationGame:
         for turn in rec.strokes:
             if turn.number == 0 or turn.ball is None or turn.executed is None:
                 continue
-            balls = dict(turn.state_before)
-            if turn.placement is not None:
-                balls[CUE] = turn.placement
-            state = TableState.from_positions(balls)
+            state = turn.struck_from()
+            balls = state.to_dict()
             cands = candidate_shots(table, state, [turn.ball])
             (row,) = np.flatnonzero(cands.pocket == turn.pocket)
             kh = float(human_difficulty(cands.d1[row], cands.d2[row], cands.cut_angle[row], truth.coeffs))

@@ -55,16 +55,16 @@ def across(rows: list[dict], other: list[dict]) -> dict[str, dict]:
     theirs = {(r["group"], r["index"]): r for r in other if "winner" in r}
     out: dict[str, dict] = {}
     for group in sorted({r["group"] for r in rows if "winner" in r}):
-        pairs = []
+        twins = []
         for r in rows:
             twin = theirs.get((group, r.get("index"))) if r.get("group") == group and "winner" in r else None
             if twin is not None and (twin["seed"], twin["breaker"]) == (r["seed"], r["breaker"]):
-                pairs.append((r, twin))
-        a = [int(x["winner"] == 0) for x, _ in pairs]
-        b = [int(y["winner"] == 0) for _, y in pairs]
-        if pairs:
-            out[group] = {"pairs": len(pairs), "wins_a": sum(a), "wins_b": sum(b),
-                          "diff": round((sum(a) - sum(b)) / len(pairs), 4), "mcnemar": paired_test(a, b)}
+                twins.append((r, twin))
+        a = [int(x["winner"] == 0) for x, _ in twins]
+        b = [int(y["winner"] == 0) for _, y in twins]
+        if twins:
+            out[group] = {"pairs": len(twins), "wins_a": sum(a), "wins_b": sum(b),
+                          "diff": round((sum(a) - sum(b)) / len(twins), 4), "mcnemar": paired_test(a, b)}
     return out
 
 

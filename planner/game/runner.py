@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from physics import CUE, DEFAULT_PARAMS, Params, Stroke, Table, simulate
+from physics import CUE, DEFAULT_PARAMS, Params, Stroke, Table, TableState, simulate
 from planner.game.agent import Action, Agent
 from planner.game.rules import Foul, Verdict, apply_shot, foul_without_shot
 from planner.game.skill import noisy_strokes
@@ -40,6 +40,13 @@ class TurnRecord:
     reposition: tuple[float, float] | None = None  # where the robot moved the cue ball to reach
     q: float | None = None  # the planner's value of the stroke (None: the agent does not plan)
     ps: float | None = None  # its pot probability, as the planner judged it
+
+    def struck_from(self) -> TableState:
+        """The table the stroke met: ``state_before`` with the cue ball where ball in hand
+        placed it, or where the robot's reach moved it."""
+        state = TableState.from_positions(self.state_before)
+        cue = self.reposition if self.reposition is not None else self.placement
+        return state if cue is None else state.with_ball(CUE, cue)
 
     @property
     def successful(self) -> bool:

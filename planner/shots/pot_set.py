@@ -211,22 +211,23 @@ def matched_noise(
             return None
         widest = potting[0][int(np.argmax(potting[0][:, 1] - potting[0][:, 0]))]
         aim = 0.5 * float(widest[0] + widest[1])
-
-        def prob(sigma: float, aim=aim, per_node=per_node, weights=pots.weights) -> float:
-            return float(sum(w * pocket_probability(iv[:, 0], iv[:, 1], aim, sigma).sum()
-                             for w, iv in zip(weights, per_node, strict=True)))
-
+        at = replace(pots, mu_theta=np.array([aim]))
         high = min(sigma_range[1], grid_sigma)
-        if prob(high) <= p or grid_sigma >= sigma_range[1]:
+        if _ps(at, high) <= p or grid_sigma >= sigma_range[1]:
             break
         grid_sigma = min(2.0 * grid_sigma, sigma_range[1])
     out = float(wrap_angle(aim))
     low = sigma_range[0]
-    if prob(low) <= p:
+    if _ps(at, low) <= p:
         return out, low
-    if prob(high) >= p:
+    if _ps(at, high) >= p:
         return out, high
     for _ in range(60):  # Ps(low) > p ≥ Ps(high): bisect
         mid = 0.5 * (low + high)
-        low, high = (mid, high) if prob(mid) > p else (low, mid)
+        low, high = (mid, high) if _ps(at, mid) > p else (low, mid)
     return out, 0.5 * (low + high)
+
+
+def _ps(pots: PotSet, sigma: float) -> float:
+    """Eq. (10) over the one candidate's pot set ``pots`` at its aim with angle noise ``sigma``."""
+    return float(replace(pots, sigma_theta=sigma).probability()[0])

@@ -3,6 +3,7 @@ consistent, the reach is enforced at execution; the plan and play commands."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -10,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from physics import Table
+from physics import Stroke, Table, simulate
 from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
 from planner.game.agent import Watched
 from planner.game.rules import Foul
@@ -56,6 +57,21 @@ def test_a_watched_agent_plays_as_itself_and_shows_each_decision():
     own = [t for t in game.strokes if t.player == 0]
     assert seen[0::2] == [("before", 0)] * len(own)
     assert [None if s is None else tuple(s.as_array().tolist()) for _, s in seen[1::2]] == [t.planned for t in own]
+
+
+def test_each_turn_record_replays_from_the_table_its_stroke_met():
+    """``TurnRecord.struck_from`` (its state with the cue ball placed): the executed stroke
+    simulated from it rests where the next turn begins, ball in hand or not."""
+    placed = 0
+    for seed in range(3):
+        game = play_game((Greedy(), RandomLegal()), seed=seed, table=TABLE, rules=RulesConfig(stroke_cap=40))
+        for turn, nxt in itertools.pairwise(game.strokes):
+            if turn.executed is None:
+                continue
+            placed += turn.placement is not None
+            final = simulate(TABLE, turn.struck_from(), Stroke(*turn.executed)).final.to_dict()
+            assert final == {b: xy for b, xy in nxt.state_before.items() if b in final}, (seed, turn.number)
+    assert placed > 0  # a placed cue ball was among them
 
 
 def test_every_player_breaks_with_the_cue_ball_in_hand(backend):
