@@ -57,7 +57,7 @@ def tables(n: int, seed: int) -> list[GameState]:
 
 def screen(games: list[GameState], mode: str, actions: str, backend) -> dict:
     plain = PlanConfig(depth=1, kinematic_mode=mode, actions=actions, suggestions=500)
-    shy = replace(plain, human=HumanModel(rail=RailWeakness()))
+    shy = replace(plain, human=HumanModel(weaknesses=(RailWeakness(),)))
     changed, regrets, absent = 0, [], 0
     for i, game in enumerate(games):
         a = plan(game, replace(plain, seed=i), backend)

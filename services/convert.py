@@ -31,6 +31,7 @@ from physics import (
 from planner.game.state import GameState, Group
 from planner.human.model import HumanModel
 from planner.search import PlanConfig, PlanResult, Suggestion
+from planner.shots.features import StrokeFeatures, played_shot_features
 from services import schemas as s
 from services.storage import StoredObservation, StoredPlan, utc_now
 
@@ -212,6 +213,28 @@ def observation_game(obs: s.ObservationIn, default_table: str) -> GameState:
         if b not in on_table and b != CUE:
             raise s.FieldError(("outcome", "pocketed", i), f"ball {b} was pocketed but is not on the table in state")
     return game
+
+
+def observation_features(obs: s.ObservationIn, default_table: str) -> StrokeFeatures | None:
+    """The features of an observed pot (``planner.shots.features``: the table before the
+    stroke, the stroke as reported); None for a safety or a pot without direct-shot geometry."""
+    game = observation_game(obs, default_table)
+    if obs.target_ball is None or obs.pocket is None:
+        return None
+    return played_shot_features(game.table, game.balls, obs.target_ball, obs.pocket, obs.stroke.angle,
+                                obs.stroke.impulse)
+
+
+def features_out(features: StrokeFeatures) -> s.StrokeFeaturesWire:
+    row = features.row(0)
+    return s.StrokeFeaturesWire(cue=[float(v) for v in features.cue_xy[0]],
+                                **(row | {"side_pocket": bool(row["side_pocket"])}))
+
+
+def with_features(obs: s.ObservationIn, default_table: str) -> s.ObservationIn:
+    """``obs`` carrying the features the service computes for it (none for a safety)."""
+    features = observation_features(obs, default_table)
+    return obs.model_copy(update={"features": None if features is None else features_out(features)})
 
 
 def observation_out(stored: StoredObservation) -> s.ObservationOut:

@@ -8,7 +8,8 @@ shows (``settle``): the balls that left the table are the pocketed ones, and the
 a foul when the next player has ball in hand (eight-ball gives ball in hand on every foul)
 or the game ended with the shooter losing.  The stroke recorded is the one the human aimed:
 a camera sees the cue ball's motion, not the player's intent, so the simulated camera
-reports the planned stroke rather than the noise the world added to it.
+reports the planned stroke rather than the noise the world added to it.  A pot's
+observation carries its features (``planner.shots.features``) as the service computes them.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from dataclasses import dataclass
 from physics import CUE
 from planner.game.agent import Action
 from planner.game.state import GameState, place_cue_ball
+from planner.shots.features import played_shot_features
 from services import schemas as s
-from services.convert import game_to_wire, stroke_out
+from services.convert import features_out, game_to_wire, stroke_out
 
 
 @dataclass
@@ -59,7 +61,12 @@ class StrokeWatcher:
         foul = bool(after.ball_in_hand and not after.over) or lost or CUE in pocketed
         state = game_to_wire(before.replace(ball_in_hand=False))
         pot = action.ball is not None and action.pocket is not None
+        features = None
+        if pot:
+            features = played_shot_features(before.table, before.balls, action.ball, action.pocket,
+                                            action.stroke.angle, action.stroke.impulse)
         return s.ObservationIn(
             observation_id=pending.observation_id, state=state,
             target_ball=action.ball if pot else None, pocket=action.pocket if pot else None,
-            stroke=stroke_out(action.stroke), outcome=s.Outcome(pocketed=[int(b) for b in pocketed], foul=foul))
+            stroke=stroke_out(action.stroke), outcome=s.Outcome(pocketed=[int(b) for b in pocketed], foul=foul),
+            features=None if features is None else features_out(features))

@@ -5,8 +5,9 @@ into its stroke log and its result into the stored model and report.
 
 An observation of a pot (``target_ball`` and ``pocket`` given) becomes one stroke record:
 the shot's d1, d2 and cut angle θc on the table just before the stroke (planner.shots.candidates, the
-ghost-ball geometry), whether the target went in without a foul, and the decision (the
-table, the player's group, the chosen ball and pocket).  Safeties (no target) carry no
+ghost-ball geometry), whether the target went in without a foul, the decision (the
+table, the player's group, the chosen ball and pocket), the stroke, the cue ball and the
+stroke's features (``planner.shots.features``).  Safeties (no target) carry no
 difficulty and no pot choice: they are counted and skipped.
 
 ``fit_human_model`` fits fp (16)/(17) and then γh (18) under that fp.  Fewer pot records
@@ -20,13 +21,12 @@ shipped defaults.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from planner.human.data.strokes import Decision, StrokeLog, StrokeRecord
+from planner.human.data.strokes import Decision, StrokeLog, StrokeRecord, record_fields
 from planner.human.fit import fit_human_model
 from planner.human.model import HumanModel
-from planner.shots.candidates import candidate_shots
+from planner.shots.features import played_shot_features
 from planner.simulation import SimulationBackend
 from services import schemas as s
 from services.convert import observation_game
@@ -45,21 +45,18 @@ def stroke_record(opponent_id: str, obs: s.ObservationIn, default_table: str) ->
     if obs.target_ball is None or obs.pocket is None:
         return None
     game = observation_game(obs, default_table)
-    shots = candidate_shots(game.table, game.balls, [obs.target_ball])
-    rows = [k for k in range(len(shots)) if shots.pocket[k] == obs.pocket]
-    if not rows:
-        return None
-    row = rows[0]
-    d1, d2, cut = float(shots.d1[row]), float(shots.d2[row]), float(shots.cut_angle[row])
-    if not all(math.isfinite(v) for v in (d1, d2, cut)):
+    features = played_shot_features(game.table, game.balls, obs.target_ball, obs.pocket, obs.stroke.angle,
+                                    obs.stroke.impulse)
+    if features is None:
         return None
     decision = Decision(
         table=game.table.name, balls=game.balls.to_dict(), group=obs.state.groups[obs.state.to_move],
         ball=obs.target_ball, pocket=obs.pocket,
     )
     pocketed = obs.target_ball in obs.outcome.pocketed and not obs.outcome.foul
-    return StrokeRecord(player=opponent_id, d1=d1, d2=d2, theta_c=cut, pocketed=pocketed,
-                        id=obs.observation_id, decision=decision)
+    stroke = (obs.stroke.angle, obs.stroke.impulse, obs.stroke.side, obs.stroke.top)
+    return StrokeRecord(player=opponent_id, pocketed=pocketed, id=obs.observation_id, decision=decision,
+                        **record_fields(features, stroke))
 
 
 def fit_opponent(

@@ -41,11 +41,17 @@ from planner.human.data.experiments import (
     write_experiment2,
 )
 from planner.human.data.scenario import Scenario
-from planner.human.data.strokes import Decision, StrokeLog, StrokeRecord, write_strokes
+from planner.human.data.strokes import (
+    Decision,
+    StrokeLog,
+    StrokeRecord,
+    record_fields,
+    write_strokes,
+)
 from planner.human.kappa_fit import EQ15_PARAMS, kappa
 from planner.human.model import HumanModel
-from planner.shots.candidates import candidate_shots
 from planner.shots.difficulty import expert_difficulty
+from planner.shots.features import played_shot_features
 from planner.shots.probability import PLAYER_ONE, PocketProbabilityMap
 
 D_RANGE = (0.1, 1.5)
@@ -218,8 +224,9 @@ def game_strokes(record: GameRecord, player: str, params: Params = DEFAULT_PARAM
                  last: int | None = None) -> list[StrokeRecord]:
     """The pot decisions of a played game as stroke records (both seats as ``player``):
     d1, d2, θc of the chosen direct shot, ``pocketed`` when the chosen ball left the table
-    on a stroke without foul, and the decision (table after any ball-in-hand placement,
-    the shooter's group, ball, pocket).  Only strokes numbered below ``last``."""
+    on a stroke without foul, the decision (table after any ball-in-hand placement, the
+    shooter's group, ball, pocket), the planned stroke, the cue ball and the stroke's
+    features.  Only strokes numbered below ``last``."""
     table = record.final.table
     out = []
     for i, rec in enumerate(record.strokes):
@@ -229,16 +236,18 @@ def game_strokes(record: GameRecord, player: str, params: Params = DEFAULT_PARAM
         if rec.placement is not None:
             balls[0] = rec.placement
         state = TableState.from_positions(balls)
-        shots = candidate_shots(table, state, [rec.ball], params)
-        row = np.flatnonzero((shots.pocket == rec.pocket) & (shots.via < 0))[0]
+        stroke = rec.planned if rec.planned is not None else rec.executed
+        features = played_shot_features(table, state, rec.ball, rec.pocket, stroke[0], stroke[1], params)
+        if features is None:
+            continue
         nxt = record.strokes[i + 1] if i + 1 < len(record.strokes) else None
         stays = rec.ball in nxt.state_before if nxt is not None else record.final.balls.has(rec.ball)
         group = Group(rec.groups_before[rec.player])
         out.append(StrokeRecord(
-            player=player, d1=float(shots.d1[row]), d2=float(shots.d2[row]), theta_c=float(shots.cut_angle[row]),
-            pocketed=bool(rec.verdict.foul == Foul.NONE and not stays),
+            player=player, pocketed=bool(rec.verdict.foul == Foul.NONE and not stays),
             id=f"g{record.seed}-s{rec.number}", game=str(record.seed),
             decision=Decision(table.name, balls, group.name.lower(), rec.ball, rec.pocket),
+            **record_fields(features, stroke),
         ))
     return out
 

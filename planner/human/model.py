@@ -21,52 +21,123 @@ from planner.shots.difficulty import (
     HumanDifficultyCoeffs,
     human_difficulty,
 )
+from planner.shots.features import FEATURES, StrokeFeatures, cushion_gap
 from planner.shots.grid import ShotGrid, ph_code
 from planner.shots.probability import PLAYER_ONE, PocketProbabilityMap
 
+#: Two ball diameters (m): how near a cushion the cue ball must lie for ``rail-shy``.
+TWO_DIAMETERS = 4 * 0.028575
+#: Features that depend on the cue ball's position only: the leaves apply them per state.
+CUE_POSITION_FEATURES = ("cue_rail",)
+FACTOR_MAX = 10.0  # a fitted multiplier may exceed 1 (a strength); Ph stays capped at 1
+
 
 @dataclass(frozen=True)
-class RailWeakness:
-    """A weakness the geometry of the shot does not show (SPEC §7.4, ``rail-shy``): Ph ×
-    ``factor`` whenever the cue ball lies within ``distance`` (m, default two ball
-    diameters) of a cushion nose."""
+class Weakness:
+    """A weakness (or strength) the geometry of the shot does not show (SPEC §7.4): Ph ×
+    ``factor`` for a stroke whose ``feature`` (``planner.shots.features.FEATURES``) lies in
+    [lo, hi).  ``label`` names it for people ("cue ball on a cushion")."""
 
-    factor: float = 0.5
-    distance: float = 4 * 0.028575
+    feature: str
+    lo: float
+    hi: float
+    factor: float
+    label: str = ""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.factor) and 0.0 <= self.factor <= 1.0):
-            raise ValueError(f"RailWeakness.factor must lie in [0, 1], got {self.factor!r}")
-        if not (math.isfinite(self.distance) and self.distance > 0):
-            raise ValueError(f"RailWeakness.distance must be a positive length (m), got {self.distance!r}")
+        if self.feature not in FEATURES:
+            raise ValueError(f"Weakness.feature must be one of {FEATURES}, got {self.feature!r}")
+        if not (isinstance(self.factor, int | float) and math.isfinite(self.factor) and 0.0 <= self.factor <= FACTOR_MAX):
+            raise ValueError(f"Weakness.factor must lie in [0, {FACTOR_MAX}], got {self.factor!r}")
+        if math.isnan(self.lo) or math.isnan(self.hi) or not self.lo < self.hi:
+            raise ValueError(f"Weakness bounds must satisfy lo < hi, got [{self.lo!r}, {self.hi!r})")
+
+    def applies(self, values: np.ndarray) -> np.ndarray:
+        """(n,) bool: the feature's ``values`` lie in [lo, hi)."""
+        return (values >= self.lo) & (values < self.hi)
+
+    def to_dict(self) -> dict:
+        out = {"feature": self.feature, "lo": _finite_or_none(self.lo), "hi": _finite_or_none(self.hi),
+               "factor": self.factor}
+        return out | ({"label": self.label} if self.label else {})
+
+    @classmethod
+    def from_dict(cls, data: dict, prefix: str) -> Weakness:
+        if not isinstance(data, dict):
+            raise ModelFieldError(prefix.rstrip("."), f"expected an object, got {data!r}")
+        feature = data.get("feature")
+        if feature not in FEATURES:
+            raise ModelFieldError(prefix + "feature", f"must be one of {FEATURES}, got {feature!r}")
+        lo = -math.inf if data.get("lo") is None else _number(data, "lo", prefix)
+        hi = math.inf if data.get("hi") is None else _number(data, "hi", prefix)
+        label = data.get("label", "")
+        if not isinstance(label, str):
+            raise ModelFieldError(prefix + "label", f"expected text, got {label!r}")
+        try:
+            return cls(feature, lo, hi, _number(data, "factor", prefix), label)
+        except ValueError as err:
+            if isinstance(err, ModelFieldError):
+                raise
+            raise ModelFieldError(prefix.rstrip("."), str(err)) from None
+
+
+def RailWeakness(factor: float = 0.5, distance: float = TWO_DIAMETERS) -> Weakness:
+    """The ``rail-shy`` weakness: Ph × ``factor`` whenever the cue ball lies within
+    ``distance`` (m, default two ball diameters) of a cushion nose."""
+    if not (math.isfinite(distance) and distance > 0):
+        raise ValueError(f"RailWeakness.distance must be a positive length (m), got {distance!r}")
+    return Weakness("cue_rail", -math.inf, distance, factor, "cue ball on a cushion")
 
 
 @dataclass(frozen=True)
 class HumanModel:
     """gamma: γh of the choice (and the discount of human turns in the search);
     fp: Ph as a function of κh; coeffs: κh's coefficients; skill: execution noise;
-    rail: a weakness with the cue ball near a cushion (None: none), applied to the
-    human's pots at a node and at the leaves (not to the Q̃h choice's look-ahead)."""
+    weaknesses: Ph's multipliers by stroke features, Ph = fp(κh) · Π factor over the
+    weaknesses that apply (capped at 1), applied to the human's pots at a node (per
+    shot) and at the leaves (those of ``CUE_POSITION_FEATURES``, per state); none: the
+    geometric model."""
 
     gamma: float = HUMAN_DEFAULT.gamma
     fp: PocketProbabilityMap = PLAYER_ONE
     coeffs: HumanDifficultyCoeffs = HUMAN_DIFFICULTY_DEFAULT
     skill: PlayerSkill = field(default=HUMAN_DEFAULT)
-    rail: RailWeakness | None = None
+    weaknesses: tuple[Weakness, ...] = ()
 
     def __post_init__(self) -> None:
         if not (isinstance(self.gamma, int | float) and math.isfinite(self.gamma) and 0.0 <= self.gamma <= 1.0):
             raise ValueError(f"HumanModel.gamma must lie in [0, 1], got {self.gamma!r}")
+        object.__setattr__(self, "weaknesses", tuple(self.weaknesses))
+        for w in self.weaknesses:
+            if not isinstance(w, Weakness):
+                raise TypeError(f"HumanModel.weaknesses must hold Weakness entries, got {w!r}")
+
+    @property
+    def rail(self) -> Weakness | None:
+        """The weakness near the cushions (``cue_rail``), if any."""
+        return next((w for w in self.weaknesses if w.feature == "cue_rail"), None)
+
+    def shot_factor(self, features: StrokeFeatures) -> np.ndarray:
+        """(n,) the product of the factors of the weaknesses that apply to each stroke."""
+        out = np.ones(len(features))
+        for w in self.weaknesses:
+            out *= np.where(w.applies(features.column(w.feature)), w.factor, 1.0)
+        return out
+
+    def weighed(self, ph: np.ndarray, features: StrokeFeatures) -> np.ndarray:
+        """Ph of strokes with these features: ``ph`` (their fp(κh)) times their factor, capped at 1."""
+        return np.minimum(np.asarray(ph, dtype=np.float64) * self.shot_factor(features), 1.0)
 
     def stance_factor(self, table, cue_xy: np.ndarray) -> np.ndarray:
-        """(n,) the factor on Ph of a stroke played with the cue ball at cue_xy (n, 2):
-        ``rail.factor`` within ``rail.distance`` of a cushion nose, else 1."""
+        """(n,) the factor on Ph of any stroke played with the cue ball at cue_xy (n, 2):
+        the product over the weaknesses of ``CUE_POSITION_FEATURES`` (1 without any)."""
         cue_xy = np.asarray(cue_xy, dtype=np.float64).reshape(-1, 2)
-        if self.rail is None:
-            return np.ones(len(cue_xy))
-        x, y = cue_xy[:, 0], cue_xy[:, 1]
-        gap = np.minimum(np.minimum(x, table.length - x), np.minimum(y, table.width - y))
-        return np.where(gap < self.rail.distance, self.rail.factor, 1.0)
+        out = np.ones(len(cue_xy))
+        for w in self.weaknesses:
+            if w.feature == "cue_rail":
+                out *= np.where(w.applies(cushion_gap(table, cue_xy)), w.factor, 1.0)
+        return out
+
     def pocket_probability(self, d1, d2, cut) -> np.ndarray:
         """Ph = fp(κh(d1, d2, θc)) (16), broadcasting."""
         return self.fp(human_difficulty(d1, d2, cut, self.coeffs))
@@ -89,8 +160,8 @@ class HumanModel:
             "fp": self.fp.to_dict(),
             "coeffs": {"c1": c.c1, "c2": c.c2, "c30": c.c30, "c31": c.c31},
         }
-        if self.rail is not None:
-            out["rail"] = {"factor": self.rail.factor, "distance": self.rail.distance}
+        if self.weaknesses:
+            out["weaknesses"] = [w.to_dict() for w in self.weaknesses]
         return out
 
     @classmethod
@@ -108,21 +179,26 @@ class HumanModel:
         if difficulty != "kappa_h":
             raise ModelFieldError("fp.difficulty", f"the planner feeds fp with κh, so it must be 'kappa_h', "
                                                    f"got {difficulty!r}")
-        rail = None
-        if "rail" in data:
+        weaknesses = []
+        if "rail" in data:  # the form before the weaknesses (one rail-shy entry)
             section = _section(data, "rail")
             try:
-                rail = RailWeakness(_number(section, "factor", "rail."), _number(section, "distance", "rail."))
+                weaknesses.append(RailWeakness(_number(section, "factor", "rail."),
+                                               _number(section, "distance", "rail.")))
             except ValueError as err:
                 if isinstance(err, ModelFieldError):
                     raise
                 raise ModelFieldError("rail", str(err)) from None
+        listed = data.get("weaknesses", [])
+        if not isinstance(listed, list):
+            raise ModelFieldError("weaknesses", f"expected a list, got {listed!r}")
+        weaknesses += [Weakness.from_dict(w, f"weaknesses.{i}.") for i, w in enumerate(listed)]
         return cls(
             gamma=gamma,
             fp=PocketProbabilityMap(_number(fp, "slope", "fp."), _number(fp, "intercept", "fp."), ceiling=ceiling),
             coeffs=HumanDifficultyCoeffs(*(_number(coeffs, k, "coeffs.") for k in ("c1", "c2", "c30", "c31"))),
             skill=skill,
-            rail=rail,
+            weaknesses=tuple(weaknesses),
         )
 
 
@@ -150,3 +226,7 @@ def _number(obj: dict, key: str, prefix: str = "") -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ModelFieldError(prefix + key, f"expected a finite number, got {value!r}")
     return float(value)
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None

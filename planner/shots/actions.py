@@ -34,6 +34,7 @@ from planner.shots.candidates import (
     segment_blocked,
 )
 from planner.shots.difficulty import human_difficulty
+from planner.shots.features import shot_features
 from planner.shots.geometric_aad import default_impulse, geometric_aad
 from planner.shots.grid import GridGeometry, best_shot, best_shot_hand
 from planner.shots.judge import Judge, JudgeKind
@@ -189,7 +190,7 @@ def _ranked(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, l
     """Each state's Actions: its candidates ``rows`` judged, those with a chance kept, best
     first (a human's ties, at fp's cap of 1, the larger κh first; other ties in row
     order), cut to ``limit``, each at every intensity."""
-    prob = _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge, params)
+    prob = _judge_rows(table, states, owner, cands, rows, lo, hi, aim, imp, judge, params)
     keep = prob > 0
     rows, prob = rows[keep], prob[keep]
     order = np.lexsort((-_ease(cands, rows, judge), -prob, owner[rows]))  # by state, then best first; stable
@@ -219,13 +220,12 @@ def _ease(cands, rows, judge: Judge) -> np.ndarray:
     return human_difficulty(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows], judge.model.coeffs)
 
 
-def _judge_rows(table, states, owner, cands, rows, lo, hi, aim, judge: Judge, params: Params) -> np.ndarray:
+def _judge_rows(table, states, owner, cands, rows, lo, hi, aim, imp, judge: Judge, params: Params) -> np.ndarray:
     if judge.kind == JudgeKind.HUMAN:
         ph = judge.model.pocket_probability(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows])
-        if judge.model.rail is None:
+        if not judge.model.weaknesses:
             return ph
-        cue = np.stack([st.positions[CUE] for st in states])[owner[rows]]  # one row per state, not per shot
-        return ph * judge.model.stance_factor(table, cue)
+        return judge.model.weighed(ph, shot_features(table, cands, rows, aim[rows], imp[rows], params))
     sigma = judge.skill.sigma_theta
     if not judge.constrained:
         return pocket_probability(lo[rows], hi[rows], aim[rows], sigma)

@@ -28,9 +28,15 @@ class JudgeKind(str, Enum):
 
 
 class PotModel(Protocol):
-    """A pot-probability model as a judge uses it (``planner.human.model.HumanModel``)."""
+    """A pot-probability model as a judge uses it (``planner.human.model.HumanModel``):
+    Ph of the shot's geometry, and ``weighed`` by the stroke's features when it has
+    ``weaknesses`` (``planner.shots.features``)."""
+
+    weaknesses: tuple
 
     def pocket_probability(self, d1, d2, cut) -> np.ndarray: ...
+
+    def weighed(self, ph: np.ndarray, features) -> np.ndarray: ...
 
     def kernel_code(self) -> np.ndarray: ...
 

@@ -15,7 +15,7 @@ from services import schemas as s
 from services.api.deps import V1, OpponentsDep, SettingsDep, StorageDep
 from services.api.errors import ERRORS, READ_ERRORS, WRITE_ERRORS
 from services.auth import require_read, require_write
-from services.convert import human_model_out, observation_game, observation_out
+from services.convert import human_model_out, observation_out, with_features
 from services.fit_quality import TooFewStrokes
 from services.opponents import NothingToFit
 from services.storage import ObservationConflict
@@ -47,7 +47,7 @@ def add_observation(
     """Record a human stroke seen at the table.  Idempotent by ``observation_id``: the
     same id with the same body answers 200 with the stored record; with a different
     body, 409.  Acknowledged means committed to disk."""
-    observation_game(body, settings.table)
+    body = with_features(body, settings.table)  # checks the observation's game too
     try:
         stored, created = storage.put_observation(opponent_id, body.observation_id, body.model_dump(mode="json"))
     except ObservationConflict as err:

@@ -37,6 +37,8 @@ from services.schemas.opponents import (
     OpponentOut,
     Outcome,
     PocketMapWire,
+    StrokeFeaturesWire,
+    WeaknessWire,
 )
 from services.schemas.plans import (
     PlanOptions,
@@ -72,6 +74,6 @@ __all__ = [
     "ObservationIn", "ObservationOut", "OpponentModeName", "OpponentModelOut", "OpponentOut", "Outcome", "PlanOptions",
     "PlanOut", "PlanRequest",
     "PlanStats", "PlanStatus", "PlanStatusOut", "PlanSummaryOut", "PocketMapWire", "Pocketed", "ReadyResponse", "Segment",
-    "SimulateRequest", "SimulateResponse", "StrokeIn", "SuggestionKind", "SuggestionOut", "SuggestionsOut",
-    "TableIn", "TableOut", "Trajectory", "Wire",
+    "SimulateRequest", "SimulateResponse", "StrokeFeaturesWire", "StrokeIn", "SuggestionKind", "SuggestionOut", "SuggestionsOut",
+    "TableIn", "TableOut", "Trajectory", "WeaknessWire", "Wire",
 ]

@@ -29,6 +29,22 @@ class Outcome(Wire):
         return ids
 
 
+class StrokeFeaturesWire(Wire):
+    """The features of an observed pot (``planner.shots.features``, SPEC §7.4): SI units, radians."""
+
+    cue: list[float] = Field(min_length=2, max_length=2, description="the cue ball [x, y] as struck, m")
+    cue_back: float = Field(ge=0, description="m from the cue ball back along the stroke line to the cushion "
+                                              "(where the player stands: small, the bridge on the rail; large, a reach)")
+    cue_rail: float = Field(description="m from the cue ball to the nearest cushion nose")
+    d1: float = Field(ge=0, description="m, cue ball to object ball")
+    d2: float = Field(ge=0, description="m, object ball to the pocket's mouth")
+    cut: float = Field(ge=0, description="the cut angle θc, rad")
+    object_rail: float = Field(description="m from the object ball to the nearest cushion nose")
+    side_pocket: bool = Field(description="a side pocket (false: a corner)")
+    approach: float = Field(ge=0, description="rad between the object ball's path and the pocket's axis")
+    speed: float = Field(ge=0, description="the cue ball's speed off the tip, m/s")
+
+
 class ObservationIn(Wire):
     """A human stroke seen at the table (SPEC §7 fitting data)."""
 
@@ -38,6 +54,9 @@ class ObservationIn(Wire):
     pocket: int | None = Field(None, ge=0, le=N_POCKETS - 1, description="the pocket the human played at")
     stroke: StrokeIn = Field(description="the executed stroke")
     outcome: Outcome
+    features: StrokeFeaturesWire | None = Field(
+        None, description="the pot's features; the service computes them from state, stroke, target_ball and pocket "
+                          "(any given are replaced); none for a safety")
 
     @model_validator(mode="after")
     def _target_and_pocket(self) -> ObservationIn:
@@ -72,13 +91,25 @@ class DifficultyCoeffsWire(Wire):
     c31: float
 
 
+class WeaknessWire(Wire):
+    """Ph × factor for a stroke whose feature lies in [lo, hi) (SPEC §7.4; none: unbounded)."""
+
+    feature: str = Field(description="a stroke feature (see StrokeFeaturesWire)")
+    lo: float | None = None
+    hi: float | None = None
+    factor: float = Field(ge=0, le=10)
+    label: str = ""
+
+
 class HumanModelWire(Wire):
     """The human model a plan uses for an opponent (SPEC §7): γh, fp and κh's coefficients
-    (the execution noise stays the shipped default)."""
+    (the execution noise stays the shipped default), and the weaknesses found by stroke
+    features (none: the geometric model)."""
 
     gamma: float = Field(ge=0, le=1, description="γh (18): the human's discount, how far ahead they look")
     fp: PocketMapWire
     coeffs: DifficultyCoeffsWire
+    weaknesses: list[WeaknessWire] = Field(default_factory=list, description="Ph's multipliers by stroke feature")
 
 
 ModelSource = Literal["default", "fitted", "online"]

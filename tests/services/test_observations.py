@@ -8,6 +8,7 @@ from __future__ import annotations
 from physics import Stroke
 from planner.game.agent import Action
 from planner.game.state import GameState
+from planner.shots.features import played_shot_features
 from services import schemas as s
 from services.convert import game_from_wire
 from services.observations import StrokeWatcher
@@ -62,3 +63,13 @@ def test_ball_in_hand_is_observed_with_the_cue_ball_placed() -> None:
     obs = observed(game(without(0), ball_in_hand=True), placed, game(without(1), strokes=8))
     cue = next(b for b in obs.state.balls if b.id == 0)
     assert (cue.x, cue.y) == (0.5, 0.4) and not obs.state.ball_in_hand
+
+
+def test_a_pot_carries_its_features_and_a_safety_none() -> None:
+    before = game()
+    obs = observed(before, POT, game(without(1), to_move=1, strokes=8))
+    want = played_shot_features(before.table, before.balls, 1, 2, POT.stroke.angle, POT.stroke.impulse).row(0)
+    got = obs.features.model_dump()
+    assert got.pop("cue") == [0.30, 0.56]
+    assert got == want | {"side_pocket": bool(want["side_pocket"])}
+    assert observed(game(), Action(Stroke(0.2, 0.3, 0.0, 0.0)), game(to_move=0, strokes=8)).features is None

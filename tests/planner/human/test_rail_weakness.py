@@ -9,7 +9,7 @@ import pytest
 
 from physics import CUE, Table, TableState
 from planner.game.state import GameState, Group
-from planner.human.model import HumanModel, ModelFieldError, RailWeakness
+from planner.human.model import TWO_DIAMETERS, HumanModel, ModelFieldError, RailWeakness
 from planner.search import PlanConfig
 from planner.search.leaves import leaf_values
 from planner.search.tree import SearchContext
@@ -18,11 +18,11 @@ from planner.shots.judge import Judge, JudgeKind
 from workers import LocalBackend
 
 TABLE = Table.preset("8ft")
-SHY = HumanModel(rail=RailWeakness())
+SHY = HumanModel(weaknesses=(RailWeakness(),))
 
 
 def test_the_factor_lies_along_the_cushions():
-    d = RailWeakness().distance
+    d = TWO_DIAMETERS
     cue = np.array([[d / 2, 0.5], [1.0, TABLE.width - d / 2], [TABLE.length - d * 0.99, 0.6], [1.0, 0.5],
                     [d * 1.01, d * 1.01]])
     np.testing.assert_array_equal(SHY.stance_factor(TABLE, cue), [0.5, 0.5, 0.5, 1.0, 1.0])
@@ -31,12 +31,19 @@ def test_the_factor_lies_along_the_cushions():
 
 def test_the_weakness_round_trips_and_bad_values_are_named():
     assert HumanModel.from_dict(SHY.to_dict()) == SHY
-    assert "rail" not in HumanModel().to_dict()
-    bad = {**SHY.to_dict(), "rail": {"factor": 1.5, "distance": 0.1}}
+    assert "weaknesses" not in HumanModel().to_dict()
+    old = {**HumanModel().to_dict(), "rail": {"factor": 0.5, "distance": TWO_DIAMETERS}}  # the form before weaknesses
+    assert HumanModel.from_dict(old) == SHY
+    bad = {**HumanModel().to_dict(), "rail": {"factor": -0.5, "distance": 0.1}}
     with pytest.raises(ModelFieldError, match="rail"):
         HumanModel.from_dict(bad)
     with pytest.raises(ModelFieldError, match="rail.distance"):
-        HumanModel.from_dict({**SHY.to_dict(), "rail": {"factor": 0.5}})
+        HumanModel.from_dict({**HumanModel().to_dict(), "rail": {"factor": 0.5}})
+    entry = SHY.to_dict()["weaknesses"][0]
+    with pytest.raises(ModelFieldError, match=r"weaknesses\.0\.feature"):
+        HumanModel.from_dict({**SHY.to_dict(), "weaknesses": [{**entry, "feature": "stance"}]})
+    with pytest.raises(ModelFieldError, match=r"weaknesses\.0\.factor"):
+        HumanModel.from_dict({**SHY.to_dict(), "weaknesses": [{**entry, "factor": "half"}]})
 
 
 @pytest.mark.parametrize("cue, factor", [((0.05, 0.5), 0.5), ((0.6, 0.5), 1.0)])

@@ -52,3 +52,19 @@ def test_observations_persist_in_sqlite_wal(tmp_path: Path) -> None:
     with make_client(tmp_path) as c:  # a new app over the same data dir
         assert c.get("/v1/opponents/ann").json()["n_observations"] == 1
         assert c.post("/v1/opponents/ann/observations", json=observation("o-1"), headers=AUTH).status_code == 200
+
+
+def test_a_pot_is_stored_with_its_features_and_a_safety_without(client: TestClient) -> None:
+    url = "/v1/opponents/ann/observations"
+    body = observation("o-f")
+    body["features"] = {"cue": [0.0, 0.0], "cue_back": 9.0, "cue_rail": 9.0, "d1": 9.0, "d2": 9.0, "cut": 1.0,
+                        "object_rail": 9.0, "side_pocket": True, "approach": 1.0, "speed": 9.0}  # wrong: replaced
+    stored = client.post(url, json=body, headers=AUTH).json()["observation"]
+    plain = client.post("/v1/opponents/bob/observations", json=observation("o-f"), headers=AUTH).json()["observation"]
+    assert stored["features"] == plain["features"]
+    cue = next(b for b in body["state"]["balls"] if b["id"] == 0)
+    f = stored["features"]
+    assert f["cue"] == [cue["x"], cue["y"]] and 0 < f["cue_rail"] <= f["cue_back"] and f["speed"] > 0
+    safety = observation("o-s")
+    del safety["target_ball"], safety["pocket"]
+    assert client.post(url, json=safety, headers=AUTH).json()["observation"]["features"] is None
