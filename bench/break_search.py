@@ -27,6 +27,7 @@ from physics import DEFAULT_PARAMS, Table
 from planner.game.breaks import SHIPPED, break_key, physics_digest, search_break, shipped
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.robot.reach import DEFAULT_PROFILE
+from planner.search.breaks import break_leave
 
 PLAYERS = {"robot": (ROBOT_DEFAULT, DEFAULT_PROFILE), "robot-anywhere": (ROBOT_DEFAULT, None),
            "human": (HUMAN_DEFAULT, None)}
@@ -54,9 +55,12 @@ def main(argv: list[str] | None = None) -> None:
             if key in have and not args.again:
                 continue
             began = time.perf_counter()
-            shot = search_break(table, skill, profile, DEFAULT_PARAMS, seed=args.seed, threads=args.threads)
+            leave = break_leave(table, skill, profile, DEFAULT_PARAMS, threads=args.threads)
+            shot = search_break(table, skill, profile, DEFAULT_PARAMS, seed=args.seed, threads=args.threads,
+                                leave=leave)
             data["breaks"][key] = shot.to_dict()
             data["players"][key] = {"table": name, "player": player, "seed": args.seed, "commit": commit,
+                                    "objective": "leave above a legality floor",
                                     "physics": physics_digest(DEFAULT_PARAMS),
                                     "seconds": round(time.perf_counter() - began, 1),
                                     "machine": f"{platform.machine()} {os.cpu_count()} cores"}

@@ -21,13 +21,13 @@ import numpy as np
 
 from physics import DEFAULT_PARAMS, Params, Stroke
 from planner.game.agent import Action
-from planner.game.breaks import searched_break
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
 from planner.game.state import GameState, free_spot, place_cue_ball
 from planner.human.choice import HUMAN_CANDIDATES, HumanChooser
 from planner.human.model import HumanModel
 from planner.robot.reach import KinematicMode
 from planner.search import PlanConfig, plan
+from planner.search.breaks import searched_break
 from planner.shots.actions import Actions, best_placements, pot_actions, safety_actions
 from planner.shots.candidates import candidate_shots
 from planner.shots.grid import GridGeometry

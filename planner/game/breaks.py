@@ -12,22 +12,27 @@ winner is re-measured on racks the search never saw.  Its score is P(legal and n
 scratch) plus ``KEEP_WEIGHT`` × P(an object ball drops without a foul) — the breaker
 keeps the table — minus ``SCRATCH_WEIGHT`` × P(scratch): a scratch hands the opponent ball
 in hand, while a break that is merely illegal leaves the table as it lies (the default
-rules); the leave after the break is not valued.
+rules).  Given a ``leave`` (a ``LeaveValue``: what the table after each break is worth to
+the breaker, as the tree values a leaf), the score is the mean leave instead, less
+``SCRATCH_WEIGHT`` × P(scratch) (ball in hand on an open table costs more than the next
+stroke's best chance shows) and ``LEGAL_PENALTY`` per unit of legality below
+``LEGAL_FLOOR`` and of scratches above ``SCRATCH_CEILING``: the most legal break is not
+the best one (a legal break spreads the rack for the incoming player, an illegal one
+leaves it tight), so legality and scratches are bounds and the leave decides within them.
 
-Searched breaks are data: ``break_for`` looks them up in the shipped ``breaks.json``
-(keyed by ``break_key``: table, skill and reach; searched under the default physics, whose
-digest each entry records) and searches only for a player it does not hold, keeping the
-result for the process.  ``bench/breaks.py
---search`` writes the file.
+Searched breaks are data, looked up in the shipped ``breaks.json`` (``shipped``; keyed by
+``break_key``: table, skill and reach; searched under the default physics, whose digest
+each entry records); ``planner.search.breaks`` plays them and searches for a player the
+file does not hold.  ``bench/break_search.py`` writes the file.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from enum import Enum
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -44,18 +49,25 @@ from physics import (
     simulate_batch,
 )
 from planner.game.rules import Foul, judge_batch
-from planner.game.skill import PlayerSkill, noisy_strokes, own_break
-from planner.game.state import GameState, break_from, new_game, place_for_break
+from planner.game.skill import PlayerSkill, noisy_strokes
+from planner.game.state import new_game
 from planner.robot.reach import RobotProfile, admissible
 
 SHIPPED = Path(__file__).with_name("breaks.json")
 KEEP_WEIGHT = 0.1  # the score's weight of keeping the table, against P(legal, no scratch) 1
 SCRATCH_WEIGHT = 1.0  # … and of a scratch
+LEGAL_FLOOR = 0.83  # with a leave: the legality (on the search's racks) below which …
+SCRATCH_CEILING = 0.03  # … and the scratch rate above which …
+LEGAL_PENALTY = 10.0  # … each unit costs this much leave
 SEARCH_RACKS = 1_000_000  # rack seeds of the search start here …
 FRESH_RACKS = 2_000_000  # … and of the validation here: racks no game study deals
 ROUNDS = ((2187, 6), (729, 12), (243, 36), (81, 108), (27, 324))  # (candidates, racks) of each halving round
 REFINE = (36, 0.06), (36, 0.03), (36, 0.015)  # local rounds: candidates, step (share of the box)
 VALIDATION_RACKS = 1000
+
+#: What tables after breaks are worth to the breaker (player 0), one value per row, from
+#: (final positions (k, 16, 2), groups (k, 2) int8, player to move (k,), ball in hand (k,)).
+LeaveValue = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -63,7 +75,8 @@ class BreakShot:
     """A searched break: the cue ball's spot (m), the stroke, and its rates measured on
     ``racks`` fresh racks under the player's noise (legal: no foul of any kind; scratch:
     the cue ball pocketed; keep: an object ball pocketed without a foul; pocketed: object
-    balls pocketed per break)."""
+    balls pocketed per break; leave: the mean value of the table after it to the breaker,
+    where it was searched with a ``LeaveValue``)."""
 
     spot: tuple[float, float]
     stroke: Stroke
@@ -72,17 +85,20 @@ class BreakShot:
     keep: float
     pocketed: float
     racks: int
+    leave: float | None = None
 
     def to_dict(self) -> dict:
         s = self.stroke
-        return {"spot": list(self.spot), "stroke": [s.angle, s.impulse, s.side, s.top], "legal": self.legal,
-                "scratch": self.scratch, "keep": self.keep, "pocketed": self.pocketed, "racks": self.racks}
+        out = {"spot": list(self.spot), "stroke": [s.angle, s.impulse, s.side, s.top], "legal": self.legal,
+               "scratch": self.scratch, "keep": self.keep, "pocketed": self.pocketed, "racks": self.racks}
+        return out if self.leave is None else {**out, "leave": self.leave}
 
     @classmethod
     def from_dict(cls, data: dict) -> BreakShot:
+        leave = data.get("leave")
         return cls(tuple(float(v) for v in data["spot"]), Stroke(*map(float, data["stroke"])),
                    float(data["legal"]), float(data["scratch"]), float(data["keep"]), float(data["pocketed"]),
-                   int(data["racks"]))
+                   int(data["racks"]), None if leave is None else float(leave))
 
 
 def break_key(table: Table, skill: PlayerSkill, profile: RobotProfile | None) -> str:
@@ -143,11 +159,13 @@ def _placed(state: TableState, spot: np.ndarray, params: Params) -> TableState |
 
 
 def evaluate(table: Table, cands: np.ndarray, skill: PlayerSkill, profile: RobotProfile | None, racks: list[TableState],
-             seed: int, params: Params = DEFAULT_PARAMS, threads: int = 1) -> dict[str, np.ndarray]:
+             seed: int, params: Params = DEFAULT_PARAMS, threads: int = 1,
+             leave: LeaveValue | None = None) -> dict[str, np.ndarray]:
     """Rates of candidates (n, 6) over ``racks``, each played once per rack with the
     player's noise (a Philox stream keyed by (seed, candidate)): legal, scratch, keep,
-    pocketed (n,) each, and score.  A candidate the player cannot reach (a constrained
-    robot: ``admissible`` on the rack) or whose spot touches a ball scores as a foul there."""
+    pocketed (n,) each, with ``leave`` the mean leave, and score (the module docstring).
+    A candidate the player cannot reach (a constrained robot: ``admissible`` on the rack)
+    or whose spot touches a ball scores as a foul there (its leave −1)."""
     n, m = len(cands), len(racks)
     planned = _strokes(table, cands, skill, params)
     starts, rows, index = [], [], []
@@ -163,6 +181,7 @@ def evaluate(table: Table, cands: np.ndarray, skill: PlayerSkill, profile: Robot
     legal, scratch, keep, pocketed = (np.zeros(n * m) for _ in range(4))
     unplayable = np.ones(n * m)
     unplayable[rows] = 0.0
+    left = np.full(n * m, -1.0)
     if rows:
         rows_a = np.asarray(rows)
         normals = np.concatenate([_noise(seed, i, m) for i in range(n)])[rows_a]
@@ -170,6 +189,7 @@ def evaluate(table: Table, cands: np.ndarray, skill: PlayerSkill, profile: Robot
         batch = simulate_batch(table, np.stack(starts), executed, params, start_index=np.asarray(index),
                                threads=threads, validate=False)
         template = new_game(table, 0, 0, params=params)
+        groups, mover, hand = np.zeros((len(rows), 2), np.int8), np.zeros(len(rows), np.int64), np.zeros(len(rows), bool)
         for k, row in enumerate(rows):
             game = template.replace(balls=TableState(starts[k]))
             j = judge_batch(game, batch.take(slice(k, k + 1)))
@@ -179,10 +199,19 @@ def evaluate(table: Table, cands: np.ndarray, skill: PlayerSkill, profile: Robot
             drop = int(batch.pocketed[k, 1:].sum())
             keep[row] = foul == Foul.NONE and drop > 0
             pocketed[row] = drop
+            groups[k], mover[k], hand[k] = j.groups[0], 0 if j.keeps_turn[0] else 1, j.ball_in_hand_next[0]
+        if leave is not None:
+            left[rows_a] = leave(batch.final_positions, groups, mover, hand)
     out = {k: v.reshape(n, m).mean(axis=1) for k, v in
            (("legal", legal), ("scratch", scratch), ("keep", keep), ("pocketed", pocketed))}
-    out["score"] = (out["legal"] + KEEP_WEIGHT * out["keep"] - SCRATCH_WEIGHT * out["scratch"]
-                    - unplayable.reshape(n, m).mean(axis=1))  # a break the player cannot play ranks last
+    cannot = unplayable.reshape(n, m).mean(axis=1)  # a break the player cannot play ranks last
+    if leave is None:
+        out["score"] = out["legal"] + KEEP_WEIGHT * out["keep"] - SCRATCH_WEIGHT * out["scratch"] - cannot
+    else:
+        out["leave"] = left.reshape(n, m).mean(axis=1)
+        out["score"] = (out["leave"] - SCRATCH_WEIGHT * out["scratch"] - cannot
+                        - LEGAL_PENALTY * (np.maximum(0.0, LEGAL_FLOOR - out["legal"])
+                                           + np.maximum(0.0, out["scratch"] - SCRATCH_CEILING)))
     return out
 
 
@@ -195,9 +224,10 @@ def search_break(table: Table, skill: PlayerSkill, profile: RobotProfile | None 
                  params: Params = DEFAULT_PARAMS, seed: int = 0, threads: int = 1,
                  rounds: tuple[tuple[int, int], ...] = ROUNDS,
                  refine: tuple[tuple[int, float], ...] = REFINE,
-                 validation: int = VALIDATION_RACKS) -> BreakShot:
-    """The break with the best score for this player (the module docstring's search),
-    its rates measured on ``validation`` fresh racks.  Deterministic given ``seed``."""
+                 validation: int = VALIDATION_RACKS, leave: LeaveValue | None = None) -> BreakShot:
+    """The break with the best score for this player (the module docstring's search; with
+    ``leave``, legality a floor and the leave the aim), its rates measured on
+    ``validation`` fresh racks.  Deterministic given ``seed``."""
     rng = np.random.Generator(np.random.Philox(np.random.SeedSequence(seed, spawn_key=(7,))))
     lo, hi = _kitchen(table, params)
     cands = lo + (hi - lo) * rng.random((rounds[0][0], 6))
@@ -206,7 +236,7 @@ def search_break(table: Table, skill: PlayerSkill, profile: RobotProfile | None 
     for k, (count, racks) in enumerate(rounds):
         cands = cands[:count]
         rates = evaluate(table, cands, skill, profile, _racks(table, SEARCH_RACKS + 10_000 * k, racks, params),
-                         seed + key, params, threads)
+                         seed + key, params, threads, leave)
         key += 1
         cands = cands[np.argsort(-rates["score"], kind="stable")]
     keepers = cands[: max(1, rounds[-1][0] // 3)]
@@ -214,21 +244,23 @@ def search_break(table: Table, skill: PlayerSkill, profile: RobotProfile | None 
     for count, step in refine:
         local = keepers[np.arange(count) % len(keepers)] + step * (hi - lo) * rng.standard_normal((count, 6))
         pool = np.concatenate([keepers, np.clip(local, lo, hi)])
-        rates = evaluate(table, pool, skill, profile, racks, seed + key, params, threads)
+        rates = evaluate(table, pool, skill, profile, racks, seed + key, params, threads, leave)
         key += 1
         keepers = pool[np.argsort(-rates["score"], kind="stable")[: len(keepers)]]
-    return measure(table, keepers[0], skill, profile, params, validation, seed + key, threads)
+    return measure(table, keepers[0], skill, profile, params, validation, seed + key, threads, leave=leave)
 
 
 def measure(table: Table, cand: np.ndarray, skill: PlayerSkill, profile: RobotProfile | None,
             params: Params = DEFAULT_PARAMS, racks: int = VALIDATION_RACKS, seed: int = 1,
-            threads: int = 1, first_rack: int = FRESH_RACKS) -> BreakShot:
-    """The BreakShot of one candidate (6,), its rates over ``racks`` racks from ``first_rack``."""
+            threads: int = 1, first_rack: int = FRESH_RACKS, leave: LeaveValue | None = None) -> BreakShot:
+    """The BreakShot of one candidate (6,), its rates over ``racks`` racks from ``first_rack``
+    (with ``leave``, its mean leave too)."""
     rates = evaluate(table, cand[None], skill, profile, _racks(table, first_rack, racks, params), seed, params,
-                     threads)
+                     threads, leave)
     s = _strokes(table, cand[None], skill, params)[0]
     return BreakShot((float(cand[0]), float(cand[1])), Stroke(*map(float, s)),
-                     *(float(rates[k][0]) for k in ("legal", "scratch", "keep", "pocketed")), racks)
+                     *(float(rates[k][0]) for k in ("legal", "scratch", "keep", "pocketed")), racks,
+                     None if leave is None else float(rates["leave"][0]))
 
 
 def shipped() -> dict[str, BreakShot]:
@@ -237,31 +269,3 @@ def shipped() -> dict[str, BreakShot]:
         return {}
     data = json.loads(SHIPPED.read_text())
     return {k: BreakShot.from_dict(v) for k, v in data["breaks"].items()}
-
-
-@lru_cache(maxsize=64)
-def break_for(table: Table, skill: PlayerSkill, profile: RobotProfile | None = None,
-              params: Params = DEFAULT_PARAMS) -> BreakShot:
-    """The player's searched break: the shipped one for its ``break_key`` (searched under
-    the default physics, whatever ``params`` are), else searched now under ``params``
-    (about a minute) and kept for the process."""
-    found = _shipped_cached().get(break_key(table, skill, profile))
-    return found if found is not None else search_break(table, skill, profile, params)
-
-
-@lru_cache(maxsize=1)
-def _shipped_cached() -> dict[str, BreakShot]:
-    return shipped()
-
-
-def searched_break(game: GameState, skill: PlayerSkill, profile: RobotProfile | None = None,
-                   params: Params = DEFAULT_PARAMS) -> tuple[GameState, Stroke, tuple[float, float]]:
-    """The player's break of ``game``: the game with the cue ball on the searched spot,
-    the stroke and the spot.  Where a ball lies on that spot (a rack not dealt by
-    ``physics.rack``), the plain break from the head string (``own_break``)."""
-    shot = break_for(game.table, skill, profile, params)
-    try:
-        return break_from(game, shot.spot, params), shot.stroke, shot.spot
-    except ValueError:
-        placed, spot = place_for_break(game.replace(ball_in_hand=True), params)
-        return placed, own_break(game.table, placed.balls, skill, params), spot

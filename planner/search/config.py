@@ -79,7 +79,7 @@ class PlanConfig:
     root_simulated_aad: bool = True
     actions: ActionSet = ActionSet.CONTROL
     spins: tuple[float, ...] = (-0.35, 0.35)
-    root_safeties: int = 9
+    root_safeties: int = 36
     safety_screen: int = 4
     halving_samples: int = 3
     halving_keep: int = 27

@@ -18,10 +18,10 @@ import time
 import numpy as np
 
 from physics import Stroke
-from planner.game.breaks import searched_break
 from planner.game.skill import own_break
 from planner.game.state import GameState, place_for_break
 from planner.search.backup import backup_tree, depth0
+from planner.search.breaks import searched_break
 from planner.search.config import ActionSet, PlanConfig
 from planner.search.expand import expand, prepare, prepare_level
 from planner.search.finish import finish_level

@@ -13,6 +13,8 @@ leaf value).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from physics import CUE, BatchResult
@@ -37,6 +39,10 @@ from planner.shots.actions import (
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import matching_sigma
 from planner.shots.safeties import fallback_safeties, legal_safeties_many
+
+#: With repositioning: at most this many spots tried, spots closer than this (m) one spot.
+REPOSITION_TRIES = 4
+REPOSITION_SAME = 0.01
 
 #: The shape of the legal safeties below the root (fewer candidates, none screened).
 INNER_SAFETIES = {"balls": 3, "thickness": (-0.5, 0.0, 0.5), "speeds": (0.15, 0.35)}
@@ -98,16 +104,53 @@ def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> Non
     actions = _reachable(ctx, node.stances, actions, judge)
     if (not len(actions) and judge.constrained and not game.ball_in_hand
             and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
-        xy = reposition(ctx.table, game.balls, None, cfg.profile, cfg.params)
-        node.repositioned = (float(xy[0]), float(xy[1]))
-        node.stances = [game.replace(balls=game.balls.with_ball(CUE, xy))]
-        actions = _reachable(ctx, node.stances, _node_actions(ctx, node.stances, judge, root), judge)
+        actions = _reposition(ctx, node, judge, root)
     if not len(actions) and cfg.actions == ActionSet.CONTROL:  # after repositioning had its chance
         actions = fallback_safeties(ctx.table, node.stances, judge, cfg.params)
     node.actions = actions
     ctx.simulations += actions.simulations
     if len(actions) == 0:
         node.forced = foul_value(ctx, game)
+
+
+def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Actions:
+    """The cue ball moved so that the robot can play a stroke (the paper's `with
+    repositioning`: "slightly moved such that the robot is able to execute a legal
+    stroke"): the spots nearest to it from which some stroke is admissible, or the line to
+    a target ball is (``reposition``), tried nearest first, at most ``REPOSITION_TRIES``;
+    the first with a reachable candidate is taken (none: the nearest, for the fallback).
+    The paper's action set keeps the paper's rule: the nearest spot with some admissible
+    stroke."""
+    game, cfg = node.game, ctx.cfg
+    pos = game.balls.positions
+    cue = pos[CUE]
+    mask = game.target_mask()
+    angles: list[float | None] = [None]
+    if cfg.actions == ActionSet.CONTROL:
+        angles += [math.atan2(pos[b, 1] - cue[1], pos[b, 0] - cue[0]) for b in range(1, 16)
+                   if (mask >> b) & 1 and not np.isnan(pos[b, 0])]
+    spots = []
+    for angle in angles:
+        try:
+            xy = np.asarray(reposition(ctx.table, game.balls, angle, cfg.profile, cfg.params), float)
+        except ValueError:
+            continue
+        if all(np.hypot(*(xy - s)) > REPOSITION_SAME for s in spots):
+            spots.append(xy)
+    spots.sort(key=lambda xy: float(np.hypot(*(xy - cue))))
+    first = None
+    for xy in spots[:REPOSITION_TRIES]:
+        stances = [game.replace(balls=game.balls.with_ball(CUE, (float(xy[0]), float(xy[1]))))]
+        actions = _reachable(ctx, stances, _node_actions(ctx, stances, judge, root), judge)
+        if first is None or len(actions):
+            first = (xy, stances, actions)
+        if len(actions):
+            break
+    if first is None:  # nowhere on the table: the robot fouls
+        return Actions.empty()
+    xy, node.stances, actions = first
+    node.repositioned = (float(xy[0]), float(xy[1]))
+    return actions
 
 
 def _reachable(ctx: SearchContext, stances: list[GameState], actions: Actions, judge: Judge) -> Actions:

@@ -17,12 +17,12 @@ from collections.abc import Callable
 from physics import DEFAULT_PARAMS, Stroke, Table, simulate
 from planner.drawing.games import game_frames, record_games, tile, write_gif, write_image
 from planner.drawing.pictures import plan_figure, shot_figure, write
-from planner.game.breaks import break_for, searched_break
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.game.state import new_game
 from planner.robot.reach import DEFAULT_PROFILE, RobotProfile
 from planner.robot.reach_plot import plot_reach
 from planner.search import plan
+from planner.search.breaks import break_for, searched_break
 from services.commands.plan import (
     add_backend_arguments,
     add_plan_arguments,

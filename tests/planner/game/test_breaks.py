@@ -7,21 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from physics import CUE, DEFAULT_PARAMS, Table
+from physics import CUE, DEFAULT_PARAMS, Table, simulate
 from planner.agents import Greedy
-from planner.game.breaks import (
-    BreakShot,
-    break_for,
-    break_key,
-    measure,
-    search_break,
-    searched_break,
-    shipped,
-)
+from planner.game.breaks import BreakShot, break_key, measure, search_break, shipped
 from planner.game.runner import execute
-from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
+from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT, own_break
 from planner.game.state import break_from, new_game
 from planner.robot.reach import DEFAULT_PROFILE, admissible
+from planner.search.breaks import break_for, break_leave, searched_break
 
 TABLE = Table.preset("8ft")
 CHECK_RACKS = 3_000_000  # neither the search's nor the validation's racks
@@ -88,3 +81,43 @@ def test_the_break_is_played_from_its_spot():
         break_from(game, (TABLE.head_string_x + 0.1, 0.5))
     with pytest.raises(ValueError, match="not at its break"):
         break_from(after, spot)
+
+
+def test_break_leave_values_a_table_as_the_tree_does():
+    """After a real break: the table is worth ≥ 0 to the breaker when it keeps it, ≤ 0 when
+    the opponent comes to the table, and ball in hand never makes that better."""
+    game = break_from(new_game(TABLE, 21), (TABLE.head_string_x - 0.05, TABLE.width / 2))
+    after = simulate(TABLE, game.balls, own_break(TABLE, game.balls, HUMAN_DEFAULT)).final
+    assert after.has(CUE)
+    value = break_leave(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE)
+    pos = np.repeat(after.positions[None], 3, axis=0)
+    groups = np.zeros((3, 2), np.int8)
+    v = value(pos, groups, np.array([0, 1, 1]), np.array([False, False, True]))
+    assert v[0] >= 0.0 >= v[1] >= v[2]
+    assert v[2] < 0.0  # with ball in hand on an opened rack the incoming player has a pot
+
+
+def test_a_leave_search_keeps_legality_as_a_floor():
+    """With a leave, a candidate's score is its mean leave less its scratches and the
+    penalty for legality below the floor and scratches above the ceiling; a tiny leave search is deterministic and reports its leave."""
+    from planner.game.breaks import (
+        LEGAL_FLOOR,
+        LEGAL_PENALTY,
+        SCRATCH_CEILING,
+        SCRATCH_WEIGHT,
+        _racks,
+        evaluate,
+    )
+
+    anywhere = break_leave(TABLE, ROBOT_DEFAULT)
+    cands = np.array([[TABLE.head_string_x - 0.05, TABLE.width / 2, 0, 0, 0, 1.0],
+                      [0.45, 0.04, 0.3, 0.0, 0.3, 0.85]])
+    r = evaluate(TABLE, cands, ROBOT_DEFAULT, None, _racks(TABLE, CHECK_RACKS, 6, DEFAULT_PARAMS), 1, leave=anywhere)
+    assert np.all((r["leave"] >= -1) & (r["leave"] <= 1))
+    bounds = np.maximum(0.0, LEGAL_FLOOR - r["legal"]) + np.maximum(0.0, r["scratch"] - SCRATCH_CEILING)
+    np.testing.assert_allclose(r["score"], r["leave"] - SCRATCH_WEIGHT * r["scratch"] - LEGAL_PENALTY * bounds)
+    leave = break_leave(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE)
+    tiny = {"rounds": ((9, 2), (3, 4)), "refine": ((3, 0.05),), "validation": 8}
+    a = search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, leave=leave, **tiny)
+    assert a == search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, leave=leave, **tiny)
+    assert a.leave is not None and BreakShot.from_dict(a.to_dict()) == a

@@ -207,9 +207,9 @@ def test_break_is_the_break_stroke(backend):
     """The break is not planned: the robot's searched break (for its reach) from its spot;
     with the paper's action set the break stroke from where the cue ball lies, at the
     robot's strength."""
-    from planner.game.breaks import break_for
     from planner.game.state import new_game
     from planner.robot.reach import DEFAULT_PROFILE
+    from planner.search.breaks import break_for
 
     g = new_game(TABLE, 3)
     result = plan(g, PlanConfig(), backend)

@@ -15,11 +15,11 @@ from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
 from physics import Table, break_stroke, rack, simulate
-from planner.game.breaks import break_for
 from planner.game.rules import apply_shot
 from planner.game.state import new_game
 from planner.human.model import HumanModel
 from planner.search import PlanConfig
+from planner.search.breaks import break_for
 from services import schemas as s
 from services.app import create_app
 from services.convert import game_from_wire
