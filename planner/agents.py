@@ -8,7 +8,10 @@ execution; None for a human).
 - ``ModelHuman``: a simulated human who chooses by the human decision model (SPEC §7) with
   its γh and pots with the human's noise.
 - ``HumanLike``: the studies' opponent (SPEC §10): it chooses as ``ModelHuman`` and pots
-  with the probability its ground-truth fp(κh) gives, its angular noise set per shot.
+  with the probability its ground truth gives, fp(κh) times its weaknesses' factors
+  (SPEC §7.4), its angular noise set per shot; ``persona`` builds one by name
+  (``planner.human.personas``: ``human-like``, ``rail-shy``, ``short-reach``,
+  ``cut-weak``, ``never-safe``).
 - ``Greedy``: the stroke with the highest Ps now (no look-ahead).
 - ``RandomLegal``: a random stroke among the pots and safeties on offer.
 """
@@ -25,11 +28,15 @@ from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
 from planner.game.state import GameState, free_spot, place_cue_ball
 from planner.human.choice import HUMAN_CANDIDATES, HumanChooser
 from planner.human.model import HumanModel
+from planner.human.personas import ALWAYS_POT, persona_model
 from planner.robot.reach import KinematicMode
 from planner.search import PlanConfig, plan
 from planner.search.breaks import searched_break
 from planner.shots.actions import Actions, best_placements, pot_actions, safety_actions
 from planner.shots.candidates import candidate_shots
+from planner.shots.difficulty import human_difficulty
+from planner.shots.features import shot_features
+from planner.shots.geometric_aad import default_impulse
 from planner.shots.grid import GridGeometry
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.pot_set import matched_noise
@@ -121,17 +128,47 @@ class HumanLike(ModelHuman):
     near the AAD pots at any impulse its noise gives), it keeps its planned stroke and its
     skill's σθ.  The impulse noise stays its skill's σp and misses
     stay physical (simulated).  ``model`` is its ground truth (default: the paper's player
-    one).  Safeties and the break are played with its skill."""
+    one): p* = fp(κh) times the factors of its weaknesses that apply to the stroke
+    (``planner.shots.features`` of the planned stroke).  Safeties and the break are played
+    with its skill.  ``always_pot`` (the ``never-safe`` persona): where it would play a
+    safety it attempts a pot instead — its Q̃h choice when it weighs any, else the pot
+    that looks easiest (largest κh) among every direct shot on the table, blocked or not."""
 
     name: str = "human-like"
+    always_pot: bool = False
     SPEEDS = (1.0, 1.5, 2.0, 0.7)
 
     def act(self, game: GameState, seed: int) -> Action:
         action = super().act(game, seed)
-        if game.is_break or action.stroke is None or action.ball is None:
+        if game.is_break or action.stroke is None and not self.always_pot:
             return action
         at = game if action.placement is None else place_cue_ball(game, action.placement, self.params)
+        if action.ball is None and self.always_pot:
+            action = self.any_pot(at, action)
+        if action.ball is None:
+            return action
         return self.matched(at, action)
+
+    def any_pot(self, game: GameState, action: Action) -> Action:
+        """A pot in place of ``action`` (a safety or no stroke) at ``game`` (cue ball placed):
+        the Q̃h choice among the pots weighed, else the direct shot with the largest κh
+        among all of them (its ghost-ball aim, its default impulse); ``action`` when no
+        target has any."""
+        pots, terms = self.chooser.options(game)
+        if len(pots):
+            k = terms.choose(self.model.gamma)
+            return replace(action, stroke=_stroke(pots.strokes[k]), ball=int(pots.ball[k]), pocket=int(pots.pocket[k]))
+        targets = [b for b in range(1, 16) if game.target_mask() >> b & 1 and game.balls.has(b)]
+        cands = candidate_shots(game.table, game.balls, targets, self.params)
+        rows = np.flatnonzero((cands.via < 0) & np.isfinite(cands.aim_angle) & np.isfinite(cands.d1)
+                              & np.isfinite(cands.d2) & np.isfinite(cands.cut_angle))
+        if len(rows) == 0:
+            return action
+        ease = human_difficulty(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows], self.model.coeffs)
+        r = int(rows[np.argmax(ease)])
+        impulse = float(default_impulse(cands.take(np.array([r])), self.params, self.model.skill)[0])
+        return replace(action, stroke=Stroke(float(cands.aim_angle[r]), impulse), ball=int(cands.ball[r]),
+                       pocket=int(cands.pocket[r]))
 
     def matched(self, game: GameState, action: Action) -> Action:
         """``action`` (a pot at ``game``, cue ball placed) aimed and carrying the matched
@@ -153,13 +190,29 @@ class HumanLike(ModelHuman):
                 break
         else:
             return action
-        target = float(self.model.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r]))
+        target = float(self.truth(game, cands, r, s.angle, impulse))
         matched = matched_noise(game.table, game.balls, cands, res, r, target, skill, self.params,
                                 backend=self.backend)
         if matched is None:
             return action
         aim, sigma = matched
         return replace(action, stroke=Stroke(aim, impulse, s.side, s.top), skill=replace(skill, sigma_theta=sigma))
+
+    def truth(self, game: GameState, cands, r: int, angle: float, impulse: float) -> float:
+        """p* of row ``r`` of ``cands`` played at ``angle`` with ``impulse``: fp(κh) times
+        the factors of the model's weaknesses that apply."""
+        ph = self.model.pocket_probability(cands.d1[r], cands.d2[r], cands.cut_angle[r])
+        if not self.model.weaknesses:
+            return float(ph)
+        return float(self.model.weighed(np.atleast_1d(ph), shot_features(game.table, cands, [r], angle, impulse,
+                                                                         self.params))[0])
+
+
+def persona(name: str, backend: SimulationBackend, params: Params = DEFAULT_PARAMS,
+            truth: HumanModel | None = None) -> HumanLike:
+    """The ``HumanLike`` opponent of persona ``name`` (``planner.human.personas.PERSONAS``)
+    on ``truth`` (default: the paper's player one), named after the persona."""
+    return HumanLike(persona_model(name, truth), backend, params, name=name, always_pot=name in ALWAYS_POT)
 
 
 def _safety(game: GameState, judge: Judge, placement, params: Params, backend: SimulationBackend) -> Action:
