@@ -28,12 +28,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from physics import Table
-from planner.agents import Action, ModelHuman
+from planner.agents import Action, ModelHuman, persona
 from planner.game.agent import Watched
 from planner.game.runner import GameRecord, play_game
 from planner.game.skill import ROBOT_DEFAULT, PlayerSkill
 from planner.game.state import GameState, RulesConfig
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from planner.robot.reach import KinematicMode
 from planner.simulation import SimulationBackend
 from services.bridge.wire import (
@@ -65,6 +66,7 @@ class SimRobotConfig:
     kinematic_mode: KinematicMode = KinematicMode.WITHOUT_REPOSITIONING
     robot: PlayerSkill = ROBOT_DEFAULT
     human: HumanModel = field(default_factory=HumanModel)
+    opponent: str = "model-human"  # or a persona (planner.human.personas), ``human`` its truth
     stroke_timeout_s: float = 120.0  # how long the robot waits for the bridge's stroke
     connect_timeout_s: float = 30.0  # how long the camera waits for the bridge to subscribe
 
@@ -72,6 +74,9 @@ class SimRobotConfig:
         if self.robot_player not in (0, 1) or self.breaker not in (0, 1):
             raise ValueError(f"robot_player and breaker must be 0 or 1, got {self.robot_player!r}, {self.breaker!r}")
         object.__setattr__(self, "kinematic_mode", KinematicMode(self.kinematic_mode))
+        if self.opponent != "model-human" and self.opponent not in PERSONAS:
+            raise ValueError(f"SimRobotConfig.opponent must be 'model-human' or a persona {PERSONAS}, "
+                             f"got {self.opponent!r}")
         for name in ("stroke_timeout_s", "connect_timeout_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"SimRobotConfig.{name} must be > 0 s, got {getattr(self, name)!r}")
@@ -196,7 +201,9 @@ def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -
     try:
         camera.wait_for_subscriber(config.connect_timeout_s)
         robot = RemoteRobot(camera, actuation, config.robot, config.kinematic_mode, config.stroke_timeout_s)
-        human = Watched(ModelHuman(config.human, backend), before=camera.show, after=camera.watcher.watch)
+        player = (ModelHuman(config.human, backend) if config.opponent == "model-human"
+                  else persona(config.opponent, backend, truth=config.human))
+        human = Watched(player, before=camera.show, after=camera.watcher.watch)
         agents = (robot, human) if config.robot_player == 0 else (human, robot)
         record = play_game(agents, config.seed, Table.preset(config.preset), breaker=config.breaker,
                            rules=RulesConfig(stroke_cap=config.stroke_cap))

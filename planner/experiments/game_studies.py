@@ -14,7 +14,7 @@ from itertools import combinations
 import numpy as np
 
 from physics import CUE, Table
-from planner.agents import Greedy, HumanLike, ModelHuman, RobotPlanner
+from planner.agents import Greedy, ModelHuman, RobotPlanner, persona
 from planner.experiments.options import PAPER_FIG10, StudyOptions
 from planner.experiments.runner import Task
 from planner.experiments.stats import (
@@ -29,16 +29,18 @@ from planner.game.rules import Foul
 from planner.game.runner import play_game
 from planner.game.skill import ROBOT_DEFAULT
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from planner.search import PlanConfig
 
-OPPONENTS = ("model-human", "human-like", "greedy")
+OPPONENTS = ("model-human", *PERSONAS, "greedy")
 
 
 @dataclass(frozen=True)
 class Arm:
     """One condition of a game study.  robot: the planner's config for player 0 (None:
     the ``Greedy`` baseline plays player 0); opponent: "model-human", "human-like" (SPEC
-    §10's opponent, ground truth ``truth``, default the paper's player one) or "greedy";
+    §10's opponent, ground truth ``truth``, default the paper's player one), another persona
+    (``planner.human.personas``: the human-like one with a planted weakness on ``truth``) or "greedy";
     symmetric: the players are equally skilled, so the win rate is tested against 1/2."""
 
     name: str
@@ -61,7 +63,8 @@ class Arm:
         if self.opponent == "greedy":
             return me, Greedy()
         truth = self.truth or HumanModel()
-        return me, (ModelHuman(truth, backend) if self.opponent == "model-human" else HumanLike(truth, backend))
+        return me, (ModelHuman(truth, backend) if self.opponent == "model-human" else persona(self.opponent, backend,
+                                                                                                truth=truth))
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ from planner.human.data.strokes import (
 from planner.human.kappa_fit import EQ15_PARAMS, kappa
 from planner.human.model import HumanModel
 from planner.shots.difficulty import expert_difficulty
-from planner.shots.features import played_shot_features
+from planner.shots.features import played_shot_features, stroke_features
 from planner.shots.probability import PLAYER_ONE, PocketProbabilityMap
 
 D_RANGE = (0.1, 1.5)
@@ -308,3 +308,24 @@ def synthetic_games(
         record = play_game(humans, seed + k, table=table, breaker=k % 2, rules=rules, params=params)
         strokes += game_strokes(record, player, params, last=stroke_cap - 1)
     return StrokeLog(tuple(strokes), "<synthetic games>")
+
+
+def synthetic_feature_strokes(rng: np.random.Generator, n: int, truth: HumanModel, *, player: str = "P1",
+                              table: Table | None = None, params: Params = DEFAULT_PARAMS) -> StrokeLog:
+    """``n`` recorded strokes of a player whose true Ph is ``truth``'s, weaknesses included
+    (a persona's: ``planner.human.personas.persona_model``): cue and object balls uniform
+    on the table, the stroke angle uniform, impulse in [0.2, 0.8] N·s, any pocket, and
+    d1, d2, θc drawn as ``random_scenarios``; pocketed ~ Bernoulli(Ph).  Records carry
+    the stroke, the cue ball and the features (the feature fit's data, without games)."""
+    table = table or Table.preset("8ft")
+    margin = params.radius
+    shots = random_scenarios(rng, n)
+    cue, obj = (np.column_stack([rng.uniform(margin, table.length - margin, n),
+                                 rng.uniform(margin, table.width - margin, n)]) for _ in range(2))
+    angle, impulse = rng.uniform(-math.pi, math.pi, n), rng.uniform(0.2, 0.8, n)
+    f = stroke_features(table, cue, angle, impulse, obj, rng.integers(0, 6, n), *shots.T, params)
+    hit = rng.random(n) < truth.weighed(truth.pocket_probability(*shots.T), f)
+    return StrokeLog(tuple(
+        StrokeRecord(player, pocketed=bool(hit[i]), id=f"{player}-{i + 1:05d}",
+                     **record_fields(f.take([i]), (angle[i], impulse[i], 0.0, 0.0)))
+        for i in range(n)), "<synthetic>")

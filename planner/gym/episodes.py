@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from physics import DEFAULT_PARAMS, Params, Table, simulate_batch
-from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
+from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner, persona
 from planner.game.agent import Action, Agent
 from planner.game.rules import Foul, Verdict, apply_shot, foul_without_shot
 from planner.game.runner import reach
@@ -37,11 +37,12 @@ from planner.game.skill import ROBOT_DEFAULT, PlayerSkill, noisy_strokes
 from planner.game.state import GameState, RulesConfig, new_game, place_cue_ball
 from planner.gym.spaces import decode
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from planner.robot.reach import DEFAULT_PROFILE, KinematicMode, RobotProfile
 from planner.search import PlanConfig
 from planner.simulation import LocalBackend, SimulationBackend
 
-OPPONENTS = ("model-human", "human-like", "greedy", "random", "planner")
+OPPONENTS = ("model-human", *PERSONAS, "greedy", "random", "planner")
 REWARDS = ("spec", "win")
 SEED_BOUND = 2**31
 MAX_SKIPPED = 100  # racks in a row the opponent may finish before the agent moves
@@ -60,14 +61,15 @@ def make_opponent(opponent: str | Agent, backend: SimulationBackend, params: Par
     """An opponent by name (``OPPONENTS``) or any robopool Agent as given.
 
     ``model-human``: the simulated human (``ModelHuman`` with the default ``HumanModel``);
-    ``human-like``: the studies' opponent (``HumanLike``: it pots with its fp(κh)); ``greedy``; ``random`` (``RandomLegal``); ``planner``: the planner at depth 1 without
+    ``human-like``: the studies' opponent (``HumanLike``: it pots with its fp(κh)), and the
+    other personas (``planner.human.personas``: rail-shy, short-reach, cut-weak, never-safe); ``greedy``; ``random`` (``RandomLegal``); ``planner``: the planner at depth 1 without
     reach constraints."""
     if not isinstance(opponent, str):
         return opponent
     if opponent == "model-human":
         return ModelHuman(HumanModel(), backend, params)
-    if opponent == "human-like":
-        return HumanLike(HumanModel(), backend, params)
+    if opponent in PERSONAS:
+        return persona(opponent, backend, params)
     if opponent == "greedy":
         return Greedy(params=params)
     if opponent == "random":

@@ -56,6 +56,7 @@ import numpy as np
 
 from planner.human.data.experiments import Experiment1, Experiment2
 from planner.human.data.strokes import StrokeLog
+from planner.human.feature_fit import FeatureFit, fit_features
 from planner.human.gamma_fit import GAMMA_GRID, GammaFit, fit_gamma
 from planner.human.kappa_fit import HumanDifficultyFit, fit_human_difficulty
 from planner.human.model import HumanModel, ModelFieldError
@@ -79,6 +80,7 @@ class HumanModelFit:
     gamma: GammaFit | None
     notes: tuple[str, ...] = ()
     baseline: SigmaFit | None = None  # the "no human model" baseline: one σθ fitted to the same strokes
+    features: FeatureFit | None = None  # the weaknesses by stroke feature (``feature_fit``), when the strokes carry them
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -87,6 +89,7 @@ class HumanModelFit:
             "pocket_fit": None if self.pocket is None else self.pocket.to_dict(),
             "gamma_fit": None if self.gamma is None else self.gamma.to_dict(),
             "baseline_fit": None if self.baseline is None else self.baseline.to_dict(),
+            "feature_fit": None if self.features is None else self.features.to_dict(),
             "notes": list(self.notes),
         }
 
@@ -101,6 +104,7 @@ def fit_human_model(
     base: HumanModel | None = None,
     maxiter: int = 60,
     gammas=GAMMA_GRID,
+    features: bool = True,
 ) -> HumanModelFit:
     """Fit what the data allows, on top of ``base`` (default ``HumanModel()``):
 
@@ -112,12 +116,16 @@ def fit_human_model(
        a simulation ``backend``.
     4. The baseline's constant σθ (``sigma_fit``) from the same strokes, when they record
        their AAD.
+
+    Between 2 and 3, with ``features`` and strokes that carry their features: the
+    weaknesses by stroke feature (``feature_fit.fit_features``); where any is found, the
+    model takes them and the fp fitted with them (the geometric fp otherwise).
     """
     if strokes is None and experiments is None:
         raise ValueError("nothing to fit: give a stroke log, experiment files or both")
     model = base or HumanModel()
     notes: list[str] = []
-    difficulty = pocket = gamma = baseline = None
+    difficulty = pocket = gamma = baseline = feature_fit = None
     if experiments is not None:
         difficulty = fit_human_difficulty(*experiments, seed=seed, maxiter=maxiter)
         k5 = next((f for f in difficulty.forms if f.form == "kappa5"), None)
@@ -135,6 +143,13 @@ def fit_human_model(
         c = model.coeffs
         pocket = fit_pocket_model(log, kappa_params={"c1": c.c1, "c2": c.c2, "c30": c.c30, "c31": c.c31})
         model = replace(model, fp=pocket.fp)
+        if features and not log.has_features:
+            notes.append("the strokes carry no features (a log from before they were kept): the geometric model only")
+        elif features:
+            found = fit_features(log, model.coeffs, start=pocket.fp)
+            if found.found:
+                model = replace(model, fp=found.fp, weaknesses=found.weaknesses)
+            feature_fit = found
         if not any(s.decision is not None for s in log.strokes):
             notes.append("no recorded decisions: γh keeps its default")
         elif backend is None:
@@ -149,7 +164,7 @@ def fit_human_model(
                 notes.append(f"no baseline σθ: {err}")
     else:
         notes.append("no stroke log: fp and γh keep their defaults")
-    return HumanModelFit(model, player, difficulty, pocket, gamma, tuple(notes), baseline)
+    return HumanModelFit(model, player, difficulty, pocket, gamma, tuple(notes), baseline, feature_fit)
 MODEL_FILE = "model.json"
 FIGURES = {"pocket": "fig4_pocket_probability.png", "gamma": "fig5_gamma_likelihood.png",
            "difficulty": "difficulty_ranks.png"}

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from planner.experiments.options import PlanCost, StudyOptions
 from planner.experiments.studies import STUDIES, run_study
+from planner.human.personas import PERSONAS
 from planner.search import ActionSet
 from services.commands.plan import add_backend_arguments, add_human_model_argument, human_model_arg
 
@@ -52,8 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rational-sigma-deg", type=float, default=None, metavar="DEG",
                    help="fig7h: the no-human-model arm's constant σθ of the human, degrees (default: the "
                         "baseline_fit of --human-model's model.json, fitted to the same strokes)")
-    p.add_argument("--opponent", choices=("model-human", "human-like"), default="model-human",
-                   help="modes: whom the robot plays (human-like: --opponent-model is its truth)")
+    p.add_argument("--opponent", choices=("model-human", *PERSONAS), default="model-human",
+                   help="modes: whom the robot plays (human-like or another persona: --opponent-model is its truth)")
     p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")

@@ -3,7 +3,9 @@ experiment files, and write it as JSON with the Fig. 4 / Fig. 5 style plots.
 
 File formats: docs/human-data.md.  Nothing is written unless every input reads and
 fits cleanly, and a player's log of fewer than ``--min-pots`` strokes (150) is refused
-(``services.fit_quality``); the summary carries the standard errors of fp's line.
+(``services.fit_quality``); the summary carries the standard errors of fp's line and, when
+the strokes carry their features, the weaknesses found ("cue ball on a cushion: pot chance
+× 0.52 [0.44, 0.61] (180 strokes)").
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--maxiter", type=int, default=60, help="generations of the κh optimiser per stage")
     p.add_argument("--threads", type=int, default=1, help="simulation threads for the γh fit")
     p.add_argument("--no-gamma", action="store_true", help="skip the γh fit (no simulations)")
+    p.add_argument("--no-features", action="store_true",
+                   help="the geometric model only: do not look for weaknesses by stroke feature")
     p.add_argument("--min-pots", type=int, default=MIN_POTS,
                    help=f"fewest strokes of the player to fit fp from (default {MIN_POTS}: services.fit_quality)")
     p.set_defaults(func=run)
@@ -48,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     experiments = load_experiments(args.experiments) if args.experiments else None
     backend = None if args.no_gamma else LocalBackend(args.threads)
     fit = fit_human_model(strokes=strokes, experiments=experiments, backend=backend, player=args.player,
-                          seed=args.seed, maxiter=args.maxiter)
+                          seed=args.seed, maxiter=args.maxiter, features=not args.no_features)
     written = write_fit(fit, args.out)
     summary = {"model": fit.model.to_dict(), "player": fit.player, "notes": list(fit.notes),
                "files": {k: str(v) for k, v in written.items()}}
@@ -59,5 +63,7 @@ def run(args: argparse.Namespace) -> int:
         summary["fp_standard_errors"] = fp_standard_errors(strokes.for_player(fit.player), fit.model)
     if fit.gamma is not None:
         summary["gamma_interval"] = list(fit.gamma.interval)
+    if fit.features is not None:
+        summary["weaknesses"] = fit.features.describe()
     print(json.dumps(summary, indent=2))
     return 0

@@ -8,11 +8,12 @@ import sys
 import time
 
 from physics import Table
-from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner
+from planner.agents import Greedy, ModelHuman, RandomLegal, RobotPlanner, persona
 from planner.drawing.games import write_record
 from planner.experiments.stats import wilson
 from planner.game.runner import play_game
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from services.commands.plan import (
     add_backend_arguments,
     add_plan_arguments,
@@ -21,12 +22,14 @@ from services.commands.plan import (
     human_model_arg,
 )
 
-OPPONENTS = ("model-human", "greedy", "random")
+OPPONENTS = ("model-human", "greedy", "random", *PERSONAS)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("play", help="play games: the robot planner against an opponent")
-    p.add_argument("--opponent", default="model-human", choices=OPPONENTS)
+    p.add_argument("--opponent", default="model-human", choices=OPPONENTS,
+                   help="model-human, greedy, random, or a persona: human-like (the studies' opponent), rail-shy, "
+                        "short-reach, cut-weak, never-safe (planner/human/personas.py)")
     p.add_argument("--games", type=int, default=10, help="games; half with each player breaking")
     p.add_argument("--seed", type=int, default=1, help="first rack seed (game i uses seed + i)")
     p.add_argument("--table", default="8ft")
@@ -41,8 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _opponent(name: str, backend, gamma: float | None):
+    model = HumanModel() if gamma is None else HumanModel(gamma=gamma)
     if name == "model-human":
-        return ModelHuman(HumanModel() if gamma is None else HumanModel(gamma=gamma), backend)
+        return ModelHuman(model, backend)
+    if name in PERSONAS:
+        return persona(name, backend, truth=model)
     return Greedy() if name == "greedy" else RandomLegal()
 
 

@@ -12,6 +12,7 @@ import sys
 from physics import PRESETS
 from planner.game.state import RulesConfig
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from services.commands.bridge import add_zenoh_arguments, zenoh_settings_from
 from services.commands.plan import add_kinematic_mode_argument
 from services.sim_robot import SimRobotConfig, run_game, summary
@@ -27,6 +28,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stroke-cap", type=int, default=RulesConfig.stroke_cap, help="strokes before a draw")
     add_kinematic_mode_argument(p, "without-repositioning", help="how the robot's reach is enforced when it executes")
     p.add_argument("--gamma-h", type=float, help="the model human's γh")
+    p.add_argument("--opponent", default="model-human", choices=("model-human", *PERSONAS),
+                   help="who plays the human's turns: the model human, or a persona (human-like, rail-shy, ...)")
     p.add_argument("--stroke-timeout", type=float, default=120.0, help="s to wait for each of the bridge's strokes")
     p.add_argument("--connect-timeout", type=float, default=30.0, help="s to wait for the bridge to subscribe")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the model human's simulations")
@@ -42,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     config = SimRobotConfig(
         table_id=args.table_id, seed=args.seed, robot_player=args.robot_player, breaker=args.breaker,
         preset=args.table, stroke_cap=args.stroke_cap, kinematic_mode=args.kinematic_mode,
-        human=HumanModel() if args.gamma_h is None else HumanModel(gamma=args.gamma_h),
+        human=HumanModel() if args.gamma_h is None else HumanModel(gamma=args.gamma_h), opponent=args.opponent,
         stroke_timeout_s=args.stroke_timeout, connect_timeout_s=args.connect_timeout,
     )
     RulesConfig(stroke_cap=config.stroke_cap)  # a bad cap fails before the session opens
