@@ -5,8 +5,11 @@ file the planner ships (``planner/game/breaks.json``), each with its rates on fr
 
 Players: the robot (``ROBOT_DEFAULT``) with its reach (``DEFAULT_PROFILE``) and without
 (``without-constraints``, and the Greedy / RandomLegal baselines), and the human
-(``HUMAN_DEFAULT``: the model human and the human-like opponent).  Prints the file's JSON;
-an entry already in the file for the same key is searched again only with ``--again``.
+(``HUMAN_DEFAULT``: the model human and the human-like opponent).  Each search values the
+table the break leaves (``planner.search.breaks.break_leave``) within bounds on legality
+and scratches, and keeps the file's entry where that scores better on the final choice's
+racks.  Prints the file's JSON; an entry already in the file for the same key is searched
+again only with ``--again``.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from physics import DEFAULT_PARAMS, Table
-from planner.game.breaks import SHIPPED, break_key, physics_digest, search_break, shipped
+from planner.game.breaks import SHIPPED, BreakShot, break_key, physics_digest, search_break, shipped
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.robot.reach import DEFAULT_PROFILE
 from planner.search.breaks import break_leave
@@ -56,11 +59,12 @@ def main(argv: list[str] | None = None) -> None:
                 continue
             began = time.perf_counter()
             leave = break_leave(table, skill, profile, DEFAULT_PARAMS, threads=args.threads)
+            held = (BreakShot.from_dict(data["breaks"][key]),) if key in data["breaks"] else ()
             shot = search_break(table, skill, profile, DEFAULT_PARAMS, seed=args.seed, threads=args.threads,
-                                leave=leave)
+                                leave=leave, incumbents=held)
             data["breaks"][key] = shot.to_dict()
             data["players"][key] = {"table": name, "player": player, "seed": args.seed, "commit": commit,
-                                    "objective": "leave above a legality floor",
+                                    "objective": "leave within legality and scratch bounds; incumbent kept if better",
                                     "physics": physics_digest(DEFAULT_PARAMS),
                                     "seconds": round(time.perf_counter() - began, 1),
                                     "machine": f"{platform.machine()} {os.cpu_count()} cores"}

@@ -6,7 +6,8 @@ A candidate break is (x, y, s, side, top, f): the cue ball at (x, y) in the kitc
 at the point s · 2R to the side of the apex ball's centre (s = ±1: the edge of a second-row
 ball), hit at (side, top) (units of R) with f · p_max.  The search is successive halving
 over random candidates (each round a third survives and the racks triple), then a local
-refinement around the survivors; every evaluation plays the candidate once per rack with a
+refinement around the survivors, whose keepers are chosen between on racks of their own (the
+refinement reuses its racks); every evaluation plays the candidate once per rack with a
 fresh noise draw, so a rate integrates the rack's randomness and the player's noise.  The
 winner is re-measured on racks the search never saw.  Its score is P(legal and no
 scratch) plus ``KEEP_WEIGHT`` × P(an object ball drops without a foul) — the breaker
@@ -60,8 +61,10 @@ LEGAL_FLOOR = 0.83  # with a leave: the legality (on the search's racks) below w
 SCRATCH_CEILING = 0.03  # … and the scratch rate above which …
 LEGAL_PENALTY = 10.0  # … each unit costs this much leave
 SEARCH_RACKS = 1_000_000  # rack seeds of the search start here …
+SELECT_RACKS = 1_500_000  # … of the final choice between its keepers here …
 FRESH_RACKS = 2_000_000  # … and of the validation here: racks no game study deals
 ROUNDS = ((2187, 6), (729, 12), (243, 36), (81, 108), (27, 324))  # (candidates, racks) of each halving round
+SELECT = 1000  # racks of the final choice between the refinement's keepers
 REFINE = (36, 0.06), (36, 0.03), (36, 0.015)  # local rounds: candidates, step (share of the box)
 VALIDATION_RACKS = 1000
 
@@ -141,6 +144,19 @@ def _strokes(table: Table, cands: np.ndarray, skill: PlayerSkill, params: Params
     over = off > 0.9 * MAX_OFFSET
     tip[over] *= (0.9 * MAX_OFFSET / off[over])[:, None]
     return np.column_stack([angle, cands[:, 5] * skill.p_max, tip])
+
+
+def candidate_of(table: Table, shot: BreakShot, skill: PlayerSkill, params: Params = DEFAULT_PARAMS) -> np.ndarray:
+    """The search candidate (x, y, s, side, top, f) (6,) that plays ``shot`` for ``skill``
+    (``_strokes``' inverse: s solved from the stroke's angle)."""
+    fx, fy = table.foot_spot
+    x, y = shot.spot
+    d = np.array([fx - x, fy - y])
+    n = np.array([-d[1], d[0]]) / np.hypot(*d)
+    ahead = np.array([np.cos(shot.stroke.angle), np.sin(shot.stroke.angle)])
+    # the aim point apex + s·2R·n lies on the stroke line: solve for s
+    _, s = np.linalg.solve(np.column_stack([ahead, -2 * params.radius * n]), d)
+    return np.array([x, y, s, shot.stroke.side, shot.stroke.top, shot.stroke.impulse / skill.p_max])
 
 
 def _racks(table: Table, first: int, n: int, params: Params) -> list[TableState]:
@@ -224,10 +240,13 @@ def search_break(table: Table, skill: PlayerSkill, profile: RobotProfile | None 
                  params: Params = DEFAULT_PARAMS, seed: int = 0, threads: int = 1,
                  rounds: tuple[tuple[int, int], ...] = ROUNDS,
                  refine: tuple[tuple[int, float], ...] = REFINE,
-                 validation: int = VALIDATION_RACKS, leave: LeaveValue | None = None) -> BreakShot:
+                 validation: int = VALIDATION_RACKS, leave: LeaveValue | None = None,
+                 select: int = SELECT, incumbents: tuple[BreakShot, ...] = ()) -> BreakShot:
     """The break with the best score for this player (the module docstring's search; with
-    ``leave``, legality a floor and the leave the aim), its rates measured on
-    ``validation`` fresh racks.  Deterministic given ``seed``."""
+    ``leave``, legality a floor and the leave the aim), the refinement's keepers — and the
+    ``incumbents`` (breaks held so far: a search never ships a worse one) — chosen between
+    on ``select`` racks of their own, the winner's rates measured on ``validation`` fresh
+    racks.  Deterministic given ``seed``."""
     rng = np.random.Generator(np.random.Philox(np.random.SeedSequence(seed, spawn_key=(7,))))
     lo, hi = _kitchen(table, params)
     cands = lo + (hi - lo) * rng.random((rounds[0][0], 6))
@@ -247,7 +266,13 @@ def search_break(table: Table, skill: PlayerSkill, profile: RobotProfile | None 
         rates = evaluate(table, pool, skill, profile, racks, seed + key, params, threads, leave)
         key += 1
         keepers = pool[np.argsort(-rates["score"], kind="stable")[: len(keepers)]]
-    return measure(table, keepers[0], skill, profile, params, validation, seed + key, threads, leave=leave)
+    # the refinement reuses its racks: the keepers are chosen between on racks of their own
+    if incumbents:
+        keepers = np.concatenate([keepers, np.stack([candidate_of(table, b, skill, params) for b in incumbents])])
+    rates = evaluate(table, keepers, skill, profile, _racks(table, SELECT_RACKS, select, params), seed + key, params,
+                     threads, leave)
+    best = keepers[int(np.argmax(rates["score"]))]
+    return measure(table, best, skill, profile, params, validation, seed + key + 1, threads, leave=leave)
 
 
 def measure(table: Table, cand: np.ndarray, skill: PlayerSkill, profile: RobotProfile | None,

@@ -9,7 +9,7 @@ import pytest
 
 from physics import CUE, DEFAULT_PARAMS, Table, simulate
 from planner.agents import Greedy
-from planner.game.breaks import BreakShot, break_key, measure, search_break, shipped
+from planner.game.breaks import BreakShot, break_key, candidate_of, measure, search_break, shipped
 from planner.game.runner import execute
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT, own_break
 from planner.game.state import break_from, new_game
@@ -21,16 +21,7 @@ CHECK_RACKS = 3_000_000  # neither the search's nor the validation's racks
 
 
 def _candidate(shot: BreakShot) -> np.ndarray:
-    """The shot as a search candidate (x, y, s, side, top, f), s solved from its angle."""
-    fx, fy = TABLE.foot_spot
-    x, y = shot.spot
-    d = np.array([fx - x, fy - y])
-    n = np.array([-d[1], d[0]]) / np.hypot(*d)
-    ahead = np.array([np.cos(shot.stroke.angle), np.sin(shot.stroke.angle)])
-    # the aim point apex + s·2R·n lies on the stroke line: solve for s
-    a = np.column_stack([ahead, -2 * DEFAULT_PARAMS.radius * n])
-    _, s = np.linalg.solve(a, np.array([fx - x, fy - y]))
-    return np.array([x, y, s, shot.stroke.side, shot.stroke.top, shot.stroke.impulse / ROBOT_DEFAULT.p_max])
+    return candidate_of(TABLE, shot, ROBOT_DEFAULT)
 
 
 def test_shipped_robot_break_holds_on_fresh_racks():
@@ -58,7 +49,7 @@ def test_every_standard_player_is_shipped():
 
 def test_search_is_deterministic_and_reachable():
     """A tiny search twice: the same shot; the robot's shot is admissible from its spot."""
-    tiny = {"rounds": ((9, 2), (3, 4)), "refine": ((3, 0.05),), "validation": 8}
+    tiny = {"rounds": ((9, 2), (3, 4)), "refine": ((3, 0.05),), "validation": 8, "select": 8}
     a = search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, **tiny)
     b = search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, **tiny)
     assert a == b
@@ -117,7 +108,11 @@ def test_a_leave_search_keeps_legality_as_a_floor():
     bounds = np.maximum(0.0, LEGAL_FLOOR - r["legal"]) + np.maximum(0.0, r["scratch"] - SCRATCH_CEILING)
     np.testing.assert_allclose(r["score"], r["leave"] - SCRATCH_WEIGHT * r["scratch"] - LEGAL_PENALTY * bounds)
     leave = break_leave(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE)
-    tiny = {"rounds": ((9, 2), (3, 4)), "refine": ((3, 0.05),), "validation": 8}
+    tiny = {"rounds": ((9, 2), (3, 4)), "refine": ((3, 0.05),), "validation": 8, "select": 8}
     a = search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, leave=leave, **tiny)
     assert a == search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, leave=leave, **tiny)
     assert a.leave is not None and BreakShot.from_dict(a.to_dict()) == a
+    held = shipped()[break_key(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE)]
+    again = search_break(TABLE, ROBOT_DEFAULT, DEFAULT_PROFILE, seed=3, leave=leave, incumbents=(held,),
+                         **{**tiny, "select": 200})
+    assert again.stroke == held.stroke  # a tiny search does not beat the shipped break on 200 racks
