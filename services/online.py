@@ -11,7 +11,11 @@ service received it (storage rowid order), one at a time:
   ghost-ball geometry, ``services.opponents.stroke_record``) and whether the target went
   in without a foul; fp is refitted by MAP with the default fp as ``prior_strokes``
   pseudo-strokes;
-- a safety contributes nothing (no pot choice, no difficulty).
+- a safety contributes nothing (no pot choice, no difficulty);
+- the pots' features (``services.opponents.stroke_record``) feed the online feature fit
+  (``OnlineHumanModel``: every ``FEATURE_EVERY`` pots from ``FEATURE_MIN_POTS``), whose
+  weaknesses the model then plans with; ``CurrentModel.found`` carries them with their
+  evidence for ``GET /v1/opponents/{id}``.
 
 So the model is a function of the ordered observations: the same observations in the same
 order give the same model, whenever and however often it is built.
@@ -54,7 +58,7 @@ from services.pool import JOIN_S, Executor
 from services.storage import Storage, StoredObservation
 
 DEFAULT, FITTED, ONLINE = "default", "fitted", "online"
-STATE_VERSION = 1  # of the stored online models' encoding (``encode``): another version is rebuilt
+STATE_VERSION = 2  # of the stored online models' encoding (2: with the feature records and fit) (``encode``): another version is rebuilt
 CATCH_UP_MAX = 32  # a request waits for at most this many observations to be applied (~25 ms each)
 STUCK_S = 60.0  # and never longer than this (an update that hangs)
 log = logging.getLogger("robopool.online")
@@ -69,7 +73,7 @@ def observe(online: OnlineHumanModel, obs: s.ObservationIn, default_table: str) 
     game = observation_game(obs, default_table).replace(ball_in_hand=False, is_break=False)
     online.observe_decision(game, record.decision.ball, record.decision.pocket)
     online.observe_outcome(float(human_difficulty(record.d1, record.d2, record.theta_c, online.prior.coeffs)),
-                           record.pocketed)
+                           record.pocketed, record)
     return True
 
 
@@ -100,6 +104,11 @@ class CurrentModel:
     n_observations: int
     n_pots: int
     fitted_at: datetime | None = None
+    found: tuple[dict[str, Any], ...] = ()  # the weaknesses it plans with (``FoundWeakness.to_dict``)
+
+    def weaknesses_out(self) -> list[s.WeaknessFoundOut]:
+        return [s.WeaknessFoundOut(label=f["label"], factor=f["factor"], ci95=f["ci95"], n=f["n"],
+                                   pot_rate=f["pot_rate"], summary=f["summary"]) for f in self.found]
 
     def out(self, opponent_id: str | None) -> s.OpponentModelOut:
         return s.OpponentModelOut(opponent_id=opponent_id, source=self.source, n_observations=self.n_observations,
@@ -230,7 +239,8 @@ class OpponentModels:
             report = fitted.model.get("fit") or {}
             if report.get("n_observations", 0) >= n:
                 model = human_model_from(s.HumanModelWire.model_validate(fitted.model["model"]))
-                return CurrentModel(FITTED, model, n, int(report.get("n_pots", 0)), fitted.fitted_at)
+                found = tuple((report.get("feature_fit") or {}).get("found", ()))
+                return CurrentModel(FITTED, model, n, int(report.get("n_pots", 0)), fitted.fitted_at, found)
         if n == 0:
             return CurrentModel(DEFAULT, HumanModel(), 0, 0)
         return self.online(opponent_id, n)
@@ -253,4 +263,6 @@ class OpponentModels:
                 if stored - entry.seen <= CATCH_UP_MAX:
                     entry.changed.wait_for(lambda: entry.seen >= stored, timeout=STUCK_S)
             online, seen, pots = entry.online, entry.seen, entry.pots
-        return CurrentModel(ONLINE, HumanModel() if online is None else online.model(), seen, pots)
+        found = () if online is None or online.found is None else tuple(
+            f.to_dict() | {"summary": f.describe()} for f in online.found.found)
+        return CurrentModel(ONLINE, HumanModel() if online is None else online.model(), seen, pots, found=found)

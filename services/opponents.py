@@ -86,6 +86,9 @@ def fit_opponent(
             from None
     report["pocket"] = fit.pocket.to_dict() | {"standard_errors": fp_standard_errors(log, fit.model)}
     report["gamma"] = fit.gamma.to_dict() if fit.gamma is not None else {"default": "; ".join(fit.notes)}
+    if fit.features is not None:
+        report["feature_fit"] = fit.features.to_dict() | {
+            "found": [f.to_dict() | {"summary": f.describe()} for f in fit.features.found]}
     return fit.model, report
 
 

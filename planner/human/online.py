@@ -13,6 +13,11 @@ next plan uses it.
   outcomes on a κh grid): a MAP estimate that starts at the prior and moves as evidence
   comes in (``map_fp``).
 
+- weaknesses by stroke feature (SPEC §7.4): the pots seen with their features are refitted
+  by ``feature_fit.fit_features`` once ``FEATURE_MIN_POTS`` have been seen and then after
+  every ``FEATURE_EVERY`` more; where the fit finds a weakness the model plans with it and
+  the fp fitted with it (the MAP fp otherwise).  ``found`` is the last fit, with its evidence.
+
 ``OnlineHumanModel.model()`` is the HumanModel to plan with: γh the posterior mean.  The
 agents that use it in games are in ``planner.experiments.adaptation``.
 """
@@ -27,15 +32,20 @@ from physics import DEFAULT_PARAMS, Params
 from planner.game.agent import Action
 from planner.game.state import GameState, place_cue_ball
 from planner.human.choice import HumanChooser
+from planner.human.data.strokes import StrokeLog, StrokeRecord, record_fields
+from planner.human.feature_fit import FeatureFit, fit_features
 from planner.human.gamma_fit import DecisionOptions, options_at
 from planner.human.model import HumanModel
 from planner.human.pocket_fit import LAPSE_MAX, fit_capped_line_mle
 from planner.shots.candidates import candidate_shots
 from planner.shots.difficulty import human_difficulty
+from planner.shots.features import shot_features
 from planner.shots.probability import PocketProbabilityMap
 from planner.simulation import SimulationBackend
 
 GAMMA_GRID = np.linspace(0.0, 1.0, 21)
+FEATURE_MIN_POTS = 100  # pots with features before the first feature fit
+FEATURE_EVERY = 25  # pots between two feature fits
 LAPSE = 0.2
 PRIOR_STROKES = 20.0
 _PRIOR_KAPPA = np.linspace(0.3, 3.0, 10)  # where the prior fp's pseudo-strokes lie
@@ -108,6 +118,10 @@ class OnlineHumanModel:
         self.decisions = 0  # pot decisions seen
         self.weighed = 0  # of them, those with an option to weigh (in the γh posterior)
         self._fp = self.prior.fp
+        self.feature_records: list[StrokeRecord] = []  # the pots seen with their features
+        self.found: FeatureFit | None = None  # the last feature fit
+        self._fitted_at = 0  # feature records when it ran
+        self._pending_record: StrokeRecord | None = None
         self._pending: int | None = None  # the ball of the last human pot attempt not yet settled
         self._pending_kappa = 0.0
 
@@ -128,6 +142,9 @@ class OnlineHumanModel:
         return float(self.posterior @ self.gammas)
 
     def model(self) -> HumanModel:
+        if self.found is not None and self.found.found:
+            return replace(self.prior, gamma=self.gamma, fp=self.found.fp,
+                           weaknesses=tuple(self.prior.weaknesses) + self.found.weaknesses)
         return replace(self.prior, gamma=self.gamma, fp=self._fp)
 
     # ------------------------------------------------------------------ updates
@@ -142,13 +159,22 @@ class OnlineHumanModel:
             self.log_posterior += np.log(choice_likelihood(option, self.gammas, self.lapse))
             self.weighed += 1
 
-    def observe_outcome(self, kappa_h: float, pocketed: bool) -> None:
-        """A human stroke of difficulty κh (15) and whether it potted: refit fp."""
+    def observe_outcome(self, kappa_h: float, pocketed: bool, record: StrokeRecord | None = None) -> None:
+        """A human stroke of difficulty κh (15) and whether it potted: refit fp; ``record``
+        (its stroke record, with its features) feeds the feature fit."""
         self.kappa_seen.append(float(kappa_h))
         self.pocketed_seen.append(bool(pocketed))
         if not self.adapt_fp:
             return
         self._fp = map_fp(self.prior.fp, self.kappa_seen, self.pocketed_seen, self.prior_strokes, start=self._fp)
+        if record is None or record.features is None or record.cue is None:
+            return
+        self.feature_records.append(replace(record, pocketed=bool(pocketed)))
+        n = len(self.feature_records)
+        if n >= FEATURE_MIN_POTS and n - self._fitted_at >= (FEATURE_EVERY if self._fitted_at else 0):
+            self.found = fit_features(StrokeLog(tuple(self.feature_records), "online"), self.prior.coeffs,
+                                      start=self._fp)
+            self._fitted_at = n
 
     # ------------------------------------------------------------------ wiring into games
 
@@ -161,7 +187,8 @@ class OnlineHumanModel:
         if game.strokes == 0:  # a new game began: the outcome was the end of the last one
             return
         potted = not game.balls.has(ball) and not game.ball_in_hand
-        self.observe_outcome(self._pending_kappa, potted)
+        record, self._pending_record = self._pending_record, None
+        self.observe_outcome(self._pending_kappa, potted, record)
 
     def watch(self, game: GameState, action: Action) -> None:
         """The human is about to play ``action`` at ``game``."""
@@ -177,3 +204,6 @@ class OnlineHumanModel:
             coeffs = self.prior.coeffs
             self._pending_kappa = float(human_difficulty(shots.d1[r], shots.d2[r], shots.cut_angle[r], coeffs))
             self._pending = action.ball
+            features = shot_features(game.table, shots, [r], action.stroke.angle, action.stroke.impulse, self.params)
+            self._pending_record = StrokeRecord("online", pocketed=False,
+                                                **record_fields(features, action.stroke.as_array()))

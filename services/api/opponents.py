@@ -83,7 +83,8 @@ def get_opponent(opponent_id: OpponentId, storage: StorageDep, opponents: Oppone
                          fitted_at=None if fitted is None else fitted.fitted_at,
                          n_observations=storage.count_observations(opponent_id), n_pots=current.n_pots,
                          model_observations=current.n_observations,
-                         model=human_model_out(current.model), fit=None if fitted is None else fitted.model.get("fit"))
+                         model=human_model_out(current.model), weaknesses=current.weaknesses_out(),
+                         fit=None if fitted is None else fitted.model.get("fit"))
 
 
 @router.post(
@@ -113,4 +114,5 @@ def fit_opponent_model(opponent_id: OpponentId, storage: StorageDep, opponents: 
     return s.OpponentOut(opponent_id=opponent_id, source="fitted", fitted_at=stored.fitted_at,
                          n_observations=len(observations), n_pots=report.get("n_pots", 0),
                          model_observations=len(observations),
-                         model=stored.model["model"], fit=report)
+                         model=stored.model["model"], weaknesses=opponents.current(opponent_id).weaknesses_out(),
+                         fit=report)

@@ -484,7 +484,8 @@
       : `${o.source} model, ${o.n_observations} observations, ${model(o.model)}`;
     const now = used && (o.source !== used.source || o.n_observations !== used.n_observations)
       ? `; now ${o.source}, ${o.n_observations} observations, ${model(o.model)}` : "";
-    $("opponent").textContent = `opponent ${o.opponent_id}: ${planned}${now}`;
+    const weak = (o.weaknesses || []).map((w) => w.summary).join("; ");
+    $("opponent").textContent = `opponent ${o.opponent_id}: ${planned}${now}` + (weak ? `; weaknesses: ${weak}` : "");
   }
 
   // Show a stored plan and its opponent at once, then (``play``) animate the chosen

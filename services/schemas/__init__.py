@@ -38,6 +38,7 @@ from services.schemas.opponents import (
     Outcome,
     PocketMapWire,
     StrokeFeaturesWire,
+    WeaknessFoundOut,
     WeaknessWire,
 )
 from services.schemas.plans import (
@@ -75,5 +76,5 @@ __all__ = [
     "PlanOut", "PlanRequest",
     "PlanStats", "PlanStatus", "PlanStatusOut", "PlanSummaryOut", "PocketMapWire", "Pocketed", "ReadyResponse", "Segment",
     "SimulateRequest", "SimulateResponse", "StrokeFeaturesWire", "StrokeIn", "SuggestionKind", "SuggestionOut", "SuggestionsOut",
-    "TableIn", "TableOut", "Trajectory", "WeaknessWire", "Wire",
+    "TableIn", "TableOut", "Trajectory", "WeaknessFoundOut", "WeaknessWire", "Wire",
 ]

@@ -128,6 +128,17 @@ class OpponentModelOut(Wire):
     model: HumanModelWire
 
 
+class WeaknessFoundOut(Wire):
+    """A weakness the model found in the opponent's strokes (SPEC §7.4), with its evidence."""
+
+    label: str = Field(description="what it is, e.g. 'cue ball on a cushion'")
+    factor: float = Field(description="the fitted multiplier of the pot chance where it applies")
+    ci95: list[float] = Field(min_length=2, max_length=2, description="its 95 % profile-likelihood interval")
+    n: int = Field(ge=0, description="the observed pots it applies to")
+    pot_rate: float = Field(ge=0, le=1, description="their observed pot rate")
+    summary: str = Field(description="for people: 'cue ball on a cushion: pot chance × 0.52 [0.44, 0.61] (180 strokes)'")
+
+
 class OpponentOut(BaseModel):
     """An opponent's human model (SPEC §7): the one plans naming them use now — online,
     fitted, or the shipped defaults."""
@@ -140,4 +151,7 @@ class OpponentOut(BaseModel):
     model_observations: int = Field(0, description="observations the model has seen: n_observations once the "
                                     "background update has caught up (fitted: all of them; default: 0)")
     model: HumanModelWire
+    weaknesses: list[WeaknessFoundOut] = Field(
+        default_factory=list, description="the weaknesses the model plans with, found in the opponent's pots by "
+                                          "stroke feature, with their evidence (none: the geometric model)")
     fit: dict[str, Any] | None = Field(None, description="what the last explicit fit reported (data used, likelihoods, ...)")
