@@ -16,8 +16,9 @@ from physics import Table
 from . import colours
 from .calibration import Calibration
 from .circles import angular_gap, candidates, fill_holes, find_edges, fit_in_image, fit_on_camera
-from .identify import assign, features, posteriors
+from .identify import Palette, assign, disc_view, loglik, posteriors, sphere_view
 from .lift import Lift, PnPLift, lift_from
+from .scene import R
 from .segment import difference, lab, table_region
 
 FOREGROUND = 12.0  # ΔE above which a pixel is not the empty table
@@ -67,15 +68,18 @@ class Detector:
         self.box = (int(us.min()), int(vs.min()), int(us.max()) + 1, int(vs.max()) + 1)
         u0, v0, u1, v1 = self.box
         self.region = region[v0:v1, u0:u1] > 0
+        self.background = background
         self.background_lab = lab(background[v0:v1, u0:u1])
         light = colours.srgb_to_linear(background.astype(np.float64) / 255.0)[..., ::-1]
         self.light = cv2.GaussianBlur(light.astype(np.float32), (0, 0), 4.0)
         centre_px = self.lift.to_image(np.array([[table.length / 2, table.width / 2]]), 0.0)[0]
         cu, cv = np.rint(centre_px).astype(int)
         self.reference = np.median(light[cv - 10:cv + 11, cu - 10:cu + 11].reshape(-1, 3), axis=0)
+        self.palettes = {w: Palette.standard(self.reference, w) for w in ("deep", "rim")}
         probe = np.array([[0, 0], [table.length, 0], [table.length, table.width], [0, table.width],
                           [table.length / 2, table.width / 2]], dtype=np.float64)
         self.r_min = float(self.lift.radius_px(probe).min())
+        self.rays = self.lift.camera.pixel_rays().astype(np.float32) if isinstance(self.lift, PnPLift) else None
 
     def score(self, frame: np.ndarray) -> np.ndarray:
         """(h, w) ΔE of the frame from the empty table inside the table region's box."""
@@ -106,11 +110,20 @@ class Detector:
         xy = np.array([f[0] for f in fits])
         centre = np.array([f[1] for f in fits])
         radius = np.array([f[2] for f in fits])
-        feats = np.array([features(frame, self._light_at(c), c, r) for c, r in zip(centre, radius, strict=True)])
-        post = posteriors(feats)
+        ll = np.array([loglik(frame, self.background, self._light_at(c), self._view(p, c, r), self.palettes)
+                       for p, c, r in zip(xy, centre, radius, strict=True)])
+        post = posteriors(ll)
         ids, conf = assign(post)
         return Detections(xy, centre, radius, np.array([f[3] for f in fits]), np.array([f[4] for f in fits]),
                           ids, conf, post, self.lift.method)
+
+    def _view(self, xy: np.ndarray, centre_px: np.ndarray, radius_px: float):
+        """The ball's pixels and the sphere's normals they see (identify.sphere_view with a
+        camera, identify.disc_view without)."""
+        if isinstance(self.lift, PnPLift):
+            cam = self.lift.camera
+            return sphere_view(self.rays, cam.centre, cam.focal_px, np.array([xy[0], xy[1], R]), radius_px)
+        return disc_view(centre_px, radius_px, self.size)
 
     def _light_at(self, centre_px: np.ndarray) -> np.ndarray:
         u, v = np.clip(np.rint(centre_px).astype(int), 0, np.array(self.size) - 1)

@@ -9,12 +9,14 @@ from typing import Any
 
 import numpy as np
 
-from physics import OVERLAP_TOL, Table, outside_depth
+from physics import Table, outside_depth
 
 from .detect import MIN_CONFIDENCE, Detections
 from .scene import R
 
 SETTLE_MAX = 0.003  # m: a measured ball this close to legal is moved there; farther stays
+CLEARANCE = 5e-6  # m left between settled balls: more than the state file's rounding (1e-6 m) can take back
+SETTLE_ROUNDS = 500  # a frozen cluster pushed apart pair by pair takes many rounds; most tables none
 
 
 def settle(xy: np.ndarray, table: Table) -> np.ndarray:
@@ -24,8 +26,8 @@ def settle(xy: np.ndarray, table: Table) -> np.ndarray:
     pushed back along the outside depth's gradient."""
     out = np.array(xy, dtype=np.float64).reshape(-1, 2)
     geo = table.geometry(R)
-    gap = 2 * R + 10 * OVERLAP_TOL
-    for _ in range(20):
+    gap = 2 * R + CLEARANCE
+    for _ in range(SETTLE_ROUNDS):
         moved = False
         for i in range(len(out)):
             for j in range(i + 1, len(out)):
@@ -46,13 +48,13 @@ def settle(xy: np.ndarray, table: Table) -> np.ndarray:
                 ]) - depth
                 norm = float(np.hypot(*g))
                 if norm > 0:
-                    out[i] -= (depth + 10 * OVERLAP_TOL) * (g / norm) * (h / norm)
+                    out[i] -= (depth + CLEARANCE) * (g / norm) * (h / norm)
                     moved = True
             d = np.hypot(geo.pockets[:, 0] - out[i, 0], geo.pockets[:, 1] - out[i, 1])
             p = int(np.argmin(d - geo.pockets[:, 2]))
             if 0 < geo.pockets[p, 2] - d[p] < SETTLE_MAX and d[p] > 0:
                 away = (out[i] - geo.pockets[p, :2]) / d[p]
-                out[i] = geo.pockets[p, :2] + away * (geo.pockets[p, 2] + 10 * OVERLAP_TOL)
+                out[i] = geo.pockets[p, :2] + away * (geo.pockets[p, 2] + CLEARANCE)
                 moved = True
         if not moved:
             break

@@ -10,7 +10,7 @@ import pytest
 from conftest import make_scene, nearest, shoot
 
 from perception.detect import Detector
-from perception.scene import R, arm, cue_stick, random_rotations
+from perception.scene import R, Scene, arm, cue_stick, overhead_camera, random_rotations
 from perception.state import state_dict
 from physics import TableState
 
@@ -28,7 +28,7 @@ def test_every_ball_is_found_to_a_millimetre_or_so_and_named(busy_shot):
     assert len({b for b, _ in matched}) == len(det)
     assert np.median(errors) < 0.001 and errors.max() < 0.005  # the worst: a frozen ball, its contact side blind
     certain = det.certain()
-    assert certain.sum() >= 10  # the rest are reported ambiguous, never guessed (bench/RESULTS.md: the rate)
+    assert certain.sum() >= 14  # any other is reported ambiguous, never guessed (bench/RESULTS.md: the rate)
     assert all(det.ids[k] == matched[k][0] for k in np.flatnonzero(certain))
 
 
@@ -66,20 +66,38 @@ def test_a_cue_and_an_arm_over_the_table_are_not_balls(table):
     assert all(nearest(balls, xy)[1] < 0.003 for xy in det.xy)
 
 
-def test_a_stripe_showing_no_band_is_reported_ambiguous(table):
-    """Ball 9 with its band's axis pointing at the camera shows a white cap and almost no
-    yellow: it may be the cue ball; the detector must say so rather than guess."""
+def _stripe_with_its_axis_to_the_camera(size: tuple[int, int]):
+    """Ball 9 below the camera with its band's axis pointing at it: the band shows only as
+    a ring at the rim, R · (1 − sin 63°) ≈ 11 % of the radius wide; the cue ball and the 3 beside."""
     balls = TableState.from_positions({0: (0.5, 0.4), 9: (1.1176, 0.5588), 3: (1.6, 0.7)})
     rot = random_rotations(np.random.default_rng(1))
     rot[9] = np.eye(3)  # body z (the band's axis) straight up, at the camera above the centre
-    shot = shoot(make_scene(balls, 7, orientations=rot), 7)
+    scene = make_scene(balls, 7, orientations=rot)
+    scene = Scene(scene.table, balls, overhead_camera(scene.table, size=size), rot, scene.lights)
+    shot = shoot(scene, 7)
     det = detect(shot)
     assert len(det) == 3
+    return balls, det, {nearest(balls, xy)[0]: k for k, xy in enumerate(det.xy)}
+
+
+def test_a_stripe_whose_band_shows_only_at_the_rim_is_named(table):
+    """At 1280 × 720 the ring is 1.4 px wide and yellow: read through the rim's unmixing."""
+    _, det, at = _stripe_with_its_axis_to_the_camera((1280, 720))
+    assert det.certain()[at[9]] and det.ids[at[9]] == 9
+    assert det.certain()[at[0]] and det.ids[at[0]] == 0
+
+
+def test_a_stripe_showing_no_band_and_the_cue_ball_are_both_reported_ambiguous(table):
+    """At 640 × 360 the ring is under a pixel: two white balls, either may be the cue ball.
+    Neither is named; both are listed with the cue ball among their candidates."""
+    balls, det, at = _stripe_with_its_axis_to_the_camera((640, 360))
     out = state_dict(det, table)
-    k9 = int(np.argmin([nearest(balls, xy)[1] if nearest(balls, xy)[0] == 9 else 9 for xy in det.xy]))
-    assert not det.certain()[k9]
-    assert "9" not in out["balls"]
-    assert any(abs(a["xy"][0] - 1.1176) < 0.003 for a in out["ambiguous"])
+    assert not det.certain()[at[0]] and not det.certain()[at[9]]
+    assert "0" not in out["balls"] and "9" not in out["balls"]
+    assert out["balls"]["3"] == pytest.approx(list(balls.positions[3]), abs=0.004)
+    for b in (0, 9):
+        listed = [a for a in out["ambiguous"] if np.hypot(*(np.array(a["xy"]) - balls.positions[b])) < 0.004]
+        assert len(listed) == 1 and "0" in listed[0]["candidates"]
 
 
 def test_the_homography_lift_misses_by_centimetres_at_the_corners_and_pnp_does_not(table):
