@@ -10,9 +10,12 @@ the data support it.
   others held (a 1-D fit of its β); the one that lowers the criterion most is refitted
   jointly with everything, and kept when the joint fit lowers the criterion against the
   model without it (refitted from the joint fit's fp too, so an optimiser's slack is not
-  taken for evidence); the search stops when none does.  ``criterion``: ``bic`` (default: −2 log L + k ln n; a spurious
-  feature passes the ln n penalty rarely, ~1 % per candidate at n = 1000), ``aic``
-  (−2 log L + 2k) or ``cv`` (5-fold held-out log-loss).  A candidate applying to fewer than
+  taken for evidence); the search stops when none does.  ``criterion``: ``ebic`` (default:
+  the extended BIC of Chen & Chen 2008, −2 log L + k ln n + 2 ln C(K, j) with j of the K
+  candidates in, so the penalty grows with the number of features the search may choose
+  from: with plain BIC the best of nine null features got in on a 300-stroke log of the
+  plain human-like player), ``bic`` (−2 log L + k ln n), ``aic`` (−2 log L + 2k) or ``cv``
+  (5-fold held-out log-loss).  A candidate applying to fewer than
   ``MIN_SUPPORT`` strokes (or to all but that many) is not tried.
 - Intervals: for each selected m_k the 95 % profile-likelihood interval, fp held at the
   fit (the other β re-optimised), where −2 log L rises by 3.84.
@@ -54,7 +57,7 @@ CANDIDATES: tuple[Weakness, ...] = (
     Weakness("approach", math.radians(45.0), math.inf, 1.0, "steep approach to the pocket"),
     Weakness("speed", 2.5, math.inf, 1.0, "hard stroke"),
 )
-CRITERIA = ("bic", "aic", "cv")
+CRITERIA = ("ebic", "bic", "aic", "cv")
 MIN_SUPPORT = 20
 BETA_BOUND = math.log(10.0)  # |β| ≤ ln 10: a factor in [0.1, 10]
 CHI2_95 = 3.841458820694124
@@ -175,6 +178,8 @@ def _one_more(data: _Data, fp: np.ndarray, cols: list[int], beta: np.ndarray, j:
 
 def _score(criterion: str, data: _Data, cols: list[int], fp: np.ndarray, beta: np.ndarray, nll: float) -> float:
     n, k = len(data.hit), 3 + len(cols)
+    if criterion == "ebic":
+        return 2.0 * nll + k * math.log(n) + 2.0 * math.log(math.comb(data.x.shape[1], len(cols)))
     if criterion == "bic":
         return 2.0 * nll + k * math.log(n)
     if criterion == "aic":
@@ -221,7 +226,7 @@ def fit_features(
     log: StrokeLog,
     coeffs: HumanDifficultyCoeffs = HUMAN_DIFFICULTY_DEFAULT,
     *,
-    criterion: str = "bic",
+    criterion: str = "ebic",
     candidates: tuple[Weakness, ...] = CANDIDATES,
     start: PocketProbabilityMap | None = None,
     intervals: bool = True,

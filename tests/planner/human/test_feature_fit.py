@@ -32,7 +32,7 @@ def test_a_planted_weakness_is_found_with_its_factor_inside_the_interval(name):
         assert found.ci95[0] < found.factor < found.ci95[1]
 
 
-@pytest.mark.parametrize("criterion", ["bic", "cv"])
+@pytest.mark.parametrize("criterion", ["ebic", "bic", "cv"])
 def test_a_player_without_a_weakness_has_none_found(criterion):
     fit = fit_features(synthetic_feature_strokes(np.random.default_rng(4), 1000, persona_model("human-like")),
                        criterion=criterion)
