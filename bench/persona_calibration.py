@@ -156,7 +156,7 @@ def calibrate(name: str, args, run: Path) -> tuple[dict, list[tuple[str, dict]]]
                     "observed": float(np.mean([p["potted"] for p in pots]))},
         "weak_share": float(np.mean([p["m"] != 1.0 for p in pots])),
         "blocked_attempts": {"n": len(forced), "potted": int(sum(p["potted"] for p in forced))},
-        "errors": report.errors, "seconds": time.perf_counter() - started,
+        "errors": report.errors, "seconds": time.perf_counter() - started, "provenance": provenance(),
     }
     return summary, open_pots
 
@@ -183,8 +183,8 @@ def main() -> None:
         write_strokes(run / f"{name}-strokes.jsonl", stroke_log(name, open_pots[: args.log_pots]))
         result["personas"][name] = summary
         result |= {"what": "each persona's observed pot rate per p* bin (grouped by the factor of the weakness "
-                           "that applies) against its ground truth p* = fp(κh) · m(features)",
-                   "provenance": provenance()}
+                           "that applies) against its ground truth p* = fp(κh) · m(features); each "
+                           "persona's provenance names the command and commit that made it"}
         out.write_text(json.dumps(result, indent=2) + "\n")
         emit({"persona": name} | {k: summary[k] for k in ("n_pots", "games", "mean_abs_error", "weak_share",
                                                             "overall", "blocked_attempts", "seconds")}, args)

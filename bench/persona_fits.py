@@ -88,10 +88,11 @@ def main() -> None:
         log = StrokeLog(log.strokes[: args.strokes], log.source)
         row = recovery(name, log, args.boot, args.seed, args.select, args.spurious)
         row["seconds"] = time.perf_counter() - started
+        row["provenance"] = provenance()
         result["personas"][name] = row
         result |= {"what": "the feature fit on each persona's recorded pots in real games and on bootstrap resamples: "
-                           "which features it selects, how often, and the planted factors against the intervals",
-                   "provenance": provenance()}
+                           "which features it selects, how often, and the planted factors against the intervals; "
+                           "each persona's provenance names the command and commit that made it"}
         out.write_text(json.dumps(result, indent=2) + "\n")
         emit({"persona": name, "recovered": row["recovered"], "summary": row["fit"]["summary"],
               "selected_share": {k: v for k, v in row["bootstrap"]["selected_share"].items() if v},

@@ -8,8 +8,9 @@ m the product of the factors that apply (``HumanModel.weaknesses``):
 - ``short-reach``: the cue ball more than 0.7 m from the edge the player stands at (along
   the stroke line, ``planner.shots.features``: no edge nearer lets them play the stroke):
   × 0.6;
-- ``cut-weak``: the pot chance falling faster with the cut than κh says: × 0.75 from a
-  30° cut, × 0.5 from 45° (two steps: one weakness per step);
+- ``cut-weak``: the pot chance falling faster with the cut than κh says: × 0.6 from a
+  30° cut, × 0.4 from 45° (two steps: one weakness per step; with × 0.75 for the first,
+  the fit found it in only 19 of 30 synthetic 1000-stroke logs);
 - ``never-safe``: a choice flaw, no execution weakness: it always attempts a pot, however
   hard (``planner.agents.HumanLike.always_pot``).
 """
@@ -28,8 +29,8 @@ PERSONA_WEAKNESSES: dict[str, tuple[Weakness, ...]] = {
     "human-like": (),
     "rail-shy": (RailWeakness(0.5),),
     "short-reach": (Weakness("cue_back", REACH, math.inf, 0.6, "cue ball out of reach"),),
-    "cut-weak": (Weakness("cut", CUT_STEPS[0], CUT_STEPS[1], 0.75, "cut of 30–45°"),
-                 Weakness("cut", CUT_STEPS[1], math.inf, 0.5, "cut beyond 45°")),
+    "cut-weak": (Weakness("cut", CUT_STEPS[0], CUT_STEPS[1], 0.6, "cut of 30–45°"),
+                 Weakness("cut", CUT_STEPS[1], math.inf, 0.4, "cut beyond 45°")),
     "never-safe": (),
 }
 PERSONAS = tuple(PERSONA_WEAKNESSES)

@@ -34,7 +34,7 @@ def test_each_persona_plants_its_weakness_on_the_plain_truth():
     assert [w.feature for w in persona_model("rail-shy").weaknesses] == ["cue_rail"]
     assert [(w.feature, w.lo, w.factor) for w in persona_model("short-reach").weaknesses] == [("cue_back", 0.7, 0.6)]
     cut = persona_model("cut-weak").weaknesses
-    assert [w.factor for w in cut] == [0.75, 0.5] and cut[0].hi == cut[1].lo == pytest.approx(math.radians(45))
+    assert [w.factor for w in cut] == [0.6, 0.4] and cut[0].hi == cut[1].lo == pytest.approx(math.radians(45))
     with pytest.raises(ValueError, match="unknown persona 'shy'"):
         persona_model("shy")
 
