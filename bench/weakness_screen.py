@@ -7,7 +7,7 @@ the default belief's stroke under the rail-shy truth (the rail-shy tree's best Q
 Q of that stroke; "absent" where the rail-shy tree's root, after halving, no longer holds
 the stroke).
 
-    python bench/weakness_screen.py [--states 100] [--mode with-repositioning] [--seed 1]
+    python bench/weakness_screen.py [--states 200] [--mode with-repositioning] [--seed 1]
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ def screen(games: list[GameState], mode: str, actions: str, backend) -> dict:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--states", type=int, default=100)
+    ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--mode", default="with-repositioning")
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args(argv)

@@ -30,6 +30,7 @@ from planner.shots.candidates import (
     MAX_CUT_DEFAULT,
     candidate_shots,
     candidate_shots_many,
+    combination_shots,
     pocket_outward,
     segment_blocked,
 )
@@ -44,6 +45,7 @@ from planner.shots.simulated_aad import simulated_aad
 KIND_POT, KIND_SAFETY = 0, 1
 SAFETY_IMPULSES = (0.25, 0.45)  # N·s, clipped to the player's range
 SAFETY_FANS = 16  # directions tried when no own ball can be hit straight
+COMBINATIONS = 6  # two-ball combinations searched at most per state (the best by the geometric AAD)
 PLACEMENT_BACKOFF = (0.15, 0.35)  # m behind the object ball, beyond the ghost ball
 
 
@@ -128,25 +130,50 @@ def pot_actions(
     simulated: bool = False,
     max_cut: float = MAX_CUT_DEFAULT,
     threads: int = 1,
+    combinations_below: float | None = None,
 ) -> Actions:
     """The ``limit`` most probable direct pots of ``state`` (cue ball on the table), each at
     ``intensities`` × the default impulse (clipped to the player's range); with
-    ``simulated`` aimed in the simulated AAD (``simulated_aad``) instead of the geometric."""
+    ``simulated`` aimed in the simulated AAD (``simulated_aad``) instead of the geometric,
+    and with ``combinations_below`` also the two-ball combinations (the first ball an own
+    one, the second pocketed; the ``COMBINATIONS`` best by the geometric AAD) where no
+    direct pot reaches that chance, ranked with them."""
     if not simulated:
         return pot_actions_many(table, [state], np.array([target_mask]), judge, limit, intensities, params,
                                 max_cut)[0]
     targets = [b for b in _targets(target_mask) if state.has(b)]
     if not targets or limit <= 0:
         return Actions.empty()
-    cands = candidate_shots(table, state, targets, params, max_cut=max_cut)
+    acts = _simulated_pots(table, state, candidate_shots(table, state, targets, params, max_cut=max_cut), judge,
+                           limit, intensities, params, max_cut, threads)
+    if combinations_below is None or len(targets) < 2 or (len(acts) and acts.prob.max() >= combinations_below):
+        return acts
+    combos = combination_shots(table, state, targets, params, max_cut=max_cut)
+    more = _simulated_pots(table, state, combos, judge, COMBINATIONS, intensities, params, max_cut, threads,
+                           preselect=True)
+    both = Actions.concat([acts, more])
+    m = len(intensities)  # every pot comes as m consecutive rows
+    order = np.argsort(-both.prob[::m], kind="stable")[:limit]
+    return both.take((order[:, None] * m + np.arange(m)).ravel())
+
+
+def _simulated_pots(table: Table, state: TableState, cands, judge: Judge, limit: int, intensities, params: Params,
+                    max_cut: float, threads: int, preselect: bool = False) -> Actions:
+    """``pot_actions`` of ``cands`` aimed in the simulated AAD; with ``preselect`` only the
+    ``limit`` best by the geometric AAD are searched (each costs a search)."""
     imp = default_impulse(cands, params, judge.skill)
-    rows, _, _, _ = _plannable(table, cands, imp, max_cut, params)
+    rows, lo, hi, aim = _plannable(table, cands, imp, max_cut, params)
+    owner = np.zeros(len(cands), np.int64)
+    if preselect and len(rows):
+        geometric = _judge_rows(table, [state], owner, cands, rows, lo, hi, aim, imp, judge, params)
+        best = np.argsort(-geometric, kind="stable")[:limit]
+        rows = np.sort(rows[best[geometric[best] > 0]])
     if len(rows) == 0:
         return Actions.empty()
     res = simulated_aad(table, state, cands, params, impulse=imp, rows=rows, threads=threads)
     rows = rows[~res.empty[rows]]
-    return _ranked(table, [state], np.zeros(len(cands), np.int64), cands, rows, res.theta_l, res.theta_u,
-                   res.theta_m, imp, judge, limit, intensities, params, res.n_simulations)[0]
+    return _ranked(table, [state], owner, cands, rows, res.theta_l, res.theta_u, res.theta_m, imp, judge, limit,
+                   intensities, params, res.n_simulations)[0]
 
 
 def pot_actions_many(

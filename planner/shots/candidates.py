@@ -286,6 +286,20 @@ def candidate_shots(
     return ShotCandidates.concat(parts)
 
 
+def combination_shots(
+    table: Table,
+    state: TableState,
+    targets: Iterable[int],
+    params: Params = DEFAULT_PARAMS,
+    *,
+    max_cut: float = MAX_CUT_DEFAULT,
+) -> ShotCandidates:
+    """The two-ball combinations of ``candidate_shots(..., combinations=True)`` alone (the
+    same rows, in the same order, without the direct shots before them)."""
+    every = candidate_shots(table, state, targets, params, max_cut=max_cut, combinations=True)
+    return every.take(np.flatnonzero(every.via >= 0))
+
+
 def candidate_shots_many(
     table: Table,
     positions: np.ndarray,

@@ -53,7 +53,7 @@ class AADResult:
     NaN where ``empty``); ``aim_pots``: the geometric aim (the first angle tried) potted;
     ``empty``: no potting angle was found near the aim (or the candidate was not searched);
     ``searched``: the candidate was searched; ``impulse``: μp used (N·s);
-    ``geo_l``, ``geo_u``: the geometric estimate that seeded the search;
+    ``geo_l``, ``geo_u``: the geometric estimate that seeded the search (NaN where not searched);
     ``n_simulations``, ``n_calls``: simulated strokes and ``simulate_batch`` calls in all.
     """
 

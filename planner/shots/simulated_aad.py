@@ -240,7 +240,9 @@ def simulated_aad(
             sel = np.unique(rows.astype(np.int64))
             if len(sel) and (sel.min() < 0 or sel.max() >= n):
                 raise ValueError("rows refers to a candidate that does not exist")
-    geo_l, geo_u, geo_aim = geometric_aad(table, cands, params, imp)
+    geo_l, geo_u, geo_aim = (np.full(n, np.nan) for _ in range(3))
+    if len(sel):  # row by row: only the searched rows' estimates are needed
+        geo_l[sel], geo_u[sel], geo_aim[sel] = geometric_aad(table, cands.take(sel), params, imp[sel])
     theta_l = np.full(n, np.nan)
     theta_u = np.full(n, np.nan)
     aim_pots = np.zeros(n, dtype=bool)

@@ -9,13 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from physics import CUE, Stroke, Table, break_stroke, rack, simulate
+from physics import CUE, Stroke, Table, TableState, break_stroke, rack, simulate
 from planner.game.skill import HUMAN_DEFAULT, ROBOT_DEFAULT
 from planner.human.model import HumanModel
 from planner.robot.reach import admissible, admissible_intervals
 from planner.shots.actions import (
     KIND_POT,
     SAFETY_IMPULSES,
+    pot_actions,
     pot_actions_many,
     safety_actions,
     safety_actions_many,
@@ -153,3 +154,26 @@ def test_a_state_with_its_cue_ball_off_the_table_is_named(tables):
     off = states[1].with_ball(CUE, None)
     with pytest.raises(ValueError, match=r"positions\[1\].*cue ball"):
         pot_actions_many(TABLE, [states[0], off], masks[:2], JUDGES[0], 4)
+
+
+def test_combinations_join_the_root_pots_only_where_no_direct_pot_is_good():
+    """A straight combination 5 → 1 into pocket 4 (the direct shot at 1 is blocked by 5):
+    offered, best first, aimed so that played as planned it pockets 1 off 5, where the
+    best direct pot's chance is below the threshold; never at threshold 0 or None."""
+    mouths = TABLE.geometry(R).mouths[:, :2]
+    mx, my = mouths[4]
+    state = TableState.from_positions({0: (mx, my - 1.0), 5: (mx, my - 0.6), 1: (mx, my - 0.3)})
+    judge = Judge(JudgeKind.ROBOT, ROBOT_DEFAULT)
+    mask = (1 << 1) | (1 << 5)
+    plain = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True)
+    assert not ((plain.ball == 1) & (plain.pocket == 4)).any()
+    never = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, combinations_below=0.0)
+    np.testing.assert_array_equal(never.strokes, plain.strokes)
+    both = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, combinations_below=1.0)
+    assert np.all(np.diff(both.prob[::2]) <= 0) and np.all(both.prob[::2] == both.prob[1::2])
+    k = int(np.flatnonzero((both.ball == 1) & (both.pocket == 4))[0])
+    assert both.prob[k] > 0.5 and both.simulations > plain.simulations
+    res = simulate(TABLE, state, Stroke(*both.strokes[k]), record=True)
+    assert not res.final.has(1) and res.final.has(CUE)
+    first = next(e for e in res.events if e.kind == "ball")
+    assert set(first.balls) == {0, 5}
