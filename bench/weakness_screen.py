@@ -1,13 +1,15 @@
-"""The planted-weakness screen (issue 26): can a model of the human change the robot's
+"""The planted-weakness screen (issues 26, 27): can a model of the human change the robot's
 choice?  On mid-game tables the robot plans twice at depth 1 — believing the default
-human model, and believing a human whose pot chance halves with the cue ball within two
-ball diameters of a cushion (``HumanModel.rail``, the ``rail-shy`` weakness) — once per
-action set.  Printed per action set: the share of decisions that change, and the regret of
-the default belief's stroke under the rail-shy truth (the rail-shy tree's best Q minus its
-Q of that stroke; "absent" where the rail-shy tree's root, after halving, no longer holds
-the stroke).
+(geometric) human model, and believing a persona's ground truth (``planner.human.personas``;
+default ``rail-shy``: pot chance halved with the cue ball within two ball diameters of a
+cushion) — once per action set.  Printed per persona and action set: the share of
+decisions that change, and the regret of the default belief's stroke under the persona's
+truth (the persona tree's best Q minus its Q of that stroke; "absent" where the persona
+tree's root, after halving, no longer holds the stroke).  With one persona the result has
+the single-persona shape ({"actions": …}); with several, {"personas": {name: {"actions": …}}}.
 
     python bench/weakness_screen.py [--states 200] [--mode with-repositioning] [--seed 1]
+                                    [--personas rail-shy …] [--actions paper control]
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from physics import CUE, Stroke, Table, break_stroke, rack, simulate
 from planner.game.state import GameState, Group
-from planner.human.model import HumanModel, RailWeakness
+from planner.human.personas import PERSONAS, persona_model
 from planner.search import PlanConfig, plan
 from workers import LocalBackend
 
@@ -55,9 +57,9 @@ def tables(n: int, seed: int) -> list[GameState]:
     return out
 
 
-def screen(games: list[GameState], mode: str, actions: str, backend) -> dict:
+def screen(games: list[GameState], mode: str, actions: str, backend, persona: str = "rail-shy") -> dict:
     plain = PlanConfig(depth=1, kinematic_mode=mode, actions=actions, suggestions=500)
-    shy = replace(plain, human=HumanModel(weaknesses=(RailWeakness(),)))
+    shy = replace(plain, human=persona_model(persona))
     changed, regrets, absent = 0, [], 0
     for i, game in enumerate(games):
         a = plan(game, replace(plain, seed=i), backend)
@@ -81,6 +83,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--mode", default="with-repositioning")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--personas", nargs="+", default=["rail-shy"], choices=PERSONAS)
+    ap.add_argument("--actions", nargs="+", default=["paper", "control"], choices=["paper", "control"])
     args = ap.parse_args(argv)
     began = time.perf_counter()
     games = tables(args.states, args.seed)
@@ -88,8 +92,10 @@ def main(argv: list[str] | None = None) -> None:
     out = {"command": "python bench/weakness_screen.py " + " ".join(sys.argv[1:] if argv is None else argv),
            "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], check=False, cwd=ROOT,
                                     capture_output=True, text=True).stdout.strip(),
-           "mode": args.mode, "states": len(games),
-           "actions": {a: screen(games, args.mode, a, backend) for a in ("paper", "control")}}
+           "mode": args.mode, "states": len(games)}
+    per = {name: {"actions": {a: screen(games, args.mode, a, backend, name) for a in args.actions}}
+           for name in args.personas}
+    out.update(per[args.personas[0]] if len(per) == 1 else {"personas": per})
     out["seconds"] = round(time.perf_counter() - began, 1)
     print(json.dumps(out, indent=1))
 
