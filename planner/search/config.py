@@ -56,7 +56,8 @@ class PlanConfig:
     human_noise: how the human's samples are drawn in the tree (``HumanNoise``).
     actions: the action set (``ActionSet``).  With ``control``: each of the root's pots also
     comes at its middle intensity with each top offset of ``spins`` (draw < 0 < follow, units of R), two-ball
-    combinations join the root's pots where no direct pot reaches ``combinations_below`` (None: never); the root keeps
+    combinations and one-rail banks join the root's pots where no direct pot reaches ``indirect_below`` (None:
+    never); the root keeps
     ``root_safeties`` legal safeties, each screened by ``safety_screen`` noisy plays, other
     nodes 2 × ``safeties`` legal ones (as planned); and when the root has more than ``halving_keep`` rows, all are first played
     ``halving_samples`` times and only the best ``halving_keep`` by that estimate (a third
@@ -80,7 +81,7 @@ class PlanConfig:
     root_simulated_aad: bool = True
     actions: ActionSet = ActionSet.CONTROL
     spins: tuple[float, ...] = (-0.35, 0.35)
-    combinations_below: float | None = 0.5
+    indirect_below: float | None = 0.5
     root_safeties: int = 36
     safety_screen: int = 2
     halving_samples: int = 3
@@ -126,10 +127,10 @@ class PlanConfig:
                 raise ValueError(f"PlanConfig.{name} must be an integer ≥ {low}, got {value!r}")
         if not self.intensities or not all(math.isfinite(f) and f > 0 for f in self.intensities):
             raise ValueError(f"PlanConfig.intensities must be positive factors, got {self.intensities!r}")
-        if self.combinations_below is not None and not (
-                isinstance(self.combinations_below, int | float) and 0.0 <= self.combinations_below <= 1.0):
-            raise ValueError(f"PlanConfig.combinations_below must be a probability in [0, 1] or None, "
-                             f"got {self.combinations_below!r}")
+        if self.indirect_below is not None and not (
+                isinstance(self.indirect_below, int | float) and 0.0 <= self.indirect_below <= 1.0):
+            raise ValueError(f"PlanConfig.indirect_below must be a probability in [0, 1] or None, "
+                             f"got {self.indirect_below!r}")
         if not all(math.isfinite(b) and abs(b) <= 0.5 for b in self.spins):
             raise ValueError(f"PlanConfig.spins must be top offsets within ±0.5 R, got {self.spins!r}")
         if not isinstance(self.seed, int) or self.seed < 0:

@@ -178,9 +178,9 @@ def _stance_actions(ctx: SearchContext, game: GameState, judge: Judge, root: boo
         return _stance_actions_many(ctx, [game], judge)[0]
     mask = game.target_mask()
     if cfg.root_simulated_aad:
-        combos = cfg.combinations_below if cfg.actions == ActionSet.CONTROL else None
+        combos = cfg.indirect_below if cfg.actions == ActionSet.CONTROL else None
         pots = pot_actions(ctx.table, game.balls, mask, judge, cfg.candidates, cfg.intensities, cfg.params,
-                           simulated=True, combinations_below=combos)
+                           simulated=True, indirect_below=combos)
     else:
         pots = pot_actions_many(ctx.table, [game.balls], np.array([mask]), judge, cfg.candidates, cfg.intensities,
                                 cfg.params)[0]

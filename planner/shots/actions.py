@@ -28,6 +28,7 @@ from planner.robot.reach import (
 )
 from planner.shots.candidates import (
     MAX_CUT_DEFAULT,
+    bank_shots,
     candidate_shots,
     candidate_shots_many,
     combination_shots,
@@ -45,7 +46,7 @@ from planner.shots.simulated_aad import simulated_aad
 KIND_POT, KIND_SAFETY = 0, 1
 SAFETY_IMPULSES = (0.25, 0.45)  # N·s, clipped to the player's range
 SAFETY_FANS = 16  # directions tried when no own ball can be hit straight
-COMBINATIONS = 6  # two-ball combinations searched at most per state (the best by the geometric AAD)
+INDIRECT = 6  # combinations, and banks, searched at most per state (the best by the geometric AAD)
 PLACEMENT_BACKOFF = (0.15, 0.35)  # m behind the object ball, beyond the ghost ball
 
 
@@ -130,14 +131,14 @@ def pot_actions(
     simulated: bool = False,
     max_cut: float = MAX_CUT_DEFAULT,
     threads: int = 1,
-    combinations_below: float | None = None,
+    indirect_below: float | None = None,
 ) -> Actions:
     """The ``limit`` most probable direct pots of ``state`` (cue ball on the table), each at
     ``intensities`` × the default impulse (clipped to the player's range); with
     ``simulated`` aimed in the simulated AAD (``simulated_aad``) instead of the geometric,
-    and with ``combinations_below`` also the two-ball combinations (the first ball an own
-    one, the second pocketed; the ``COMBINATIONS`` best by the geometric AAD) where no
-    direct pot reaches that chance, ranked with them."""
+    and with ``indirect_below`` also two-ball combinations (the first ball an own one, the
+    second pocketed) and one-rail banks — the ``INDIRECT`` best of each by the geometric
+    AAD — where no direct pot reaches that chance, ranked with them."""
     if not simulated:
         return pot_actions_many(table, [state], np.array([target_mask]), judge, limit, intensities, params,
                                 max_cut)[0]
@@ -146,12 +147,15 @@ def pot_actions(
         return Actions.empty()
     acts = _simulated_pots(table, state, candidate_shots(table, state, targets, params, max_cut=max_cut), judge,
                            limit, intensities, params, max_cut, threads)
-    if combinations_below is None or len(targets) < 2 or (len(acts) and acts.prob.max() >= combinations_below):
+    if indirect_below is None or (len(acts) and acts.prob.max() >= indirect_below):
         return acts
-    combos = combination_shots(table, state, targets, params, max_cut=max_cut)
-    more = _simulated_pots(table, state, combos, judge, COMBINATIONS, intensities, params, max_cut, threads,
-                           preselect=True)
-    both = Actions.concat([acts, more])
+    found = [acts]
+    for shots in (combination_shots, bank_shots):
+        cands = shots(table, state, targets, params, max_cut=max_cut)
+        if len(cands):
+            found.append(_simulated_pots(table, state, cands, judge, INDIRECT, intensities, params, max_cut, threads,
+                                         preselect=True))
+    both = Actions.concat(found)
     m = len(intensities)  # every pot comes as m consecutive rows
     order = np.argsort(-both.prob[::m], kind="stable")[:limit]
     return both.take((order[:, None] * m + np.arange(m)).ravel())

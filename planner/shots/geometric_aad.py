@@ -34,10 +34,11 @@ from physics import (
     slip_friction,
 )
 from planner.game.skill import PlayerSkill
-from planner.shots.candidates import ShotCandidates, jaw_window, wrap_angle
+from planner.shots.candidates import ShotCandidates, cushion_lines, object_window, wrap_angle
 from planner.shots.probability import pocket_probability, pocket_probability_within
 
 AAD_TOL = 1e-5  # rad: bracket width at which bisection stops
+BANK_RESTITUTION = 0.8  # a bank's speed kept through the cushion, for its default impulse
 ARRIVE_SPEED = 0.5  # m/s: Decision — the default impulse lets the pocketed ball arrive this fast
 COS_CUT_FLOOR = math.cos(math.radians(80.0))  # thinner cuts are sized as if they were 80°
 JAW_OVERLAP = 0.008  # m: a ball clipping a jaw arc this deeply still drops (fitted to the physics)
@@ -115,6 +116,7 @@ def default_impulse(
     R, e = params.radius, params.e_ball
     transfer = lambda cut: 0.5 * (1.0 + e) * np.maximum(np.cos(cut), COS_CUT_FLOOR)
     v = _launch_speed(np.full(len(cands), arrive_speed), cands.d2, params)
+    v = np.where(cands.bank >= 0, v / BANK_RESTITUTION, v)  # the cushion takes part of a bank's speed
     combo = cands.is_combination
     if combo.any():
         v_combo = _launch_speed(v / transfer(cands.cut_angle2), cands.d_via - 2 * R, params)
@@ -215,7 +217,7 @@ def geometric_aad(
     """Fast AAD estimate (θl, θu, θaim), each (n,) rad, unwrapped around ``aim_angle``.
 
     The pocket's effective width seen from the pocketed ball — the directions whose line
-    passes the jaw-arc centres at R + jaw radius − ``jaw_overlap`` (``jaw_window``; a ball
+    passes the jaw-arc centres at R + jaw radius − ``jaw_overlap`` (``object_window``; a ball
     that clips a jaw by up to about ``JAW_OVERLAP`` still drops in this physics; 0 gives the
     clean window ``cands.window``) — is mapped to stroke angles through the ghost-ball
     geometry, θ(φ) = angle of (object − 2R φ̂ − cue), composed twice for a combination.
@@ -226,7 +228,7 @@ def geometric_aad(
     """
     if not (math.isfinite(jaw_overlap) and 0.0 <= jaw_overlap < params.radius):
         raise ValueError(f"jaw_overlap must lie in [0, R) metres, got {jaw_overlap!r}")
-    window = jaw_window(cands.object_xy, cands.pocket, cands.object_angle, table, params, jaw_overlap)
+    window = object_window(cands, table, params, jaw_overlap)
     lo, hi = window[:, 0], window[:, 1]
     phi = np.stack([lo, hi, 0.5 * (lo + hi)], axis=1)
     ok = ~np.isnan(lo)
@@ -254,7 +256,7 @@ def blocked_throughout(
     its end (ghost ball, mouth).  Geometric; False where the window is empty."""
     R = params.radius
     pos = state.positions
-    window = jaw_window(cands.object_xy, cands.pocket, cands.object_angle, table, params, JAW_OVERLAP)
+    window = object_window(cands, table, params, JAW_OVERLAP)
     centre = 0.5 * (window[:, 0] + window[:, 1])
     half = 0.5 * widen * (window[:, 1] - window[:, 0])
     phi = np.stack([centre - half, centre + half], axis=1)
@@ -267,8 +269,25 @@ def blocked_throughout(
     first_xy = np.where(cands.is_combination[:, None], cands.via_xy, cands.object_xy)
     reach_cue = np.hypot(*(first_xy - cue).T)
     cue_blocked = _ray_blocked(cue, theta, reach_cue, pos, other, R)
-    obj_blocked = _ray_blocked(cands.object_xy, phi, cands.d2, pos, other, R)
+    # a bank's first leg only: its length along the aim (the second leg is not checked)
+    leg = np.where(cands.bank >= 0, _first_leg(table, cands, R), cands.d2)
+    obj_blocked = _ray_blocked(cands.object_xy, phi, leg, pos, other, R)
     return ok & (cue_blocked | obj_blocked)
+
+
+def _first_leg(table: Table, cands: ShotCandidates, R: float) -> np.ndarray:
+    """(n,) the distance from each pocketed ball to its cushion line along ``object_angle``
+    (banks; inf where it never gets there, and for the other rows)."""
+    out = np.full(len(cands), np.inf)
+    rows = np.flatnonzero(cands.bank >= 0)
+    if len(rows):
+        lines = cushion_lines(table, R)[cands.bank[rows]]
+        axis = lines[:, 0].astype(np.int64)
+        step = np.where(axis == 0, np.cos(cands.object_angle[rows]), np.sin(cands.object_angle[rows]))
+        with np.errstate(divide="ignore"):
+            t = (lines[:, 1] - cands.object_xy[rows, axis]) / step
+        out[rows] = np.where(t > 0, t, np.inf)
+    return out
 
 
 def _ray_blocked(origin: np.ndarray, angles: np.ndarray, length: np.ndarray, pos: np.ndarray, other: np.ndarray, R: float) -> np.ndarray:

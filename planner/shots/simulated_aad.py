@@ -72,7 +72,8 @@ def corridor_states(table: Table, state: TableState, cands: ShotCandidates, para
     """(n, 16, 2) per candidate: the table reduced to the balls that can take part in the
     pot — the cue ball, the object ball(s), and every ball within 4R of the cue ball's path
     to the ghost ball (and of the via ball's path) or within 3R of the triangle between the
-    object ball and the pocket's two jaws.  Other balls are removed (NaN)."""
+    object ball and the pocket's two jaws.  Other balls are removed (NaN).  A bank keeps the
+    whole table (its path turns at the cushion)."""
     R = params.radius
     pos = state.positions
     n = len(cands)
@@ -94,6 +95,7 @@ def corridor_states(table: Table, state: TableState, cands: ShotCandidates, para
         if combo.any():
             via = np.where(combo[:, None], cands.via_xy, obj)
             near |= _dist_to_segments(pos, via, obj) < 4 * R
+    near[cands.bank >= 0] = True
     keep |= near & ~np.isnan(pos[None, :, 0])
     out = np.broadcast_to(pos, (n, 16, 2)).copy()
     out[~keep] = np.nan

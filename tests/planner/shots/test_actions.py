@@ -167,9 +167,9 @@ def test_combinations_join_the_root_pots_only_where_no_direct_pot_is_good():
     mask = (1 << 1) | (1 << 5)
     plain = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True)
     assert not ((plain.ball == 1) & (plain.pocket == 4)).any()
-    never = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, combinations_below=0.0)
+    never = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, indirect_below=0.0)
     np.testing.assert_array_equal(never.strokes, plain.strokes)
-    both = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, combinations_below=1.0)
+    both = pot_actions(TABLE, state, mask, judge, 8, (0.8, 1.0), simulated=True, indirect_below=1.0)
     assert np.all(np.diff(both.prob[::2]) <= 0) and np.all(both.prob[::2] == both.prob[1::2])
     k = int(np.flatnonzero((both.ball == 1) & (both.pocket == 4))[0])
     assert both.prob[k] > 0.5 and both.simulations > plain.simulations
