@@ -21,7 +21,7 @@ from planner.shots.difficulty import (
     HumanDifficultyCoeffs,
     human_difficulty,
 )
-from planner.shots.features import FEATURES, StrokeFeatures, cushion_gap
+from planner.shots.features import FEATURES, StrokeFeatures, cushion_gap, stroke_features
 from planner.shots.grid import ShotGrid, ph_code
 from planner.shots.probability import PLAYER_ONE, PocketProbabilityMap
 
@@ -147,11 +147,41 @@ class HumanModel:
         c = self.coeffs
         return ph_code(c.c1, c.c2, c.c30, c.c31, self.fp.slope, self.fp.intercept, self.fp.ceiling)
 
-    def grid_probability(self, grid: ShotGrid) -> np.ndarray:
-        """Ph of every shot of a ShotGrid (N, 16, 6); 0 where the shot is not ok."""
+    def grid_probability(self, grid: ShotGrid, table=None, positions: np.ndarray | None = None,
+                         impulse: float | None = None) -> np.ndarray:
+        """Ph of every shot of a ShotGrid (N, 16, 6); 0 where the shot is not ok.  With
+        ``table`` and the grid's ``positions`` (N, 16, 2) the weaknesses apply per shot
+        (``grid_factor``)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             ph = self.pocket_probability(grid.d1, grid.d2, grid.cut)
+            if self.weaknesses and table is not None and positions is not None:
+                ph = np.minimum(ph * self.grid_factor(table, positions, grid, impulse), 1.0)
         return np.where(grid.ok, ph, 0.0)
+
+    def grid_factor(self, table, positions: np.ndarray, grid: ShotGrid, impulse: float | None = None) -> np.ndarray:
+        """(N, 16, 6) the weaknesses' factor of every shot of a ShotGrid of the states
+        ``positions`` (N, 16, 2), each played at its θaim (the features of
+        ``planner.shots.features``; ``speed`` from ``impulse`` when given, else its
+        weaknesses do not apply: the grid has no impulse).  Where a shot is not ok the
+        factor is 1."""
+        shape = grid.aim.shape
+        cue = np.broadcast_to(positions[:, None, None, 0, :], (*shape, 2)).reshape(-1, 2)
+        obj = np.broadcast_to(positions[:, :, None, :], (*shape, 2)).reshape(-1, 2)
+        pocket = np.broadcast_to(np.arange(shape[2]), shape).reshape(-1)
+        ok = grid.ok.reshape(-1)
+        out = np.ones(ok.size)
+        if not ok.any():
+            return out.reshape(shape)
+        rows = np.flatnonzero(ok)
+        f = stroke_features(table, cue[rows], grid.aim.reshape(-1)[rows], 1.0 if impulse is None else impulse,
+                            obj[rows], pocket[rows], grid.d1.reshape(-1)[rows], grid.d2.reshape(-1)[rows],
+                            grid.cut.reshape(-1)[rows])
+        factor = np.ones(len(rows))
+        for w in self.weaknesses:
+            if w.feature != "speed" or impulse is not None:
+                factor *= np.where(w.applies(f.column(w.feature)), w.factor, 1.0)
+        out[rows] = factor
+        return out.reshape(shape)
 
     def to_dict(self) -> dict:
         c = self.coeffs

@@ -17,7 +17,8 @@ from planner.gym.episodes import make_opponent
 from planner.human.model import HumanModel
 from planner.human.personas import PERSONAS, persona_model
 from planner.shots.candidates import candidate_shots
-from planner.shots.features import shot_features
+from planner.shots.features import distance_behind, shot_features
+from planner.shots.grid import GridGeometry, shot_grid
 from workers import LocalBackend
 
 TABLE = Table.preset("8ft")
@@ -79,3 +80,22 @@ def test_never_safe_attempts_a_pot_where_the_human_like_plays_safe():
 def test_every_persona_is_an_opponent_by_name(name):
     agent = make_opponent(name, BACKEND)
     assert isinstance(agent, HumanLike) and agent.name == name and agent.always_pot == (name == "never-safe")
+
+
+def test_the_weaknesses_apply_per_shot_on_the_leaf_grid():
+    positions = np.full((2, 16, 2), np.nan)
+    positions[0, [0, 1, 9, 8]] = [(0.05, 0.5), (1.2, 0.5), (1.9, 1.0), (1.6, 0.3)]
+    positions[1, [0, 1, 9, 8]] = [(1.1, 0.55), (1.7, 0.55), (0.6, 0.2), (0.5, 0.9)]
+    grid = shot_grid(GridGeometry.build(TABLE), positions, np.array([1 << 1, 1 << 1]))
+    assert grid.ok.any()
+    shy = persona_model("rail-shy").grid_factor(TABLE, positions, grid)
+    stance = persona_model("rail-shy").stance_factor(TABLE, positions[:, 0])
+    np.testing.assert_array_equal(shy[grid.ok], np.broadcast_to(stance[:, None, None], grid.ok.shape)[grid.ok])
+    reach = persona_model("short-reach").grid_factor(TABLE, positions, grid)
+    cue = np.broadcast_to(positions[:, None, None, 0], (*grid.ok.shape, 2))[grid.ok]
+    far = distance_behind(TABLE, cue, grid.aim[grid.ok]) > 0.7
+    assert far.any() and (~far).any()
+    np.testing.assert_array_equal(reach[grid.ok], np.where(far, 0.6, 1.0))
+    plain = HumanModel().grid_probability(grid)
+    np.testing.assert_allclose(persona_model("short-reach").grid_probability(grid, TABLE, positions),
+                               plain * reach)
