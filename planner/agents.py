@@ -132,7 +132,8 @@ class HumanLike(ModelHuman):
     (``planner.shots.features`` of the planned stroke).  Safeties and the break are played
     with its skill.  ``always_pot`` (the ``never-safe`` persona): where it would play a
     safety it attempts a pot instead — its Q̃h choice when it weighs any, else the pot
-    that looks easiest (largest κh) among every direct shot on the table, blocked or not."""
+    that looks easiest (largest κh) among every direct shot on the table with a cut below
+    90°, blocked or not."""
 
     name: str = "human-like"
     always_pot: bool = False
@@ -160,8 +161,9 @@ class HumanLike(ModelHuman):
             return replace(action, stroke=_stroke(pots.strokes[k]), ball=int(pots.ball[k]), pocket=int(pots.pocket[k]))
         targets = [b for b in range(1, 16) if game.target_mask() >> b & 1 and game.balls.has(b)]
         cands = candidate_shots(game.table, game.balls, targets, self.params)
-        rows = np.flatnonzero((cands.via < 0) & np.isfinite(cands.aim_angle) & np.isfinite(cands.d1)
-                              & np.isfinite(cands.d2) & np.isfinite(cands.cut_angle))
+        with np.errstate(invalid="ignore"):
+            rows = np.flatnonzero((cands.via < 0) & np.isfinite(cands.aim_angle) & np.isfinite(cands.d1)
+                                  & np.isfinite(cands.d2) & (cands.cut_angle < 0.5 * np.pi))  # a cut past 90° cannot pot
         if len(rows) == 0:
             return action
         ease = human_difficulty(cands.d1[rows], cands.d2[rows], cands.cut_angle[rows], self.model.coeffs)

@@ -99,3 +99,13 @@ def test_the_weaknesses_apply_per_shot_on_the_leaf_grid():
     plain = HumanModel().grid_probability(grid)
     np.testing.assert_allclose(persona_model("short-reach").grid_probability(grid, TABLE, positions),
                                plain * reach)
+
+
+def test_never_safe_never_attempts_a_cut_past_ninety_degrees():
+    # the 8 alone, the cue ball just below it by the top rail: its calibration game 9, stroke 23
+    # once attempted pocket 0 at a 131.5° "cut"
+    game = game_of({CUE: (1.8401761671506387, 0.8718228084292254), 8: (1.8267413812440942, 1.0022223165627584)})
+    cands = candidate_shots(TABLE, game.balls, [8])
+    direct = (cands.via < 0) & np.isfinite(cands.cut_angle)
+    assert direct.any() and (cands.cut_angle[direct] >= math.pi / 2).all()  # no pot is possible
+    assert persona("never-safe", BACKEND).act(game, 23).ball is None  # so it plays the stroke it has, not a pot
