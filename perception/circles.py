@@ -62,33 +62,107 @@ def candidates(mask: np.ndarray, r_min_px: float) -> np.ndarray:
     return np.array(kept).reshape(-1, 2)
 
 
+HOUGH_MIN = 0.2  # of a ball's circumference: the least rim that votes a candidate in
+
+
+def rim_candidates(score: np.ndarray, mask: np.ndarray, radius_map: np.ndarray, r_min_px: float) -> np.ndarray:
+    """(K, 2) pixel centres voted by the foreground's outline (a circular Hough transform
+    at the known radius): each outline pixel votes one radius inward along the score's
+    gradient.  Balls in a cluster, whose foreground is one blob, keep a peak each while
+    some of their rim faces the cloth.  ``radius_map``: the expected radius (px) at each
+    pixel of ``score``."""
+    outline = (mask > 0) & (cv2.erode(mask, np.ones((3, 3), np.uint8)) == 0)
+    vs, us = np.nonzero(outline)
+    if len(vs) == 0:
+        return np.zeros((0, 2))
+    smooth = cv2.GaussianBlur(score, (0, 0), 1.0)
+    gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)[vs, us]
+    gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)[vs, us]
+    norm = np.hypot(gx, gy)
+    ok = norm > 1e-3
+    vs, us, gx, gy, norm = vs[ok], us[ok], gx[ok], gy[ok], norm[ok]
+    r = radius_map[vs, us]
+    cu = np.rint(us + r * gx / norm).astype(int)
+    cv = np.rint(vs + r * gy / norm).astype(int)
+    h, w = score.shape
+    inside = (cu >= 0) & (cu < w) & (cv >= 0) & (cv < h)
+    acc = np.zeros((h, w), np.float32)
+    np.add.at(acc, (cv[inside], cu[inside]), 1.0)
+    acc = cv2.boxFilter(acc, -1, (3, 3), normalize=False)
+    k = max(3, int(r_min_px) | 1)
+    peak = (acc >= cv2.dilate(acc, np.ones((k, k), np.uint8))) & (acc >= HOUGH_MIN * 2 * np.pi * r_min_px)
+    pv, pu = np.nonzero(peak)
+    order = np.argsort(-acc[pv, pu], kind="stable")
+    kept: list[np.ndarray] = []
+    for p in np.column_stack([pu[order], pv[order]]).astype(np.float64):
+        if all(np.hypot(*(p - q)) >= 0.8 * r_min_px for q in kept):
+            kept.append(p)
+    return np.array(kept).reshape(-1, 2)
+
+
 def find_edges(score: np.ndarray, centres: np.ndarray, radii: np.ndarray, min_level: float) -> Edges:
-    """Edges along ``N_RAYS`` rays from each of ``centres`` (K, 2) for expected ``radii`` (K,) px."""
+    """Edges along ``N_RAYS`` rays from each of ``centres`` (K, 2) for expected ``radii``
+    px: (K,) one per ball, or (K, N_RAYS) one per ray (a ball's image is no circle off the
+    optical axis or through a lens: ``silhouette_radii``)."""
     k = len(centres)
+    radii = np.asarray(radii, dtype=np.float64)
+    if radii.ndim == 1:
+        radii = np.repeat(radii[:, None], N_RAYS, axis=1)
     theta = np.arange(N_RAYS) * (2 * np.pi / N_RAYS)
     direction = np.stack([np.cos(theta), np.sin(theta)], -1)  # (N, 2)
     n_s = int(np.ceil((OUTER - INNER) * radii.max() / STEP_PX)) + 1
-    rho = INNER * radii[:, None] + np.arange(n_s)[None, :] * STEP_PX  # (K, S)
-    pts = centres[:, None, None, :] + rho[:, None, :, None] * direction[None, :, None, :]  # (K, N, S, 2)
+    rho = INNER * radii[..., None] + np.arange(n_s)[None, None, :] * STEP_PX  # (K, N, S)
+    pts = centres[:, None, None, :] + rho[..., None] * direction[None, :, None, :]  # (K, N, S, 2)
     mx = pts[..., 0].reshape(k * N_RAYS, n_s).astype(np.float32)
     my = pts[..., 1].reshape(k * N_RAYS, n_s).astype(np.float32)
     prof = cv2.remap(score, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
     prof = prof.reshape(k, N_RAYS, n_s)
-    rim = np.clip(np.rint((radii - 2.0 - INNER * radii) / STEP_PX).astype(int), 0, n_s - 2)  # (K,)
-    ref = np.take_along_axis(prof, rim[:, None, None].repeat(N_RAYS, 1), 2)[..., 0]  # (K, N)
+    rim = np.clip(np.rint((radii - 2.0 - INNER * radii) / STEP_PX).astype(int), 0, n_s - 2)  # (K, N)
+    ref = np.take_along_axis(prof, rim[..., None], 2)[..., 0]  # (K, N)
     level = 0.5 * ref
     idx = np.arange(n_s)[None, None, :]
-    below = (prof < level[..., None]) & (idx > rim[:, None, None])
+    below = (prof < level[..., None]) & (idx > rim[..., None])
     j = np.argmax(below, axis=2)  # first sample below the level past the rim
     found = below.any(axis=2) & (ref >= min_level)
     jm = np.clip(j - 1, 0, n_s - 1)
     s0 = np.take_along_axis(prof, jm[..., None], 2)[..., 0]
     s1 = np.take_along_axis(prof, j[..., None], 2)[..., 0]
     frac = np.clip((s0 - level) / np.maximum(s0 - s1, 1e-6), 0.0, 1.0)
-    r_edge = INNER * radii[:, None] + (jm + frac) * STEP_PX
-    found &= np.abs(r_edge - radii[:, None]) <= EDGE_BAND * radii[:, None]
+    r_edge = INNER * radii + (jm + frac) * STEP_PX
+    found &= np.abs(r_edge - radii) <= EDGE_BAND * radii
     points = centres[:, None, :] + r_edge[..., None] * direction[None, :, :]
     return Edges(points, found)
+
+
+def silhouette_radii(camera: Camera, xy: np.ndarray, n_rays: int = N_RAYS) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 2) projected centres and (K, ``n_rays``) distances (px) from them to the image
+    of the silhouette of balls centred R above the table at ``xy`` (K, 2), along the rays
+    of ``find_edges``: the tangent cone from the camera, projected through its lens."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    k, m = len(xy), 64
+    centres = np.column_stack([xy, np.full(k, R)])
+    v = centres - camera.centre
+    d = np.linalg.norm(v, axis=1, keepdims=True)
+    v /= d
+    e1 = np.cross(v, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(v, e1)
+    phi = np.arange(m) * (2 * np.pi / m)
+    ring_c = centres - (R * R / d) * v  # the tangent circle's centre and radius on the sphere
+    ring_r = R * np.sqrt(1 - (R / d) ** 2)
+    ring = ring_c[:, None, :] + ring_r[:, None, :] * (np.cos(phi)[None, :, None] * e1[:, None, :]
+                                                     + np.sin(phi)[None, :, None] * e2[:, None, :])
+    px = camera.project(np.concatenate([centres, ring.reshape(-1, 3)])).astype(np.float64)
+    c_px, ring_px = px[:k], px[k:].reshape(k, m, 2)
+    rel = ring_px - c_px[:, None, :]
+    ang = np.arctan2(rel[..., 1], rel[..., 0])
+    rad = np.hypot(rel[..., 0], rel[..., 1])
+    theta = np.arange(n_rays) * (2 * np.pi / n_rays)
+    out = np.empty((k, n_rays))
+    for i in range(k):
+        order = np.argsort(ang[i])
+        out[i] = np.interp(theta, ang[i][order], rad[i][order], period=2 * np.pi)
+    return c_px, out
 
 
 def angular_gap(valid: np.ndarray) -> float:

@@ -15,7 +15,17 @@ from physics import Table
 
 from . import colours
 from .calibration import Calibration
-from .circles import angular_gap, candidates, fill_holes, find_edges, fit_in_image, fit_on_camera
+from .circles import (
+    angular_gap,
+    candidates,
+    fill_holes,
+    find_edges,
+    fit_in_image,
+    fit_on_camera,
+    rim_candidates,
+    silhouette_radii,
+)
+from .clusters import best_place, residual_blobs, tangent_places, touching
 from .identify import Palette, assign, disc_view, loglik, posteriors, sphere_view
 from .lift import Lift, PnPLift, lift_from
 from .scene import R
@@ -79,6 +89,7 @@ class Detector:
         probe = np.array([[0, 0], [table.length, 0], [table.length, table.width], [0, table.width],
                           [table.length / 2, table.width / 2]], dtype=np.float64)
         self.r_min = float(self.lift.radius_px(probe).min())
+        self.radius_map = _radius_map(self.lift, self.box)
         self.rays = self.lift.camera.pixel_rays().astype(np.float32) if isinstance(self.lift, PnPLift) else None
 
     def score(self, frame: np.ndarray) -> np.ndarray:
@@ -95,16 +106,19 @@ class Detector:
         score = self.score(frame)
         mask = (score > FOREGROUND).astype(np.uint8) * 255
         mask = fill_holes(cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)))
+        foreground = mask.copy()
         fits: list[tuple] = []
         for _ in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
-            cands = candidates(mask, self.r_min) + offset
+            cands = _merge(candidates(mask, self.r_min), rim_candidates(score, mask, self.radius_map, self.r_min),
+                           0.8 * self.r_min) + offset
             cands = np.array([c for c in cands if all(np.hypot(*(c - f[1])) > f[2] for f in fits)]).reshape(-1, 2)
             new = _dedupe(fits, self._fit(score, offset, cands))
             if not new:
                 break
             fits += new
             for f in new:
-                cv2.circle(mask, tuple(np.rint(f[1] - offset).astype(int)), int(np.ceil(f[2] + 1.5)), 0, -1)
+                _paint_out(mask, f, offset)
+        fits += self._complete(score, offset, foreground, mask, fits)
         if not fits:
             return _empty(self.lift.method)
         xy = np.array([f[0] for f in fits])
@@ -116,6 +130,43 @@ class Detector:
         ids, conf = assign(post)
         return Detections(xy, centre, radius, np.array([f[3] for f in fits]), np.array([f[4] for f in fits]),
                           ids, conf, post, self.lift.method)
+
+    def _complete(self, score: np.ndarray, offset: np.ndarray, foreground: np.ndarray, residual: np.ndarray,
+                  fits: list[tuple]) -> list[tuple]:
+        """The balls in what ``fits`` leave of the foreground (perception.clusters): each
+        blob to the edge fit from its centre, else a ball placed touching its neighbours
+        (no edges: ``rms`` NaN, ``edges`` 0)."""
+        added: list[tuple] = []
+        for _ in range(16):
+            progress = False
+            for centroid, blob in residual_blobs(residual, self.r_min):
+                new = _dedupe(fits + added, self._fit(score, offset, (centroid + offset)[None]))
+                f = new[0] if new else self._place(foreground, blob, offset, fits + added, centroid + offset)
+                if f is None:
+                    residual[blob] = 0
+                    continue
+                added.append(f)
+                _paint_out(residual, f, offset)
+                progress = True
+                break  # the blobs change with each ball
+            if not progress:
+                break
+        return added
+
+    def _place(self, foreground: np.ndarray, blob: np.ndarray, offset: np.ndarray, fits: list[tuple],
+               centroid_px: np.ndarray) -> tuple | None:
+        found = np.array([f[0] for f in fits]).reshape(-1, 2)
+        near = found[np.hypot(*(found - self.lift.to_table(centroid_px[None])[0]).T) < 4 * R]
+        places = tangent_places(near, self.lift.to_table(centroid_px[None])[0])
+        if len(places) == 0:
+            return None
+        centres = self.lift.to_image(places)
+        radii = self.lift.radius_px(places)
+        m = best_place(places, found, blob, foreground, centres - offset, radii)
+        if m is None:
+            return None
+        xy = touching(places[m], found)
+        return (xy, self.lift.to_image(xy[None])[0], float(self.lift.radius_px(xy[None])[0]), float("nan"), 0)
 
     def _view(self, xy: np.ndarray, centre_px: np.ndarray, radius_px: float):
         """The ball's pixels and the sphere's normals they see (identify.sphere_view with a
@@ -139,7 +190,10 @@ class Detector:
         centre = cands.copy()
         out: list[tuple | None] = [None] * len(cands)
         for _ in range(2):  # edges from the candidate, then again from the first fit
-            edges = find_edges(score, centre - offset, radius, FOREGROUND)
+            rims = radius
+            if isinstance(lift, PnPLift):  # the silhouette as the camera sees it, ray by ray
+                centre, rims = silhouette_radii(lift.camera, xy)
+            edges = find_edges(score, centre - offset, rims, FOREGROUND)
             for i in range(len(cands)):
                 ok = edges.valid[i]
                 if ok.sum() < MIN_EDGES or angular_gap(ok) > MAX_GAP:
@@ -161,6 +215,27 @@ class Detector:
                     out[i] = (lift.to_table(c[None])[0], c, r, rms, n)
                 xy[i], centre[i], radius[i] = out[i][0], out[i][1], out[i][2]
         return [f for f in out if f is not None and f[3] <= MAX_RMS_PX and f[4] >= MIN_EDGES]
+
+
+def _radius_map(lift: Lift, box: tuple[int, int, int, int]) -> np.ndarray:
+    """(h, w) float32 apparent ball radius (px) at each pixel of the box, from a coarse grid."""
+    u0, v0, u1, v1 = box
+    us, vs = np.linspace(u0, u1 - 1, 24), np.linspace(v0, v1 - 1, 16)
+    uu, vv = np.meshgrid(us, vs)
+    r = lift.radius_px(lift.to_table(np.column_stack([uu.ravel(), vv.ravel()]))).reshape(uu.shape)
+    return cv2.resize(r.astype(np.float32), (u1 - u0, v1 - v0), interpolation=cv2.INTER_LINEAR)
+
+
+def _merge(first: np.ndarray, second: np.ndarray, min_apart: float) -> np.ndarray:
+    """``first`` and those of ``second`` at least ``min_apart`` from all of ``first``."""
+    if len(first) == 0 or len(second) == 0:
+        return np.vstack([first.reshape(-1, 2), second.reshape(-1, 2)])
+    d = np.hypot(second[:, None, 0] - first[None, :, 0], second[:, None, 1] - first[None, :, 1])
+    return np.vstack([first, second[d.min(axis=1) >= min_apart]])
+
+
+def _paint_out(mask: np.ndarray, fit: tuple, offset: np.ndarray) -> None:
+    cv2.circle(mask, tuple(np.rint(fit[1] - offset).astype(int)), int(np.ceil(fit[2] + 1.5)), 0, -1)
 
 
 def _dedupe(found: list[tuple], fits: list[tuple]) -> list[tuple]:

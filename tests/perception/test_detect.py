@@ -121,3 +121,20 @@ def test_a_frame_of_the_wrong_size_is_refused(busy_shot):
     d = Detector(busy_shot.calibration, busy_shot.scene.table, busy_shot.background)
     with pytest.raises(ValueError, match="frame: 640 × 360 px, but the calibration is for 1280 × 720"):
         d.detect(np.zeros((360, 640, 3), np.uint8))
+
+
+def test_a_racked_triangle_is_fifteen_balls_and_its_middle_ball_is_placed(table):
+    """The rack: every ball frozen to its neighbours, the one in the middle of the third row
+    with no rim against the cloth at all — placed where it touches the balls around it."""
+    from physics import rack
+
+    balls = rack(table, 4)
+    shot = shoot(make_scene(balls, 4), 4)
+    det = detect(shot)
+    assert len(det) == 16
+    matched = [nearest(balls, xy) for xy in det.xy]
+    assert len({b for b, _ in matched}) == 16
+    assert max(e for _, e in matched) < 0.003
+    placed = np.isnan(det.rms_px)
+    assert 1 <= placed.sum() <= 3  # the middle ball, and at most a ball or two whose rim shows too little
+    assert all(det.ids[k] == matched[k][0] for k in np.flatnonzero(det.certain()))
