@@ -9,11 +9,13 @@ features are those of the planned stroke at the table it met (``planner.shots.fe
 and p* is the persona's truth for them.  The pots are grouped by the factor m that
 applies (1 where no weakness does) and each group cut into equal-count p* bins of at least
 ``--min-bin`` pots (at most ``--bins``); per bin the observed rate is compared with the mean
-p*.  ``mean_abs_error``: the mean over bins of |observed − predicted|.
+p*.  ``mean_abs_error``: the mean over bins of |observed − predicted|; ``by_feature``: the
+same comparison over the pots each of the feature fit's candidates applies to.
 
-A ``never-safe`` player also attempts pots whose path is blocked (where it would have
-played safe): no noise can match those to p*, so the calibration is over the open pots
-and the forced attempts are reported beside it.
+A ``never-safe`` player also attempts pots it does not weigh (where it would have played
+safe: a blocked path, a cut past the limit, no aim): its matched noise was never meant for
+those, so the calibration is over the pots on offer (and, for every persona, with an open
+path) and the forced attempts are reported beside it (``blocked_attempts``).
 
 Resumable: games are checkpointed in ``<run>/<persona>.jsonl``.  Each persona's first
 ``--log-pots`` open pots are written as a stroke log ``<run>/<persona>-strokes.jsonl`` (the
@@ -40,7 +42,7 @@ from planner.agents import persona
 from planner.experiments.runner import Task, code_stamp, run_tasks
 from planner.experiments.stats import wilson
 from planner.game.runner import play_game
-from planner.game.state import Group
+from planner.game.state import GameState, Group
 from planner.human.data.strokes import (
     Decision,
     StrokeLog,
@@ -48,6 +50,7 @@ from planner.human.data.strokes import (
     record_fields,
     write_strokes,
 )
+from planner.human.feature_fit import CANDIDATES
 from planner.human.personas import PERSONAS, persona_model
 from planner.shots.candidates import candidate_shots
 from planner.shots.difficulty import human_difficulty
@@ -90,13 +93,23 @@ class PersonaGame:
             potted = dropped.get(turn.ball) == turn.pocket and CUE not in dropped and shot.first_contact == turn.ball
             pots.append({
                 "kappa_h": kh, "fp": float(truth.fp(kh)), "m": m, "p_star": min(1.0, float(truth.fp(kh)) * m),
-                "potted": bool(potted), "blocked": bool(cands.cue_blocked[r] or cands.object_blocked[r]),
+                "potted": bool(potted), "blocked": bool(cands.cue_blocked[r] or cands.object_blocked[r])
+                or (players[turn.player].always_pot and not _on_offer(players[turn.player], turn, table)),
                 "number": turn.number, "ball": turn.ball, "pocket": turn.pocket, "planned": list(turn.planned),
                 "group": Group(turn.groups_before[turn.player]).name.lower(),
                 "balls": {str(b): list(xy) for b, xy in state.to_dict().items()},
                 "features": f.row(0), "cue": [float(v) for v in f.cue_xy[0]],
             })
         return {"pots": pots, "strokes": len(rec.strokes)}
+
+
+def _on_offer(agent, turn, table) -> bool:
+    """Whether ``turn``'s pot was among those ``agent`` weighs at the table it met (a
+    ``never-safe`` player's forced attempt is not)."""
+    game = GameState(balls=turn.struck_from(), groups=tuple(Group(g) for g in turn.groups_before), to_move=turn.player,
+                     ball_in_hand=False, strokes=turn.number, is_break=False, winner=None, draw=False, table=table)
+    pots, _ = agent.chooser.options(game)
+    return bool(((pots.ball == turn.ball) & (pots.pocket == turn.pocket)).any())
 
 
 def tasks_for(name: str, games: int) -> list[Task]:
@@ -117,6 +130,21 @@ def calibration_bins(pots: list[dict], max_bins: int, min_bin: int) -> list[dict
             p_star = [group[i]["p_star"] for i in part]
             out.append({"m": m, "p_star": [min(p_star), max(p_star)], "n": n,
                         "predicted": float(np.mean(p_star)), "observed": k / n, "ci95": [lo, hi]})
+    return out
+
+
+def by_feature(pots: list[dict]) -> dict[str, dict]:
+    """Per candidate feature of the fit (``planner.human.feature_fit.CANDIDATES``), over the
+    pots it applies to: n, observed and predicted (mean p*) rates, and z of their gap (the
+    binomial standard error at the predicted rate) — what the p* bins do not show."""
+    out = {}
+    for c in CANDIDATES:
+        on = [p for p in pots if c.applies(np.array([p["features"][c.feature]]))[0]]
+        if not on:
+            continue
+        obs, pred = float(np.mean([p["potted"] for p in on])), float(np.mean([p["p_star"] for p in on]))
+        se = float(np.sqrt(np.mean([p["p_star"] * (1 - p["p_star"]) for p in on]) / len(on)))
+        out[c.label] = {"n": len(on), "observed": obs, "predicted": pred, "z": (obs - pred) / se if se > 0 else 0.0}
     return out
 
 
@@ -155,6 +183,7 @@ def calibrate(name: str, args, run: Path) -> tuple[dict, list[tuple[str, dict]]]
         "overall": {"predicted": float(np.mean([p["p_star"] for p in pots])),
                     "observed": float(np.mean([p["potted"] for p in pots]))},
         "weak_share": float(np.mean([p["m"] != 1.0 for p in pots])),
+        "by_feature": by_feature(pots),
         "blocked_attempts": {"n": len(forced), "potted": int(sum(p["potted"] for p in forced))},
         "errors": report.errors, "seconds": time.perf_counter() - started, "provenance": provenance(),
     }
