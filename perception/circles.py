@@ -65,29 +65,33 @@ def candidates(mask: np.ndarray, r_min_px: float) -> np.ndarray:
 HOUGH_MIN = 0.2  # of a ball's circumference: the least rim that votes a candidate in
 
 
-def rim_candidates(score: np.ndarray, mask: np.ndarray, radius_map: np.ndarray, r_min_px: float) -> np.ndarray:
+def score_gradient(score: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The lightly smoothed score's gradient (x, y), for ``rim_candidates``."""
+    smooth = cv2.GaussianBlur(score, (0, 0), 1.0)
+    return cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
+
+
+def rim_candidates(gradient: tuple[np.ndarray, np.ndarray], mask: np.ndarray, radius_map: np.ndarray,
+                   r_min_px: float) -> np.ndarray:
     """(K, 2) pixel centres voted by the foreground's outline (a circular Hough transform
     at the known radius): each outline pixel votes one radius inward along the score's
     gradient.  Balls in a cluster, whose foreground is one blob, keep a peak each while
-    some of their rim faces the cloth.  ``radius_map``: the expected radius (px) at each
-    pixel of ``score``."""
+    some of their rim faces the cloth.  ``gradient``: ``score_gradient`` of the score;
+    ``radius_map``: the expected radius (px) at each of its pixels."""
     outline = (mask > 0) & (cv2.erode(mask, np.ones((3, 3), np.uint8)) == 0)
     vs, us = np.nonzero(outline)
     if len(vs) == 0:
         return np.zeros((0, 2))
-    smooth = cv2.GaussianBlur(score, (0, 0), 1.0)
-    gx = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3)[vs, us]
-    gy = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)[vs, us]
+    gx, gy = gradient[0][vs, us], gradient[1][vs, us]
     norm = np.hypot(gx, gy)
     ok = norm > 1e-3
     vs, us, gx, gy, norm = vs[ok], us[ok], gx[ok], gy[ok], norm[ok]
     r = radius_map[vs, us]
     cu = np.rint(us + r * gx / norm).astype(int)
     cv = np.rint(vs + r * gy / norm).astype(int)
-    h, w = score.shape
+    h, w = mask.shape
     inside = (cu >= 0) & (cu < w) & (cv >= 0) & (cv < h)
-    acc = np.zeros((h, w), np.float32)
-    np.add.at(acc, (cv[inside], cu[inside]), 1.0)
+    acc = np.bincount(cv[inside] * w + cu[inside], minlength=h * w).astype(np.float32).reshape(h, w)
     acc = cv2.boxFilter(acc, -1, (3, 3), normalize=False)
     k = max(3, int(r_min_px) | 1)
     peak = (acc >= cv2.dilate(acc, np.ones((k, k), np.uint8))) & (acc >= HOUGH_MIN * 2 * np.pi * r_min_px)
@@ -197,7 +201,7 @@ def _gauss_newton(residual, x0: np.ndarray, steps: np.ndarray, iterations: int =
             J[:, i] = (residual(x + e) - r0) / h
         dx, *_ = np.linalg.lstsq(J, -r0, rcond=None)
         x = x + dx
-        if np.all(np.abs(dx) < steps * 1e-3):
+        if np.all(np.abs(dx) < steps * 1e-2):
             break
     return x
 
@@ -223,15 +227,32 @@ def fit_on_camera(camera: Camera, points: np.ndarray, xy0: np.ndarray) -> BallFi
     def fit(pts: np.ndarray, start):
         w = camera.rays(pts)
 
-        def residual(p: np.ndarray) -> np.ndarray:
+        def residual(p: np.ndarray, jacobian: bool = False):
             oc = np.array([p[0], p[1], R]) - o
             d = np.linalg.norm(oc)
-            alpha = np.arccos(np.clip(w @ (oc / d), -1.0, 1.0))
-            return np.concatenate([(alpha - np.arcsin(R / d) - p[2]) * f, [p[2] * f / PRIOR_PX]])
+            u = oc / d
+            cos_a = np.clip(w @ u, -1.0, 1.0)
+            r = np.concatenate([(np.arccos(cos_a) - np.arcsin(R / d) - p[2]) * f, [p[2] * f / PRIOR_PX]])
+            if not jacobian:
+                return r
+            # d alpha/dX = -(w - cos_a u)·e_X / (d sin a); d asin(R/d)/dX = -R u_X / (d^2 sqrt(1 - R^2/d^2))
+            sin_a = np.sqrt(np.maximum(1.0 - cos_a * cos_a, 1e-12))
+            cone = R / (d * d * np.sqrt(1.0 - (R / d) ** 2))
+            J = np.zeros((len(r), 3))
+            for k in range(2):
+                J[:-1, k] = f * (-(w[:, k] - cos_a * u[k]) / (d * sin_a) + cone * u[k])
+            J[:-1, 2] = -f
+            J[-1, 2] = f / PRIOR_PX
+            return r, J
 
-        x0 = np.array([*xy0, 0.0]) if start is None else start
-        p = _gauss_newton(residual, x0, np.array([1e-5, 1e-5, 1e-6]))
-        return p, residual(p)[:-1]
+        x = np.array([*xy0, 0.0]) if start is None else np.array(start, dtype=np.float64)
+        for _ in range(8):  # Gauss–Newton
+            r, J = residual(x, True)
+            dx, *_ = np.linalg.lstsq(J, -r, rcond=None)
+            x = x + dx
+            if np.all(np.abs(dx) < [1e-7, 1e-7, 1e-8]):
+                break
+        return x, residual(x)[:-1]
 
     p, res, keep = _robust(fit, points)
     centre = np.array([p[0], p[1], R])

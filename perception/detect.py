@@ -23,6 +23,7 @@ from .circles import (
     fit_in_image,
     fit_on_camera,
     rim_candidates,
+    score_gradient,
     silhouette_radii,
 )
 from .clusters import best_place, residual_blobs, tangent_places, touching
@@ -107,9 +108,10 @@ class Detector:
         mask = (score > FOREGROUND).astype(np.uint8) * 255
         mask = fill_holes(cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)))
         foreground = mask.copy()
+        gradient = score_gradient(score)
         fits: list[tuple] = []
         for _ in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
-            cands = _merge(candidates(mask, self.r_min), rim_candidates(score, mask, self.radius_map, self.r_min),
+            cands = _merge(candidates(mask, self.r_min), rim_candidates(gradient, mask, self.radius_map, self.r_min),
                            0.8 * self.r_min) + offset
             cands = np.array([c for c in cands if all(np.hypot(*(c - f[1])) > f[2] for f in fits)]).reshape(-1, 2)
             new = _dedupe(fits, self._fit(score, offset, cands))
@@ -173,7 +175,7 @@ class Detector:
         camera, identify.disc_view without)."""
         if isinstance(self.lift, PnPLift):
             cam = self.lift.camera
-            return sphere_view(self.rays, cam.centre, cam.focal_px, np.array([xy[0], xy[1], R]), radius_px)
+            return sphere_view(self.rays, cam.centre, cam.focal_px, np.array([xy[0], xy[1], R]), centre_px, radius_px)
         return disc_view(centre_px, radius_px, self.size)
 
     def _light_at(self, centre_px: np.ndarray) -> np.ndarray:

@@ -118,6 +118,7 @@ def _axes(n: int = N_AXES) -> np.ndarray:
 
 
 AXES = _axes()
+AXES_F32 = AXES.T.astype(np.float32)  # (3, A)
 
 
 def disc_view(centre: np.ndarray, radius: float, size: tuple[int, int]):
@@ -137,14 +138,15 @@ def disc_view(centre: np.ndarray, radius: float, size: tuple[int, int]):
     return vv[keep], uu[keep], normals, inside_px[keep]
 
 
-def sphere_view(rays: np.ndarray, origin: np.ndarray, focal_px: float, centre: np.ndarray, radius_px: float):
+def sphere_view(rays: np.ndarray, origin: np.ndarray, focal_px: float, centre: np.ndarray, centre_px: np.ndarray,
+                radius_px: float):
     """The pixels of the sphere of radius R at ``centre`` (table frame, m) seen from
     ``origin`` through the camera whose per-pixel viewing directions are ``rays``
-    (H, W, 3): as ``disc_view``, normals in the table frame.  Off the optical axis (and
+    (H, W, 3), ``centre_px`` its image: as ``disc_view``, normals in the table frame.  Off the optical axis (and
     through a lens) a ball's image is no circle; this follows it."""
     h, w = rays.shape[:2]
     reach = 1.45 * radius_px  # the image of a ball 40° off axis is 1/cos 40° ≈ 1.3 times longer radially
-    guess = _nearest_pixel(rays, origin, centre)
+    guess = np.rint(centre_px).astype(int)
     u0, u1 = int(max(guess[0] - reach, 0)), int(min(guess[0] + reach + 1, w))
     v0, v1 = int(max(guess[1] - reach, 0)), int(min(guess[1] + reach + 1, h))
     d = rays[v0:v1, u0:u1].reshape(-1, 3)
@@ -159,18 +161,6 @@ def sphere_view(rays: np.ndarray, origin: np.ndarray, focal_px: float, centre: n
     normals = (origin + t[:, None] * d - centre) / R
     vv, uu = np.mgrid[v0:v1, u0:u1]
     return vv.ravel()[keep], uu.ravel()[keep], normals, inside_px[keep]
-
-
-def _nearest_pixel(rays: np.ndarray, origin: np.ndarray, centre: np.ndarray) -> tuple[int, int]:
-    """The pixel whose ray passes nearest ``centre`` (a coarse search then a fine one)."""
-    want = (centre - origin) / np.linalg.norm(centre - origin)
-    step = 16
-    coarse = rays[::step, ::step] @ want
-    v, u = np.unravel_index(int(np.argmax(coarse)), coarse.shape)
-    v0, u0 = max(v * step - step, 0), max(u * step - step, 0)
-    fine = rays[v0:v * step + step + 1, u0:u * step + step + 1] @ want
-    dv, du = np.unravel_index(int(np.argmax(fine)), fine.shape)
-    return u0 + int(du), v0 + int(dv)
 
 
 def ball_pixels(frame: np.ndarray, background: np.ndarray, light: np.ndarray, view):
@@ -229,14 +219,17 @@ def pattern_loglik(normals: np.ndarray, cls: np.ndarray) -> dict[str, float]:
     lw, lc, lb, lband = like[:, 0:1], like[:, 1:2], like[:, 2:3], like[:, 3:4]
     if len(n) == 0:
         return {"cue": 0.0, "solid": 0.0, "eight": 0.0, "stripe": 0.0}
-    dot = np.abs(n @ AXES.T)  # (P, A)
-    circle, ink = dot >= NUMBER_CIRCLE, dot >= NUMBER_INK
-    band = dot < STRIPE_HALF
-    cap = np.where(ink, lb, lw)  # a number circle: white, its ink black
-    solid = np.where(circle, cap, lc).sum(axis=0)
-    eight = np.where(circle, cap, lb).sum(axis=0)
-    stripe = np.where(band, lband, lw).sum(axis=0)
-    return {"cue": float(lw.sum()) / TEMPER, "solid": _mean_exp(solid / TEMPER),
+    dot = np.abs(n.astype(np.float32) @ AXES_F32)  # (P, A)
+    circle = (dot >= NUMBER_CIRCLE).astype(np.float32)
+    ink = (dot >= NUMBER_INK).astype(np.float32)
+    band = (dot < STRIPE_HALF).astype(np.float32)
+    lw, lc, lb, lband = (v[:, 0].astype(np.float32) for v in (lw, lc, lb, lband))
+    # each pattern's sum over pixels, per axis: its background class plus what its regions change
+    cap = circle.T @ (lw - lc) + ink.T @ (lb - lw)  # a number circle: white, its ink black
+    solid = lc.sum() + cap
+    eight = lb.sum() + circle.T @ (lw - lb) + ink.T @ (lb - lw)
+    stripe = lw.sum() + band.T @ (lband - lw)
+    return {"cue": float(lw.sum(dtype=np.float64)) / TEMPER, "solid": _mean_exp(solid / TEMPER),
             "eight": _mean_exp(eight / TEMPER), "stripe": _mean_exp(stripe / TEMPER)}
 
 
@@ -245,7 +238,7 @@ def _mean_exp(ll: np.ndarray) -> float:
     unknown (uniform over the sphere), which charges a pattern that fits only at a few
     axes for fitting so narrowly."""
     top = float(ll.max())
-    return top + float(np.log(np.mean(np.exp(ll - top))))
+    return top + float(np.log(np.mean(np.exp(ll.astype(np.float64) - top))))
 
 
 def colour_of_pixels(lab: np.ndarray, cls: np.ndarray, inside_px: np.ndarray) -> tuple[np.ndarray | None, str]:

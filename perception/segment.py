@@ -21,9 +21,10 @@ def lab(image: np.ndarray) -> np.ndarray:
 def difference(frame_lab: np.ndarray, background_lab: np.ndarray) -> np.ndarray:
     """(H, W) float32 colour distance of the frame from the background (ΔE, lightness
     weighted by ``L_WEIGHT``)."""
-    d = frame_lab - background_lab
-    d[..., 0] *= L_WEIGHT
-    return np.sqrt(np.einsum("hwc,hwc->hw", d, d))
+    d = cv2.subtract(frame_lab, background_lab)
+    d = cv2.multiply(d, d)
+    w = np.array([[L_WEIGHT * L_WEIGHT, 1.0, 1.0]], dtype=np.float32)
+    return cv2.sqrt(cv2.transform(d, w))
 
 
 def table_region(lift, table: Table, size: tuple[int, int], margin: float = 2 * R) -> np.ndarray:
