@@ -5,7 +5,9 @@ docs/perception.md).
   state file (``GameState.to_dict``'s shape, metres in the table frame) with per-ball
   confidences and the ambiguous balls alongside.
 - ``perceive --video FILE --calibration FILE``: each state at rest in a video (every ball
-  still for ``--still`` s), one JSON line each.
+  still for ``--still`` s), one JSON line each; ``--camera N`` reads camera N instead, until
+  interrupted.  With ``--bridge`` each state at rest is also published on the Zenoh
+  bridge's state key (``robopool/{table}/perception/state``) as a ``PerceptionState``.
 - ``perceive calibrate IMAGES… --corners 9x6 --square 0.025 --empty FRAME --out FILE``:
   OpenCV's checkerboard calibration of the lens, the table's four corners proposed from
   an empty-table frame (or given with ``--table-corners``), written as the calibration file.
@@ -16,10 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 from physics import PRESETS, Table
+from services.commands.bridge import add_zenoh_arguments, zenoh_settings_from
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,11 +37,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--min-confidence", type=float, default=0.9, help="below this a ball's identity is ambiguous")
     p.add_argument("--json", action="store_true", help="print the state file as JSON (the default prints a summary)")
     p.add_argument("--draw", metavar="PNG", help="write the frame with the detections drawn on it")
-    v = p.add_argument_group("video")
+    v = p.add_argument_group("video or camera")
     v.add_argument("--video", help="video file: print each state at rest as a JSON line")
+    v.add_argument("--camera", type=int, metavar="N", help="camera device N (OpenCV's index): as --video, until interrupted")
     v.add_argument("--fps", type=float, help="frames per second when the file does not say")
     v.add_argument("--still", type=float, default=1.0, help="seconds every ball must be still (default 1)")
     v.add_argument("--tolerance", type=float, default=0.003, help="how far a still ball may wander, m (default 0.003)")
+    b = p.add_argument_group("bridge (with --video or --camera)")
+    b.add_argument("--bridge", action="store_true", help="publish each state at rest on the bridge's state key")
+    b.add_argument("--table-id", default="default", help="the physical table: robopool/{table}/... (default 'default')")
+    b.add_argument("--to-move", type=int, choices=(0, 1), default=0,
+                   help="the player to move in the published states (the camera does not see whose turn it is)")
+    add_zenoh_arguments(p)
     c = p.add_argument_group("calibrate")
     c.add_argument("--corners", help="checkerboard inner corners, COLSxROWS (e.g. 9x6)")
     c.add_argument("--square", type=float, help="checkerboard square side, m")
@@ -63,10 +74,12 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--min-confidence must lie in (0, 1], got {args.min_confidence}")
     if args.inputs[:1] == ["calibrate"]:
         return _calibrate(args, args.inputs[1:])
-    if args.video is not None:
-        if args.inputs:
-            raise ValueError("perceive: give either FRAME or --video, not both")
+    if args.video is not None or args.camera is not None:
+        if args.inputs or (args.video is not None and args.camera is not None):
+            raise ValueError("perceive: give one of FRAME, --video FILE or --camera N")
         return _video(args)
+    if args.bridge:
+        raise ValueError("--bridge: publishes the states at rest of a --video or --camera stream")
     if len(args.inputs) != 1:
         raise ValueError("perceive: give one FRAME, --video FILE, or 'calibrate IMAGES…'")
     return _frame(args, args.inputs[0])
@@ -102,14 +115,31 @@ def _frame(args: argparse.Namespace, path: str) -> int:
 
 
 def _video(args: argparse.Namespace) -> int:
-    import cv2
-
     from perception import RestDetector, rest_states
 
     if args.fps is not None and not args.fps > 0:
         raise ValueError(f"--fps must be > 0, got {args.fps}")
     rest = RestDetector(args.still, args.tolerance)
     detector = _detector(args)
+    cap, frames = _camera(args) if args.camera is not None else _video_file(args)
+    publish = _Publisher(args, detector.table.name) if args.bridge else None
+    try:
+        for state in rest_states(detector, frames, rest, args.min_confidence):
+            print(json.dumps(state), flush=True)
+            if publish is not None:
+                publish(state)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        cap.release()
+        if publish is not None:
+            publish.close()
+    return 0
+
+
+def _video_file(args: argparse.Namespace):
+    import cv2
+
     if not Path(args.video).is_file():
         raise ValueError(f"--video: {args.video}: no such file")
     cap = cv2.VideoCapture(str(args.video))
@@ -129,12 +159,72 @@ def _video(args: argparse.Namespace) -> int:
             yield i / fps, frame
             i += 1
 
-    try:
-        for state in rest_states(detector, frames(), rest, args.min_confidence):
-            print(json.dumps(state), flush=True)
-    finally:
+    return cap, frames()
+
+
+def _camera(args: argparse.Namespace):
+    """Camera ``--camera N``'s frames, timed by the clock as they arrive."""
+    import time
+
+    import cv2
+
+    if args.camera < 0:
+        raise ValueError(f"--camera must be a device index ≥ 0, got {args.camera}")
+    cap = cv2.VideoCapture(args.camera)
+    if not cap.isOpened():
         cap.release()
-    return 0
+        raise ValueError(f"--camera {args.camera}: cannot open the camera device (is it connected, and is "
+                         f"/dev/video{args.camera} readable?)")
+
+    def frames() -> Iterator[tuple[float, object]]:
+        t0 = time.monotonic()
+        while True:
+            ok, frame = cap.read()
+            if not ok:
+                raise ValueError(f"--camera {args.camera}: the camera stopped giving frames")
+            yield time.monotonic() - t0, frame
+
+    return cap, frames()
+
+
+class _Publisher:
+    """Publishes states at rest (``rest_states``' dicts) on the bridge's state key as
+    ``PerceptionState`` messages (seq from 0, stamped now); owns its Zenoh session."""
+
+    def __init__(self, args: argparse.Namespace, table: str) -> None:
+        from services.bridge import Keys
+
+        self.key = Keys.of(args.table_id).state
+        self.to_move = args.to_move
+        self.table = table
+        self.seq = 0
+        self.session = zenoh_settings_from(args).open()
+        self.publisher = self.session.declare_publisher(self.key)
+
+    def __call__(self, state: dict) -> None:
+        import time
+
+        from pydantic import ValidationError
+
+        from services.bridge import PerceptionState, encode
+
+        balls = [{"id": int(b), "x": xy[0], "y": xy[1]} for b, xy in state["balls"].items()]
+        game = {"table": self.table, "balls": balls, "groups": ["open", "open"], "to_move": self.to_move,
+                "ball_in_hand": "0" not in state["balls"]}
+        try:
+            message = PerceptionState.model_validate({"seq": self.seq, "stamp": time.time(), "state": game})
+        except ValidationError as err:  # e.g. no ball certain: nothing a planner could use
+            print(f"robopool perceive: state at t={state['t']} s not published: {err.errors()[0]['msg']}",
+                  file=sys.stderr, flush=True)
+            return
+        self.publisher.put(encode(message))
+        self.seq += 1
+
+    def close(self) -> None:
+        try:
+            self.publisher.undeclare()
+        finally:
+            self.session.close()
 
 
 def _pattern(text: str | None) -> tuple[int, int]:
