@@ -21,6 +21,10 @@ Usage: nice python bench/perception.py [--frames 100] [--seed 0] [--size 1280x72
        [--checkpoint FILE]  (one JSON line per frame appended; a rerun resumes)
        python bench/perception.py --seed 3 --draw docs/images/perception-detections.jpg
        (frame ``seed``'s detections drawn, docs/perception.md's picture; nothing measured)
+       nice python bench/perception.py --plans 30 [--seed 2000]
+       (end to end: frames ``seed``… planned at depth 1 from the true state and from the
+       detected one, the state file's certain balls; the same shot is the same kind, ball
+       and pocket; the same stroke also within ``ANGLE_TOL`` and ``IMPULSE_TOL``)
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 import cv2
 import numpy as np
 
-from perception import Calibration, Detector, draw, settle
+from perception import Calibration, Detector, draw, settle, state_dict
 from perception.calibration import table_corners
 from perception.camera import Camera
 from perception.lift import lift_from
@@ -48,6 +52,7 @@ from perception.scene import R, Scene, overhead_lights, random_camera, random_ro
 from physics import Stroke, Table, break_stroke, rack, simulate
 
 MIN_CONFIDENCE = 0.9
+ANGLE_TOL, IMPULSE_TOL = math.radians(0.5), 0.05  # the same stroke: this close in aim and in impulse (relative)
 
 
 def post_break_state(table: Table, rng: np.random.Generator, seed: int):
@@ -148,6 +153,53 @@ def percentiles(values) -> dict:
     return {k: round(float(np.percentile(v, p)), 3) for k, p in (("median", 50), ("p95", 95), ("p99", 99), ("max", 100))}
 
 
+def plan_case(table: Table, seed: int, size: tuple[int, int]) -> dict:
+    """One frame's plans (depth 1, the planner's defaults, seed ``seed``) from the true
+    state and from the detected state file."""
+    from planner.search import PlanConfig, plan
+    from services.io import game_from_file
+    from workers import LocalBackend
+
+    scene, frame, background, corners = frame_case(table, seed, size)
+    cam = scene.camera
+    det = Detector(Calibration(corners, cam.size, cam.K, cam.dist), table, background).detect(frame)
+    seen = state_dict(det, table, MIN_CONFIDENCE)["balls"]
+    true = {str(int(b)): [float(v) for v in scene.balls.positions[b]] for b in scene.balls.on_table}
+    config, backend = PlanConfig(depth=1, seed=seed), LocalBackend()
+    out: dict = {"seed": seed, "balls": len(true), "seen": len(seen)}
+    plans = {}
+    for name, balls in (("true", true), ("detected", seen)):
+        try:
+            game = game_from_file({"table": table.name, "balls": balls, "ball_in_hand": "0" not in balls})
+        except ValueError as err:
+            out[name] = {"error": str(err)}
+            continue
+        plans[name] = plan(game, config, backend)
+        b = plans[name].best
+        out[name] = {"kind": b.kind, "ball": b.ball, "pocket": b.pocket, "angle": b.stroke.angle,
+                     "impulse": b.stroke.impulse, "foul": plans[name].foul}
+    if len(plans) == 2:
+        t, d = plans["true"], plans["detected"]
+        out["same_shot"] = (t.foul, t.best.kind, t.best.ball, t.best.pocket) == (d.foul, d.best.kind, d.best.ball,
+                                                                                 d.best.pocket)
+        da = abs(math.remainder(t.stroke.angle - d.stroke.angle, 2 * math.pi))
+        out["angle_diff_deg"] = round(math.degrees(da), 4)
+        out["same_stroke"] = bool(out["same_shot"] and da <= ANGLE_TOL
+                                  and abs(t.stroke.impulse - d.stroke.impulse) <= IMPULSE_TOL * t.stroke.impulse)
+    else:
+        out["same_shot"] = out["same_stroke"] = False
+    return out
+
+
+def plans_summary(rows: list[dict]) -> dict:
+    n = len(rows)
+    return {"states": n, "same_shot": sum(r["same_shot"] for r in rows), "same_stroke": sum(r["same_stroke"] for r in rows),
+            "same_shot_share": round(sum(r["same_shot"] for r in rows) / n, 4),
+            "same_stroke_share": round(sum(r["same_stroke"] for r in rows) / n, 4),
+            "angle_diff_deg": percentiles([r["angle_diff_deg"] for r in rows if "angle_diff_deg" in r]),
+            "differing": [r for r in rows if not r["same_stroke"]]}
+
+
 def commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -164,6 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--table", default="8ft")
     ap.add_argument("--checkpoint", help="JSON-lines file of per-frame results; a rerun resumes from it")
     ap.add_argument("--draw", metavar="PNG", help="only draw frame --seed's detections into PNG")
+    ap.add_argument("--plans", type=int, metavar="N", help="only the end-to-end plans of N frames from --seed")
     args = ap.parse_args(argv)
     head = commit()  # the code this run measures (frames resumed from a checkpoint were measured earlier)
     if args.frames < 1:
@@ -178,6 +231,14 @@ def main(argv: list[str] | None = None) -> int:
         cam = scene.camera
         det = Detector(Calibration(corners, cam.size, cam.K, cam.dist), table, background).detect(frame)
         cv2.imwrite(args.draw, draw(frame, det, MIN_CONFIDENCE))
+        return 0
+    if args.plans is not None:
+        if args.plans < 1:
+            raise SystemExit("--plans must be ≥ 1")
+        rows = [plan_case(table, s, (w, h)) for s in range(args.seed, args.seed + args.plans)]
+        print(json.dumps({"plans": args.plans, "seed": args.seed, "size": [w, h], "table": args.table, "depth": 1,
+                          "angle_tol_deg": math.degrees(ANGLE_TOL), "impulse_tol": IMPULSE_TOL, "commit": head,
+                          "python": platform.python_version(), **plans_summary(rows)}, indent=2))
         return 0
     rows: dict[int, dict] = {}
     ckpt = Path(args.checkpoint) if args.checkpoint else None
