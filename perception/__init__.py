@@ -7,7 +7,7 @@ empty table) → ``circles`` (candidates, sub-pixel fits at the known radius) �
 (to the table frame: z = R through the camera, or the cloth homography) → ``identify``
 (colour and the stripe's white share, confidences) → ``track`` (at rest over a stream);
 ``detect`` runs a frame through, ``state`` writes the state file, ``draw`` draws the
-detections on the frame.  ``render``, ``scene``
+detections on the frame, ``eye`` is a simulated camera (render, then detect).  ``render``, ``scene``
 and ``board`` make test frames with their ground truth.  Imports physics only.
 """
 
@@ -16,6 +16,7 @@ from .camera import Camera
 from .corners import propose_corners
 from .detect import Detections, Detector
 from .draw import draw
+from .eye import Eye
 from .lift import HomographyLift, PnPLift, lift_from
 from .render import render, render_background
 from .scene import Scene, Sensor, random_camera, random_layout, random_rotations
@@ -27,6 +28,7 @@ __all__ = [
     "Camera",
     "Detections",
     "Detector",
+    "Eye",
     "HomographyLift",
     "PnPLift",
     "RestDetector",

@@ -23,7 +23,9 @@ GAP = 2e-4  # m between a placed ball and those it touches (frozen balls rest th
 MIN_COVER = 0.97  # of a placed disc's pixels (0.85 of its radius) must be foreground
 MIN_HELD = 0.6  # of the blob's pixels must lie inside a placed disc (its radius + 1.5 px); the rest: a cluster's filled interstices
 MIN_IN_BLOB, MAX_BLOB = 0.9, 6.0  # or: this much of the disc (its radius − 1.5 px) in a blob of at most this many balls' area
-MAX_OVERLAP = 1e-3  # m: a place this much closer than 2R to a found ball is no place
+MAX_OVERLAP = 2.5e-3  # m: a place (fitted to its neighbours) this much closer than 2R to a found ball is no place;
+# frozen balls' fits err by up to ~2 mm on their blind contact side
+CONTACT = 1.5e-3  # m: a found ball this near touching a place counts as its neighbour
 
 
 def residual_blobs(residual: np.ndarray, r_min: float) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -74,8 +76,9 @@ def best_place(places: np.ndarray, found_xy: np.ndarray, blob: np.ndarray, foreg
     best, None if none does: ``centres_px`` (M, 2) and ``radii_px`` (M,) are the places'
     images in the frame of the 8-bit ``foreground``, ``blob`` a bool mask there.  A disc
     explains a blob when it holds most of it (one ball and the interstices around it) or
-    lies in it (one of a few balls the blob holds, the middle of a rack)."""
-    best, score_best = None, 0.0
+    lies in it (one of a few balls the blob holds, the middle of a rack); of those, the
+    place touching most found balls."""
+    best, score_best = None, (0, 0.0)
     n_blob = int(blob.sum())
     small = n_blob <= MAX_BLOB * np.pi * float(np.median(radii_px)) ** 2
     for m, p in enumerate(places):
@@ -88,8 +91,9 @@ def best_place(places: np.ndarray, found_xy: np.ndarray, blob: np.ndarray, foreg
         core = disc(foreground.shape, centres_px[m], radii_px[m] - 1.5)
         in_blob = (blob[core]).mean() if core.any() else 0.0
         ok = held >= MIN_HELD or (small and in_blob >= MIN_IN_BLOB)
-        if ok and held + in_blob > score_best:
-            best, score_best = m, held + in_blob
+        contacts = int((np.hypot(*(found_xy - p).T) < 2 * R + CONTACT).sum()) if len(found_xy) else 0
+        if ok and (contacts, held + in_blob) > score_best:  # a ball in a cluster touches all it can
+            best, score_best = m, (contacts, held + in_blob)
     return best
 
 

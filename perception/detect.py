@@ -162,13 +162,13 @@ class Detector:
         places = tangent_places(near, self.lift.to_table(centroid_px[None])[0])
         if len(places) == 0:
             return None
+        places = np.array([touching(p, found) for p in places])
         centres = self.lift.to_image(places)
         radii = self.lift.radius_px(places)
         m = best_place(places, found, blob, foreground, centres - offset, radii)
         if m is None:
             return None
-        xy = touching(places[m], found)
-        return (xy, self.lift.to_image(xy[None])[0], float(self.lift.radius_px(xy[None])[0]), float("nan"), 0)
+        return (places[m], centres[m], float(radii[m]), float("nan"), 0)
 
     def _view(self, xy: np.ndarray, centre_px: np.ndarray, radius_px: float):
         """The ball's pixels and the sphere's normals they see (identify.sphere_view with a

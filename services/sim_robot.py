@@ -46,7 +46,7 @@ from services.bridge.wire import (
     decode,
     encode,
 )
-from services.convert import game_to_wire, stroke_from
+from services.convert import balls_out, game_to_wire, stroke_from
 from services.observations import StrokeWatcher
 
 log = logging.getLogger("robopool.sim_robot")
@@ -68,6 +68,7 @@ class SimRobotConfig:
     human: HumanModel = field(default_factory=HumanModel)
     opponent: str = "model-human"  # or a persona (planner.human.personas), ``human`` its truth
     stroke_timeout_s: float = 120.0  # how long the robot waits for the bridge's stroke
+    through_images: bool = False  # the camera publishes what the detector reads in rendered frames (perception.Eye)
     connect_timeout_s: float = 30.0  # how long the camera waits for the bridge to subscribe
 
     def __post_init__(self) -> None:
@@ -88,8 +89,9 @@ class Camera:
     """Publishes what the table looks like on the perception key, and the human's strokes
     that ``watcher`` saw on the observation key."""
 
-    def __init__(self, session: Any, keys: Keys, watcher: StrokeWatcher) -> None:
+    def __init__(self, session: Any, keys: Keys, watcher: StrokeWatcher, eye: Any = None) -> None:
         self._pub = session.declare_publisher(keys.state)
+        self.eye = eye  # perception.Eye: publish the balls it reads in a rendered frame, not the true ones
         self._observations = session.declare_publisher(keys.observation)
         self.watcher = watcher
         self._seq = 0
@@ -117,7 +119,13 @@ class Camera:
         """Report the human stroke that led here, then publish the game in progress;
         returns the state message's seq."""
         self._report(game)
-        return self._publish(state=game_to_wire(game))
+        state = game_to_wire(game)
+        if self.eye is not None:  # what the detector reads; a state it gets wrong is the bridge's to refuse
+            seen, unnamed = self.eye.see(game.balls)
+            if unnamed:
+                log.info("camera: %d ball(s) seen but not named with certainty", unnamed)
+            state = state.model_copy(update={"balls": balls_out(seen)})
+        return self._publish(state=state)
 
     def show_end(self, record: GameRecord) -> int:
         self._report(record.final)
@@ -197,7 +205,12 @@ def run_game(session: Any, config: SimRobotConfig, backend: SimulationBackend) -
     owns the session and the backend, which the model human's choices use)."""
     keys = Keys.of(config.table_id)
     actuation = Actuation(session, keys)  # declared first: the bridge knows it before any state
-    camera = Camera(session, keys, StrokeWatcher(f"{config.table_id}-game{config.seed}"))
+    eye = None
+    if config.through_images:
+        from perception import Eye
+
+        eye = Eye(Table.preset(config.preset), config.seed)
+    camera = Camera(session, keys, StrokeWatcher(f"{config.table_id}-game{config.seed}"), eye)
     try:
         camera.wait_for_subscriber(config.connect_timeout_s)
         robot = RemoteRobot(camera, actuation, config.robot, config.kinematic_mode, config.stroke_timeout_s)

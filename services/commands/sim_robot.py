@@ -33,6 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--stroke-timeout", type=float, default=120.0, help="s to wait for each of the bridge's strokes")
     p.add_argument("--connect-timeout", type=float, default=30.0, help="s to wait for the bridge to subscribe")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the model human's simulations")
+    p.add_argument("--through-images", action="store_true",
+                   help="the camera renders each table and publishes what perception/ reads in the frame")
     p.add_argument("--json", action="store_true", help="machine-readable result")
     add_zenoh_arguments(p)
     p.set_defaults(func=run)
@@ -47,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
         preset=args.table, stroke_cap=args.stroke_cap, kinematic_mode=args.kinematic_mode,
         human=HumanModel() if args.gamma_h is None else HumanModel(gamma=args.gamma_h), opponent=args.opponent,
         stroke_timeout_s=args.stroke_timeout, connect_timeout_s=args.connect_timeout,
+        through_images=args.through_images,
     )
     RulesConfig(stroke_cap=config.stroke_cap)  # a bad cap fails before the session opens
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # unwinds, so the session closes
