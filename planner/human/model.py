@@ -94,9 +94,9 @@ class HumanModel:
     """gamma: γh of the choice (and the discount of human turns in the search);
     fp: Ph as a function of κh; coeffs: κh's coefficients; skill: execution noise;
     weaknesses: Ph's multipliers by stroke features, Ph = fp(κh) · Π factor over the
-    weaknesses that apply (capped at 1), applied to the human's pots at a node (per
-    shot) and at the leaves (those of ``CUE_POSITION_FEATURES``, per state); none: the
-    geometric model."""
+    weaknesses that apply (capped at 1), applied to the human's pots at a node and at the
+    leaves (per state where they are all ``CUE_POSITION_FEATURES``, else per shot over the
+    leaf's whole grid: ``per_shot``); none: the geometric model."""
 
     gamma: float = HUMAN_DEFAULT.gamma
     fp: PocketProbabilityMap = PLAYER_ONE
@@ -127,6 +127,12 @@ class HumanModel:
     def weighed(self, ph: np.ndarray, features: StrokeFeatures) -> np.ndarray:
         """Ph of strokes with these features: ``ph`` (their fp(κh)) times their factor, capped at 1."""
         return np.minimum(np.asarray(ph, dtype=np.float64) * self.shot_factor(features), 1.0)
+
+    @property
+    def per_shot(self) -> bool:
+        """Some weakness depends on the stroke, not only on where the cue ball lies: the
+        leaves must weigh it shot by shot (``grid_probability`` with positions)."""
+        return any(w.feature not in CUE_POSITION_FEATURES for w in self.weaknesses)
 
     def stance_factor(self, table, cue_xy: np.ndarray) -> np.ndarray:
         """(n,) the factor on Ph of any stroke played with the cue ball at cue_xy (n, 2):

@@ -2,7 +2,8 @@
 
 A leaf state is valued without simulation by the mover's best direct shot over the
 compiled shot grid: V = max Ps · Rn on the robot's turn, −max Ph · Rn on the human's (Ph
-times the human model's stance factor, e.g. a weakness near the cushions), with
+weighed by the human model's weaknesses: ``leaf_probability``; with ball in hand the
+geometric Ph alone), with
 Rn = w when the only target left is the 8 (its pot wins), else 1.  With ball in hand the
 cue ball is tried at ``LEAF_BACKOFF`` behind each target, in line with its nearest pocket.
 """
@@ -17,8 +18,7 @@ from physics import CUE, EIGHT
 from planner.game.rules import foul_without_shot
 from planner.game.state import GameState, target_masks
 from planner.search.tree import SearchContext
-from planner.shots.actions import best_probability, best_probability_hand, placement_spots
-from planner.shots.judge import JudgeKind
+from planner.shots.actions import best_probability_hand, leaf_probability, placement_spots
 
 LEAF_BACKOFF = (0.25,)  # m: ball-in-hand spots tried at the leaves (one per target ball)
 LEAF_CHUNK = 4096  # leaves valued between two looks at the deadline (~25 ms)
@@ -50,9 +50,7 @@ def leaf_values(ctx: SearchContext, positions, groups, mover, bih, force_bih) ->
     for turn in (True, False):
         judge = ctx.judge(turn)
         sel = np.flatnonzero((robot_turn == turn) & ~hand)
-        best[sel] = _in_chunks(ctx, partial(best_probability, judge, ctx.geom), positions[sel], masks[sel])
-        if judge.kind == JudgeKind.HUMAN and judge.model.rail is not None:  # the weakness the grid does not see
-            best[sel] *= judge.model.stance_factor(ctx.table, positions[sel, CUE])
+        best[sel] = _in_chunks(ctx, partial(leaf_probability, judge, ctx.geom, ctx.table), positions[sel], masks[sel])
         sel = np.flatnonzero((robot_turn == turn) & hand)
         if len(sel):
             owner, spots = placement_spots(ctx.table, positions[sel], masks[sel], ctx.cfg.params,

@@ -38,7 +38,7 @@ from planner.shots.candidates import (
 from planner.shots.difficulty import human_difficulty
 from planner.shots.features import shot_features
 from planner.shots.geometric_aad import default_impulse, geometric_aad
-from planner.shots.grid import GridGeometry, best_shot, best_shot_hand
+from planner.shots.grid import GridGeometry, best_shot, best_shot_hand, shot_grid
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import pocket_probability, pocket_probability_within_rows
 from planner.shots.simulated_aad import simulated_aad
@@ -395,6 +395,24 @@ def best_probability(
         return np.zeros(0)
     reach = np.full(len(positions), judge.constrained)
     return best_shot(geom, positions, masks, reach, judge.kernel_code(), threads)
+
+
+def leaf_probability(
+    judge: Judge, geom: GridGeometry, table: Table, positions: np.ndarray, masks: np.ndarray, threads: int = 1
+) -> np.ndarray:
+    """``best_probability`` as the judge's model weighs it: a human model's weaknesses of
+    the cue ball's position per state (the best shot × ``stance_factor``: the same maximum),
+    its weaknesses of the stroke per shot over each state's whole grid (``per_shot``)."""
+    model = judge.model if judge.kind == JudgeKind.HUMAN else None
+    if model is None or not model.weaknesses:
+        return best_probability(judge, geom, positions, masks, threads)
+    if not model.per_shot:
+        best = best_probability(judge, geom, positions, masks, threads)
+        return np.minimum(best * model.stance_factor(table, positions[:, CUE]), 1.0)
+    if len(positions) == 0:
+        return np.zeros(0)
+    grid = shot_grid(geom, positions, masks, np.zeros(len(positions), bool))
+    return model.grid_probability(grid, table, positions).max(axis=(1, 2))
 
 
 def best_probability_hand(

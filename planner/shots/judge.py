@@ -33,6 +33,7 @@ class PotModel(Protocol):
     ``weaknesses`` (``planner.shots.features``)."""
 
     weaknesses: tuple
+    per_shot: bool  # some weakness depends on the stroke, not only on the cue ball's position
 
     def pocket_probability(self, d1, d2, cut) -> np.ndarray: ...
 
@@ -40,7 +41,9 @@ class PotModel(Protocol):
 
     def kernel_code(self) -> np.ndarray: ...
 
-    def grid_probability(self, grid: ShotGrid) -> np.ndarray: ...
+    def grid_probability(self, grid: ShotGrid, table=None, positions: np.ndarray | None = None) -> np.ndarray: ...
+
+    def stance_factor(self, table, cue_xy: np.ndarray) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
