@@ -59,6 +59,29 @@ def busy_shot(table: Table) -> Shot:
     return shoot(make_scene(balls, 11, dist=np.array([-0.12, 0.03, 0.0, 0.0, 0.0])), 11)
 
 
+def still_video(table: Table, path, states: tuple[TableState, ...], fps: float, frames_each: int, seed: int = 21):
+    """An MJPG video at ``path`` (a directory) of each of ``states`` still for
+    ``frames_each`` frames, with its exact calibration: (video, calibration file)."""
+    import cv2
+
+    from perception.render import expose, render_linear
+
+    scene = make_scene(states[0], seed)
+    rng = np.random.default_rng(seed)
+    cv2.imwrite(str(path / "empty.png"), render_background(scene, rng, 8))
+    cam = scene.camera
+    Calibration(cam.project(table_corners(table)), cam.size, cam.K, cam.dist, "empty.png").save(path / "cal.json")
+    video = path / "table.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), fps, cam.size)
+    assert writer.isOpened()
+    for balls in states:
+        linear = render_linear(scene.with_balls(balls))
+        for _ in range(frames_each):
+            writer.write(expose(linear, scene, rng))
+    writer.release()
+    return video, path / "cal.json"
+
+
 def nearest(truth: TableState, xy: np.ndarray) -> tuple[int, float]:
     """The true ball nearest ``xy`` and its distance (m)."""
     d = np.hypot(truth.positions[:, 0] - xy[0], truth.positions[:, 1] - xy[1])

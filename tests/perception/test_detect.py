@@ -46,8 +46,8 @@ def test_frozen_balls_are_two_balls(table):
     assert set(out["balls"]) | {"0", "3", "12"} == {"0", "3", "12"}
 
 
-@pytest.mark.xfail(strict=True, reason="known shortfall: of six balls deep in the jaws one is missed "
-                   "(too little of its rim shows against the cloth); see bench/RESULTS.md")
+@pytest.mark.xfail(strict=True, reason="known shortfall: of six balls deep in the jaws the 8, black over the black "
+                   "pocket, is missed (too little of its rim shows against the cloth); see docs/perception.md")
 def test_balls_in_the_jaws_are_kept(table):
     from perception.scene import random_layout
     balls = random_layout(np.random.default_rng(5), table, 7, in_jaws=6)

@@ -11,10 +11,8 @@ import time
 
 import cv2
 import numpy as np
-from conftest import make_scene
+from conftest import still_video
 
-from perception.calibration import Calibration, table_corners
-from perception.render import expose, render_background, render_linear
 from physics import TableState
 from services.bridge import Keys, PerceptionState, ZenohSettings, decode
 from services.cli import main
@@ -25,24 +23,6 @@ SECOND = TableState.from_positions({0: (0.6, 0.5), 1: (1.5, 0.3), 3: (0.9, 0.25)
 FPS, FRAMES_EACH = 4.0, 7
 
 
-def still_video(table, tmp_path) -> tuple:
-    """A video of ``FIRST`` then ``SECOND``, each still for ``FRAMES_EACH`` frames, and its calibration."""
-    scene = make_scene(FIRST, 21)
-    rng = np.random.default_rng(21)
-    cv2.imwrite(str(tmp_path / "empty.png"), render_background(scene, rng, 8))
-    cam = scene.camera
-    Calibration(cam.project(table_corners(table)), cam.size, cam.K, cam.dist, "empty.png").save(tmp_path / "cal.json")
-    video = tmp_path / "table.avi"
-    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), FPS, cam.size)
-    assert writer.isOpened()
-    for balls in (FIRST, SECOND):
-        linear = render_linear(scene.with_balls(balls))
-        for _ in range(FRAMES_EACH):
-            writer.write(expose(linear, scene, rng))
-    writer.release()
-    return video, tmp_path / "cal.json"
-
-
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -50,7 +30,7 @@ def free_port() -> int:
 
 
 def test_perceive_video_publishes_each_state_at_rest_on_the_bridge(table, tmp_path, capsys):
-    video, cal = still_video(table, tmp_path)
+    video, cal = still_video(table, tmp_path, (FIRST, SECOND), FPS, FRAMES_EACH)
     port = free_port()
     listener = ZenohSettings(mode="peer", listen=f"tcp/127.0.0.1:{port}", multicast_scouting=False).open()
     got: list[PerceptionState] = []

@@ -8,11 +8,11 @@ import json
 import cv2
 import numpy as np
 import pytest
-from conftest import make_scene
+from conftest import still_video
 
 from perception.board import board_pose, render_board
 from perception.calibration import Calibration, table_corners
-from perception.render import expose, render_background, render_linear
+from perception.render import render_background
 from perception.scene import R, Scene, overhead_camera, overhead_lights, random_rotations
 from physics import TableState
 from services.cli import main
@@ -93,20 +93,7 @@ def test_perceive_video_prints_each_state_at_rest_once(table, tmp_path, capsys):
     fps, frames_each = 4.0, 8
     first = TableState.from_positions({0: (0.6, 0.5), 1: (1.5, 0.3), 3: (1.8, 0.8), 8: (1.2, 0.7)})
     second = TableState.from_positions({0: (0.6, 0.5), 1: (1.5, 0.3), 3: (0.9, 0.25), 8: (1.2, 0.7)})
-    scene = make_scene(first, 21)
-    rng = np.random.default_rng(21)
-    cv2.imwrite(str(tmp_path / "empty.png"), render_background(scene, rng, 8))
-    cam = scene.camera
-    cal = Calibration(cam.project(table_corners(table)), cam.size, cam.K, cam.dist, "empty.png")
-    cal.save(tmp_path / "cal.json")
-    video = tmp_path / "table.avi"
-    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), fps, cam.size)
-    assert writer.isOpened()
-    for balls in (first, second):
-        linear = render_linear(scene.with_balls(balls))
-        for _ in range(frames_each):
-            writer.write(expose(linear, scene, rng))
-    writer.release()
+    video, _ = still_video(table, tmp_path, (first, second), fps, frames_each)
     assert main(["perceive", "--video", str(video), "--calibration", str(tmp_path / "cal.json"),
                  "--still", "1.0"]) == 0
     lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
