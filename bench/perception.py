@@ -19,6 +19,12 @@ the detection time per frame (ms, median; rendering not counted).  Prints JSON.
 
 Usage: nice python bench/perception.py [--frames 100] [--seed 0] [--size 1280x720]
        [--checkpoint FILE]  (one JSON line per frame appended; a rerun resumes)
+       taskset -c 1 nice python bench/perception.py --timing 30
+       (detection time alone: frames rendered first, then each detected 3 times, the best
+       kept; pin it to one core)
+       python bench/perception.py --summary FILE [FILE…]
+       (the frames of checkpoint files, e.g. of runs over disjoint seeds side by side,
+       summarised as they are; nothing measured)
        python bench/perception.py --seed 3 --draw docs/images/perception-detections.jpg
        (frame ``seed``'s detections drawn, docs/perception.md's picture; nothing measured)
        nice python bench/perception.py --plans 30 [--seed 2000]
@@ -146,6 +152,21 @@ def summary(rows: list[dict], lift: str) -> dict:
     }
 
 
+def homography_summary(rows: list[dict]) -> dict:
+    return {k: percentiles([e for r in rows for e in r["homography_mm"][k]]) for k in ("lens", "no_lens")}
+
+
+def _ranges(seeds: list[int]) -> list[list[int]]:
+    """[[first, last], …] runs of consecutive seeds."""
+    out: list[list[int]] = []
+    for s in seeds:
+        if out and s == out[-1][1] + 1:
+            out[-1][1] = s
+        else:
+            out.append([s, s])
+    return out
+
+
 def percentiles(values) -> dict:
     v = np.asarray(values, dtype=np.float64)
     if len(v) == 0:
@@ -200,6 +221,26 @@ def plans_summary(rows: list[dict]) -> dict:
             "differing": [r for r in rows if not r["same_stroke"]]}
 
 
+def timing(table: Table, seed: int, n: int, size: tuple[int, int]) -> dict:
+    """Detection time per frame (ms; the best of 3 after a first run), frames ``seed``…"""
+    import os
+
+    cases = [frame_case(table, s, size) for s in range(seed, seed + n)]
+    load0 = os.getloadavg()[0]
+    best = []
+    for scene, frame, background, corners in cases:
+        cam = scene.camera
+        detector = Detector(Calibration(corners, cam.size, cam.K, cam.dist), table, background)
+        detector.detect(frame)
+        runs = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            detector.detect(frame)
+            runs.append((time.perf_counter() - t0) * 1000)
+        best.append(min(runs))
+    return {"frame_ms": percentiles(best), "load_average": [round(load0, 2), round(os.getloadavg()[0], 2)]}
+
+
 def commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -217,6 +258,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", help="JSON-lines file of per-frame results; a rerun resumes from it")
     ap.add_argument("--draw", metavar="PNG", help="only draw frame --seed's detections into PNG")
     ap.add_argument("--plans", type=int, metavar="N", help="only the end-to-end plans of N frames from --seed")
+    ap.add_argument("--summary", nargs="+", metavar="FILE", help="only summarise these checkpoints' frames")
+    ap.add_argument("--timing", type=int, metavar="N", help="only time the detection of N frames from --seed")
     args = ap.parse_args(argv)
     head = commit()  # the code this run measures (frames resumed from a checkpoint were measured earlier)
     if args.frames < 1:
@@ -240,6 +283,21 @@ def main(argv: list[str] | None = None) -> int:
                           "angle_tol_deg": math.degrees(ANGLE_TOL), "impulse_tol": IMPULSE_TOL, "commit": head,
                           "python": platform.python_version(), **plans_summary(rows)}, indent=2))
         return 0
+    if args.timing is not None:
+        if args.timing < 1:
+            raise SystemExit("--timing must be ≥ 1")
+        print(json.dumps({"timing": args.timing, "seed": args.seed, "size": [w, h], "commit": head,
+                          "python": platform.python_version(), **timing(table, args.seed, args.timing, (w, h))},
+                         indent=2))
+        return 0
+    if args.summary:
+        done = {r["seed"]: r for f in args.summary for r in map(json.loads, Path(f).read_text().splitlines())}
+        chosen = [done[k] for k in sorted(done)]
+        print(json.dumps({"frames": len(chosen), "seeds": _ranges(sorted(done)), "size": [w, h], "table": args.table,
+                          "min_confidence": MIN_CONFIDENCE, "summarised_at": head, "python": platform.python_version(),
+                          "pnp": summary(chosen, "pnp"), "homography_lift_error_mm": homography_summary(chosen)},
+                         indent=2))
+        return 0
     rows: dict[int, dict] = {}
     ckpt = Path(args.checkpoint) if args.checkpoint else None
     if ckpt and ckpt.exists():
@@ -258,9 +316,7 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps({
         "frames": args.frames, "seed": args.seed, "size": [w, h], "table": args.table,
         "min_confidence": MIN_CONFIDENCE, "commit": head, "python": platform.python_version(),
-        "pnp": summary(chosen, "pnp"),
-        "homography_lift_error_mm": {k: percentiles([e for r in chosen for e in r["homography_mm"][k]])
-                                     for k in ("lens", "no_lens")},
+        "pnp": summary(chosen, "pnp"), "homography_lift_error_mm": homography_summary(chosen),
     }, indent=2))
     return 0
 
