@@ -43,6 +43,10 @@ from planner.shots.safeties import fallback_safeties, legal_safeties_many
 #: With repositioning: at most this many spots tried, spots closer than this (m) one spot.
 REPOSITION_TRIES = 4
 REPOSITION_SAME = 0.01
+#: Ball in hand with nothing legal from the pots' spots: the cue ball this far (m) behind a
+#: target ball, in this many directions around it.
+CONTACT_BACKOFF = (0.15, 0.3)
+CONTACT_DIRECTIONS = 16
 
 #: The shape of the legal safeties below the root (fewer candidates, none screened).
 INNER_SAFETIES = {"balls": 3, "thickness": (-0.5, 0.0, 0.5), "speeds": (0.15, 0.35)}
@@ -97,14 +101,17 @@ def _place(ctx: SearchContext, node: Node) -> None:
 
 def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> None:
     """Keep the node's actions; a constrained robot with none repositions (with
-    repositioning); with ``control`` a node still without any plays the fan's first
-    strokes (``fallback_safeties``), else it fouls."""
+    repositioning) or, with ball in hand and ``control``, places the cue ball for contact
+    (``_contact_placements``); with ``control`` a node still without any plays the fan's
+    first strokes (``fallback_safeties``), else it fouls."""
     game, cfg = node.game, ctx.cfg
     judge = ctx.judge(node.robot_turn)
     actions = _reachable(ctx, node.stances, actions, judge)
     if (not len(actions) and judge.constrained and not game.ball_in_hand
             and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
         actions = _reposition(ctx, node, judge, root)
+    if not len(actions) and judge.constrained and game.ball_in_hand and cfg.actions == ActionSet.CONTROL:
+        actions = _contact_placements(ctx, node, judge, root)
     if not len(actions) and cfg.actions == ActionSet.CONTROL:  # after repositioning had its chance
         actions = fallback_safeties(ctx.table, node.stances, judge, cfg.params)
     node.actions = actions
@@ -150,6 +157,45 @@ def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Act
         return Actions.empty()
     xy, node.stances, actions = first
     node.repositioned = (float(xy[0]), float(xy[1]))
+    return actions
+
+
+def _contact_placements(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Actions:
+    """Ball in hand where no spot of ``best_placements`` (chosen for pots) lets the robot
+    play a legal stroke: the cue ball put ``CONTACT_BACKOFF`` behind a target ball in
+    ``CONTACT_DIRECTIONS`` directions, where the line to the ball is admissible; the first
+    ``REPOSITION_TRIES`` such spots (targets nearest the table's centre first) become the
+    node's stances, those with a reachable candidate kept (none: the node as it was)."""
+    game, cfg = node.game, ctx.cfg
+    pos = game.balls.positions
+    mask = game.target_mask()
+    targets = [b for b in range(1, 16) if (mask >> b) & 1 and not np.isnan(pos[b, 0])]
+    centre = np.array([ctx.table.length / 2, ctx.table.width / 2])
+    targets.sort(key=lambda b: float(np.hypot(*(pos[b] - centre))))
+    phi = 2 * np.pi * np.arange(CONTACT_DIRECTIONS) / CONTACT_DIRECTIONS
+    stances, spots = [], []
+    for b in targets:
+        for d in CONTACT_BACKOFF:
+            for a in phi:
+                xy = (float(pos[b, 0] + d * math.cos(a)), float(pos[b, 1] + d * math.sin(a)))
+                try:
+                    placed = place_cue_ball(game, xy, cfg.params)
+                except ValueError:
+                    continue
+                if admissible(ctx.table, placed.balls, np.array([a + math.pi]), cfg.profile, cfg.params)[0]:
+                    stances.append(placed)
+                    spots.append(xy)
+                if len(stances) == REPOSITION_TRIES:
+                    break
+            if len(stances) == REPOSITION_TRIES:
+                break
+        if len(stances) == REPOSITION_TRIES:
+            break
+    if not stances:
+        return Actions.empty()
+    actions = _reachable(ctx, stances, _node_actions(ctx, stances, judge, root), judge)
+    if len(actions):
+        node.stances, node.placements = stances, spots
     return actions
 
 
