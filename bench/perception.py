@@ -27,7 +27,7 @@ Usage: nice python bench/perception.py [--frames 100] [--seed 0] [--size 1280x72
        summarised as they are; nothing measured)
        python bench/perception.py --seed 3 --draw docs/images/perception-detections.jpg
        (frame ``seed``'s detections drawn, docs/perception.md's picture; nothing measured)
-       nice python bench/perception.py --plans 30 [--seed 2000]
+       nice python bench/perception.py --plans 30 [--seed 2000] [--control]
        (end to end: frames ``seed``… planned at depth 1 from the true state and from the
        detected one, the state file's certain balls; the same shot is the same kind, ball
        and pocket; the same stroke also within ``ANGLE_TOL`` and ``IMPULSE_TOL``)
@@ -174,9 +174,11 @@ def percentiles(values) -> dict:
     return {k: round(float(np.percentile(v, p)), 3) for k, p in (("median", 50), ("p95", 95), ("p99", 99), ("max", 100))}
 
 
-def plan_case(table: Table, seed: int, size: tuple[int, int]) -> dict:
+def plan_case(table: Table, seed: int, size: tuple[int, int], control: bool = False) -> dict:
     """One frame's plans (depth 1, the planner's defaults, seed ``seed``) from the true
-    state and from the detected state file."""
+    state and from the detected state file; with ``control`` also from the true state
+    with each ball moved as far as detection moved it, in a random direction (how much
+    of the difference any error of that size would make)."""
     from planner.search import PlanConfig, plan
     from services.io import game_from_file
     from workers import LocalBackend
@@ -189,7 +191,16 @@ def plan_case(table: Table, seed: int, size: tuple[int, int]) -> dict:
     config, backend = PlanConfig(depth=1, seed=seed), LocalBackend()
     out: dict = {"seed": seed, "balls": len(true), "seen": len(seen)}
     plans = {}
-    for name, balls in (("true", true), ("detected", seen)):
+    cases = [("true", true), ("detected", seen)]
+    if control:  # the true state moved as far as detection moved each ball, in a random direction
+        rng = np.random.default_rng(10_000 + seed)
+        moved = {}
+        for b, xy in true.items():
+            e = float(np.hypot(*(np.array(seen[b]) - xy))) if b in seen else 0.0
+            a = rng.uniform(0, 2 * math.pi)
+            moved[b] = [xy[0] + e * math.cos(a), xy[1] + e * math.sin(a)]
+        cases.append(("moved", moved))
+    for name, balls in cases:
         try:
             game = game_from_file({"table": table.name, "balls": balls, "ball_in_hand": "0" not in balls})
         except ValueError as err:
@@ -199,26 +210,33 @@ def plan_case(table: Table, seed: int, size: tuple[int, int]) -> dict:
         b = plans[name].best
         out[name] = {"kind": b.kind, "ball": b.ball, "pocket": b.pocket, "angle": b.stroke.angle,
                      "impulse": b.stroke.impulse, "foul": plans[name].foul}
-    if len(plans) == 2:
-        t, d = plans["true"], plans["detected"]
-        out["same_shot"] = (t.foul, t.best.kind, t.best.ball, t.best.pocket) == (d.foul, d.best.kind, d.best.ball,
-                                                                                 d.best.pocket)
+    for other, suffix in (("detected", ""), ("moved", "_moved")):
+        if other == "moved" and not control:
+            continue
+        if "true" not in plans or other not in plans:
+            out["same_shot" + suffix] = out["same_stroke" + suffix] = False
+            continue
+        t, d = plans["true"], plans[other]
+        same_shot = (t.foul, t.best.kind, t.best.ball, t.best.pocket) == (d.foul, d.best.kind, d.best.ball, d.best.pocket)
         da = abs(math.remainder(t.stroke.angle - d.stroke.angle, 2 * math.pi))
-        out["angle_diff_deg"] = round(math.degrees(da), 4)
-        out["same_stroke"] = bool(out["same_shot"] and da <= ANGLE_TOL
-                                  and abs(t.stroke.impulse - d.stroke.impulse) <= IMPULSE_TOL * t.stroke.impulse)
-    else:
-        out["same_shot"] = out["same_stroke"] = False
+        out["same_shot" + suffix] = same_shot
+        out["angle_diff_deg" + suffix] = round(math.degrees(da), 4)
+        out["same_stroke" + suffix] = bool(same_shot and da <= ANGLE_TOL
+                                           and abs(t.stroke.impulse - d.stroke.impulse) <= IMPULSE_TOL * t.stroke.impulse)
     return out
 
 
 def plans_summary(rows: list[dict]) -> dict:
     n = len(rows)
-    return {"states": n, "same_shot": sum(r["same_shot"] for r in rows), "same_stroke": sum(r["same_stroke"] for r in rows),
-            "same_shot_share": round(sum(r["same_shot"] for r in rows) / n, 4),
-            "same_stroke_share": round(sum(r["same_stroke"] for r in rows) / n, 4),
-            "angle_diff_deg": percentiles([r["angle_diff_deg"] for r in rows if "angle_diff_deg" in r]),
-            "differing": [r for r in rows if not r["same_stroke"]]}
+    out: dict = {"states": n}
+    for suffix in ("", "_moved"):
+        if "same_shot" + suffix not in rows[0]:
+            continue
+        out |= {"same_shot" + suffix: sum(r["same_shot" + suffix] for r in rows),
+                "same_stroke" + suffix: sum(r["same_stroke" + suffix] for r in rows),
+                "same_stroke_share" + suffix: round(sum(r["same_stroke" + suffix] for r in rows) / n, 4)}
+    out["differing"] = [r for r in rows if not r["same_stroke"]]
+    return out
 
 
 def timing(table: Table, seed: int, n: int, size: tuple[int, int]) -> dict:
@@ -258,6 +276,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", help="JSON-lines file of per-frame results; a rerun resumes from it")
     ap.add_argument("--draw", metavar="PNG", help="only draw frame --seed's detections into PNG")
     ap.add_argument("--plans", type=int, metavar="N", help="only the end-to-end plans of N frames from --seed")
+    ap.add_argument("--control", action="store_true",
+                    help="with --plans: also plan the true state with each ball moved as far as detection moved it")
     ap.add_argument("--summary", nargs="+", metavar="FILE", help="only summarise these checkpoints' frames")
     ap.add_argument("--timing", type=int, metavar="N", help="only time the detection of N frames from --seed")
     args = ap.parse_args(argv)
@@ -278,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.plans is not None:
         if args.plans < 1:
             raise SystemExit("--plans must be ≥ 1")
-        rows = [plan_case(table, s, (w, h)) for s in range(args.seed, args.seed + args.plans)]
+        rows = [plan_case(table, s, (w, h), args.control) for s in range(args.seed, args.seed + args.plans)]
         print(json.dumps({"plans": args.plans, "seed": args.seed, "size": [w, h], "table": args.table, "depth": 1,
                           "angle_tol_deg": math.degrees(ANGLE_TOL), "impulse_tol": IMPULSE_TOL, "commit": head,
                           "python": platform.python_version(), **plans_summary(rows)}, indent=2))
