@@ -13,6 +13,7 @@ leaf value).
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -174,23 +175,17 @@ def _contact_placements(ctx: SearchContext, node: Node, judge: Judge, root: bool
     targets.sort(key=lambda b: float(np.hypot(*(pos[b] - centre))))
     phi = 2 * np.pi * np.arange(CONTACT_DIRECTIONS) / CONTACT_DIRECTIONS
     stances, spots = [], []
-    for b in targets:
-        for d in CONTACT_BACKOFF:
-            for a in phi:
-                xy = (float(pos[b, 0] + d * math.cos(a)), float(pos[b, 1] + d * math.sin(a)))
-                try:
-                    placed = place_cue_ball(game, xy, cfg.params)
-                except ValueError:
-                    continue
-                if admissible(ctx.table, placed.balls, np.array([a + math.pi]), cfg.profile, cfg.params)[0]:
-                    stances.append(placed)
-                    spots.append(xy)
-                if len(stances) == REPOSITION_TRIES:
-                    break
+    for b, d, a in itertools.product(targets, CONTACT_BACKOFF, phi):
+        xy = (float(pos[b, 0] + d * math.cos(a)), float(pos[b, 1] + d * math.sin(a)))
+        try:
+            placed = place_cue_ball(game, xy, cfg.params)
+        except ValueError:
+            continue
+        if admissible(ctx.table, placed.balls, np.array([a + math.pi]), cfg.profile, cfg.params)[0]:
+            stances.append(placed)
+            spots.append(xy)
             if len(stances) == REPOSITION_TRIES:
                 break
-        if len(stances) == REPOSITION_TRIES:
-            break
     if not stances:
         return Actions.empty()
     actions = _reachable(ctx, stances, _node_actions(ctx, stances, judge, root), judge)
