@@ -29,7 +29,7 @@ from planner.game.rules import Foul
 from planner.game.runner import play_game
 from planner.game.skill import ROBOT_DEFAULT
 from planner.human.model import HumanModel
-from planner.human.personas import PERSONAS
+from planner.human.personas import PERSONAS, persona_model
 from planner.search import PlanConfig
 
 OPPONENTS = ("model-human", *PERSONAS, "greedy")
@@ -224,6 +224,9 @@ class GameStudy:
                 a, b = b, a
             comparisons.append(compare_arms(a, b, by_arm[a], by_arm[b], (a, b) in primary))
         comparisons.sort(key=lambda c: not c["primary"])
+        if self.name == "fig7p":
+            for c in comparisons:
+                c["persona"] = arms[0].opponent
         out = {"study": self.name, "title": self.title, "paper": self.paper, "options": options.to_dict(),
                "arms": [arm_summary(a, by_arm[a.name]) for a in arms], "comparisons": comparisons}
         if self.name == "fig10":
@@ -277,6 +280,34 @@ def _fig7h_primary(arms: list[Arm]) -> list[tuple[str, str]]:
     """Per kinematic run: fitted model vs none, and the truth vs none."""
     return [pair for i in range(0, len(arms), 3)
             for pair in ((arms[i].name, arms[i + 1].name), (arms[i + 2].name, arms[i + 1].name))]
+
+
+FIG7P_DEFAULT = "rail-shy"  # the persona whose planted-weakness screen is largest (docs/results/persona-screen.json)
+
+
+def _fig7p_arms(o: StudyOptions) -> list[Arm]:
+    """Fig. 7 per persona (issue 27): the robot with its reach (with repositioning) against
+    persona ``o.opponent`` (default rail-shy), believing the feature model fitted to the
+    persona's strokes (``planner_human``: fp and the weaknesses the fit selected), the
+    geometric model fitted to the same strokes (``geometric_human``: fp alone; default the
+    feature model without its weaknesses), or the persona's truth.  Every arm plans in
+    ``minimax`` mode: the arms differ only in the belief."""
+    name = FIG7P_DEFAULT if o.opponent == "model-human" else o.opponent
+    truth = persona_model(name, o.opponent_model)
+    feature = o.planner_human or truth
+    geometric = o.geometric_human or replace(feature, weaknesses=())
+    kin = "with-repositioning"
+    return [Arm(f"{name}/{arm}", f"against {name}, {what}",
+                o.cost.config(depth=o.depth, opponent_mode="minimax", kinematic_mode=kin, human=human), name,
+                truth=o.opponent_model)
+            for arm, what, human in (("feature", "feature model fitted", feature),
+                                     ("geometric", "geometric model fitted", geometric),
+                                     ("truth", "the persona's own model", truth))]
+
+
+def _fig7p_primary(arms: list[Arm]) -> list[tuple[str, str]]:
+    """The feature model against the geometric one, and the truth against the geometric one."""
+    return [(arms[0].name, arms[1].name), (arms[2].name, arms[1].name)]
 
 
 def _pairs_by_kin(arms: list[Arm]) -> list[tuple[str, str]]:
@@ -348,6 +379,10 @@ GAME_STUDIES = {
         "fig7h", "Fig. 7 against a human-like opponent: fitted human model, none, and the truth", 400,
         _fig7h_arms, _fig7h_primary,
         "2400 games per arm: the human model improves the robot's win rate significantly in all three runs."),
+    "fig7p": GameStudy(
+        "fig7p", "Fig. 7 per persona: the feature model fitted, the geometric model fitted, and the truth", 400,
+        _fig7p_arms, _fig7p_primary,
+        "Not in the paper: its Fig. 7 (2400 games per arm) found the human model significant in all three runs."),
     "fig8": GameStudy(
         "fig8", "Fig. 8: robot wins by planning depth, reach known or ignored by the planner", 400, _fig8_arms,
         _fig8_primary,

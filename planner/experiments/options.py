@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 from physics import Table
 from planner.human.model import HumanModel
+from planner.human.personas import PERSONAS
 from planner.search import ActionSet, PlanConfig
 
 # The paper's Fig. 10 (robot hardware): successful strokes at depth 0 and depth 2.
@@ -56,9 +57,11 @@ class StudyOptions:
     arms: run only these arms of a game study (None: all); opponent_model: the ground
     truth of the human-like opponent (fig7h; None: the paper's player one); rational_sigma:
     the "no human model" arm's constant σθ of the human, rad (fig7h; None: the human
-    skill's); opponent: whom the modes study's robot plays, "model-human" or "human-like"
-    (with ``opponent_model`` as its ground truth).  None of the three changes the arms of
-    the other studies."""
+    skill's); opponent: whom the modes and fig7p studies' robot plays, "model-human" or a
+    persona (``planner.human.personas``, on ``opponent_model`` as its ground truth; fig7p
+    takes rail-shy for "model-human"); geometric_human: fig7p's geometric arm's model (the
+    fp fitted to the persona's strokes without features).  None of these changes the arms
+    of the other studies."""
 
     games: int | None = None
     deep_games: int | None = None
@@ -72,10 +75,14 @@ class StudyOptions:
     opponent_model: HumanModel | None = None
     rational_sigma: float | None = None
     opponent: str = "model-human"
+    geometric_human: HumanModel | None = None
 
     def __post_init__(self) -> None:
-        if self.opponent not in ("model-human", "human-like"):
-            raise ValueError(f"StudyOptions.opponent must be 'model-human' or 'human-like', got {self.opponent!r}")
+        if self.opponent not in ("model-human", *PERSONAS):
+            raise ValueError(f"StudyOptions.opponent must be 'model-human' or a persona {PERSONAS}, "
+                             f"got {self.opponent!r}")
+        if self.geometric_human is not None and not isinstance(self.geometric_human, HumanModel):
+            raise ValueError(f"StudyOptions.geometric_human must be a HumanModel, got {self.geometric_human!r}")
         if self.opponent_model is not None and not isinstance(self.opponent_model, HumanModel):
             raise ValueError(f"StudyOptions.opponent_model must be a HumanModel, got {self.opponent_model!r}")
         if self.rational_sigma is not None and not (isinstance(self.rational_sigma, float)
@@ -118,4 +125,6 @@ class StudyOptions:
             out["rational_sigma_deg"] = math.degrees(self.rational_sigma)
         if self.opponent != "model-human":
             out["opponent"] = self.opponent
+        if self.geometric_human is not None:
+            out["geometric_human"] = self.geometric_human.to_dict()
         return out

@@ -11,6 +11,10 @@ are paired, game i of arm A and of arm B differ only by the arm.
   leaves and nodes judged by Ph = fp(κh)) against none (``rational``: Ps (11) with the
   human's σθ), for each of the kinematic runs without repositioning / with repositioning /
   without constraints; robot depth ``depth`` (default 1).
+- ``fig7p``: Fig. 7 per persona (issue 27): against persona ``opponent`` (a planted
+  weakness, ``planner.human.personas``), with the reach and repositioning, the robot
+  believing the feature model fitted to the persona's strokes, the geometric model fitted
+  to the same strokes, or the persona's truth (all ``minimax``).
 - ``fig8``: planning depths 0 … ``max_depth`` for the runs ``deceived`` (the planner ignores
   the robot's reach, execution enforces it) and ``without-repositioning`` (the planner
   knows it); human model on.

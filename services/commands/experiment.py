@@ -1,5 +1,5 @@
 """``robopool experiment NAME``: the paper's evaluation studies (SPEC §10) — fig6, fig7
-(and fig7h, against a human-like opponent with fair arms), fig8, fig10 — and two beyond it
+(and fig7h, against a human-like opponent with fair arms; fig7p, per persona), fig8, fig10 — and two beyond it
 (greedy, modes); see planner/experiments/studies.py.
 
 Writes ``<out>/<NAME>/checkpoint.jsonl`` (one line per finished game or state; ``--resume``
@@ -26,7 +26,7 @@ from services.commands.plan import add_backend_arguments, add_human_model_argume
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("experiment", help="run an evaluation study (fig6, fig7, fig8, fig10, greedy, modes)",
+    p = sub.add_parser("experiment", help="run an evaluation study (fig6, fig7, fig7h, fig7p, fig8, fig10, greedy, modes)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("name", choices=sorted(STUDIES), help="the study")
     p.add_argument("--games", type=int, default=None,
@@ -53,8 +53,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rational-sigma-deg", type=float, default=None, metavar="DEG",
                    help="fig7h: the no-human-model arm's constant σθ of the human, degrees (default: the "
                         "baseline_fit of --human-model's model.json, fitted to the same strokes)")
+    p.add_argument("--geometric-model", metavar="MODEL",
+                   help="fig7p: the geometric arm's model.json, fitted to the persona's strokes without features "
+                        "(robopool fit --no-features; default: --human-model without its weaknesses)")
     p.add_argument("--opponent", choices=("model-human", *PERSONAS), default="model-human",
-                   help="modes: whom the robot plays (human-like or another persona: --opponent-model is its truth)")
+                   help="modes, fig7p: whom the robot plays (human-like or another persona: --opponent-model is its "
+                        "truth's base; fig7p default rail-shy)")
     p.add_argument("--arms", help="run only these arms of a game study, comma-separated (names as in summary.json)")
     p.add_argument("--out", default="results", help="results folder (the study writes <out>/<name>/)")
     p.add_argument("--resume", action="store_true", help="continue the study's checkpoint in --out")
@@ -134,6 +138,11 @@ def run(args: argparse.Namespace) -> int:
         from planner.human.fit import load_model  # lazily: it pulls in scipy
 
         opponent_model = load_model(args.opponent_model)
+    geometric_human = None
+    if args.geometric_model:
+        from planner.human.fit import load_model
+
+        geometric_human = load_model(args.geometric_model)
     sigma = None if args.rational_sigma_deg is None else math.radians(args.rational_sigma_deg)
     if sigma is None and args.human_model and args.name == "fig7h":
         from planner.human.fit import load_baseline_sigma
@@ -141,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
         sigma = load_baseline_sigma(args.human_model)  # the baseline fitted to the same strokes
     options = StudyOptions(games=args.games, deep_games=args.deep_games, depth=args.depth, max_depth=args.max_depth,
                            seed=args.seed, table=args.table, cost=cost, planner_human=planner_human, arms=arms,
-                           opponent_model=opponent_model, rational_sigma=sigma, opponent=args.opponent)
+                           opponent_model=opponent_model, rational_sigma=sigma, opponent=args.opponent,
+                           geometric_human=geometric_human)
     cost.config()  # validates the knobs (naming the field) before any game starts
     summary = run_study(args.name, options, args.out, partial(make_backend, args.backend, args.threads),
                         jobs=args.jobs, resume=args.resume, stop_after=args.stop_after, plot=not args.no_plot)

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,7 @@ from planner.experiments.stats import (
 )
 from planner.experiments.studies import STUDIES, run_study
 from planner.human.model import HumanModel
+from planner.human.personas import persona_model
 from planner.shots.probability import PocketProbabilityMap
 from workers import LocalBackend
 
@@ -253,7 +255,7 @@ def test_modes_against_the_human_like_opponent(backend, tmp_path):
     summary = run_study("modes", options, tmp_path, LocalBackend, progress=False, backend=backend, plot=False)
     assert summary["complete"] and all(a["games"] == 2 for a in summary["arms"])
     assert summary["options"]["opponent"] == "human-like"
-    with pytest.raises(ValueError, match="StudyOptions.opponent must be 'model-human' or 'human-like'"):
+    with pytest.raises(ValueError, match="StudyOptions.opponent must be 'model-human' or a persona"):
         tiny(opponent="greedy")
 
 
@@ -300,6 +302,37 @@ def test_planner_human_reaches_the_model_human_arms_only():
     plain = {t.key: t.fingerprint for t in GAME_STUDIES["fig7"].tasks(tiny())}
     assert all(plain[t.key] != t.fingerprint for t in GAME_STUDIES["fig7"].tasks(options))
     assert options.to_dict()["planner_human"]["fp"]["slope"] == 0.5
+
+
+def test_fig7p_arms_differ_only_in_the_belief(backend):
+    """fig7p: three arms against the named persona, with the reach and repositioning, in
+    minimax mode; the feature arm believes the given fit, the geometric arm the given
+    geometric fit (default: the feature fit without weaknesses), the truth arm the persona."""
+    feature = persona_model("short-reach", HumanModel(gamma=0.3))
+    geometric = HumanModel(gamma=0.3, fp=PocketProbabilityMap(0.5, 0.4))
+    options = tiny(opponent="short-reach", planner_human=feature, geometric_human=geometric)
+    arms = GAME_STUDIES["fig7p"].arms(options)
+    assert [a.name for a in arms] == ["short-reach/feature", "short-reach/geometric", "short-reach/truth"]
+    assert [a.robot.human for a in arms] == [feature, geometric, persona_model("short-reach")]
+    assert {(a.opponent, a.robot.opponent_mode, a.robot.kinematic_mode.value) for a in arms} == \
+        {("short-reach", "minimax", "with-repositioning")}
+    opponent = arms[0].agents(backend)[1]
+    assert type(opponent).__name__ == "HumanLike" and opponent.model == persona_model("short-reach")
+    assert GAME_STUDIES["fig7p"].primary(arms) == [(arms[0].name, arms[1].name), (arms[2].name, arms[1].name)]
+    plain = GAME_STUDIES["fig7p"].arms(tiny(planner_human=feature))
+    assert plain[0].opponent == "rail-shy" and plain[1].robot.human == replace(feature, weaknesses=())
+    assert options.to_dict()["geometric_human"]["fp"]["slope"] == 0.5
+    with pytest.raises(ValueError, match="StudyOptions.geometric_human must be a HumanModel"):
+        tiny(geometric_human="flat")
+
+
+def test_fig7p_comparisons_name_the_persona(backend, tmp_path):
+    summary = run_study("fig7p", tiny(games=2, opponent="cut-weak"), tmp_path, LocalBackend, progress=False,
+                        backend=backend, plot=False)
+    assert summary["complete"] and [a["opponent"] for a in summary["arms"]] == ["cut-weak"] * 3
+    assert {c["persona"] for c in summary["comparisons"]} == {"cut-weak"}
+    assert [(c["a"], c["b"]) for c in summary["comparisons"] if c["primary"]] == \
+        [("cut-weak/feature", "cut-weak/geometric"), ("cut-weak/truth", "cut-weak/geometric")]
 
 
 # -- checkpoints ---------------------------------------------------------------------------
@@ -451,4 +484,4 @@ def test_killed_cli_study_resumes(tmp_path):
 
 
 def test_every_study_is_registered():
-    assert sorted(STUDIES) == ["fig10", "fig6", "fig7", "fig7h", "fig8", "greedy", "modes"]
+    assert sorted(STUDIES) == ["fig10", "fig6", "fig7", "fig7h", "fig7p", "fig8", "greedy", "modes"]
