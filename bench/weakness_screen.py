@@ -7,9 +7,12 @@ decisions that change, and the regret of the default belief's stroke under the p
 truth (the persona tree's best Q minus its Q of that stroke; "absent" where the persona
 tree's root, after halving, no longer holds the stroke).  With one persona the result has
 the single-persona shape ({"actions": …}); with several, {"personas": {name: {"actions": …}}}.
+With ``--fitted RUN`` it screens fig7p's arms instead (``screen_fitted``): the feature and the
+geometric models fitted to each persona's strokes, against its truth ({…: {"fitted": …}}).
 
     python bench/weakness_screen.py [--states 200] [--mode with-repositioning] [--seed 1]
                                     [--personas rail-shy …] [--actions paper control]
+                                    [--fitted docs/results/fig7p-run]
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ sys.path.insert(0, str(ROOT))
 
 from physics import CUE, Stroke, Table, break_stroke, rack, simulate
 from planner.game.state import GameState, Group
+from planner.human.fit import load_model
+from planner.human.model import HumanModel
 from planner.human.personas import PERSONAS, persona_model
 from planner.search import PlanConfig, plan
 from workers import LocalBackend
@@ -78,6 +83,35 @@ def screen(games: list[GameState], mode: str, actions: str, backend, persona: st
             "regret_max": round(max(regrets), 5) if regrets else None, "absent": absent}
 
 
+def screen_fitted(games: list[GameState], mode: str, backend, persona: str, feature: HumanModel,
+                  geometric: HumanModel) -> dict:
+    """Fig. 7p's screen (issue 27, item 6): the robot (control, depth 1) believing the
+    feature model fitted to the persona's strokes, the geometric model fitted to the same
+    strokes, and the truth; the share of decisions the two fits decide differently, and
+    each fit's regret under the truth (the truth tree's best Q minus its Q of the fit's
+    stroke; "absent" where the truth tree's root no longer holds it)."""
+    base = PlanConfig(depth=1, kinematic_mode=mode, actions="control", suggestions=500)
+    beliefs = {"feature": feature, "geometric": geometric, "truth": persona_model(persona)}
+    changed, regrets, absent = 0, {"feature": [], "geometric": []}, {"feature": 0, "geometric": 0}
+    decisions = 0
+    for i, game in enumerate(games):
+        plans = {k: plan(game, replace(base, seed=i, human=h), backend) for k, h in beliefs.items()}
+        if any(pl.foul for pl in plans.values()):
+            continue
+        decisions += 1
+        changed += plans["feature"].best.stroke != plans["geometric"].best.stroke
+        truth = plans["truth"]
+        for k, mine in regrets.items():
+            q = [s.q for s in truth.suggestions if s.stroke == plans[k].best.stroke]
+            if q:
+                mine.append(truth.best.q - q[0])
+            else:
+                absent[k] += 1
+    return {"decisions": decisions, "changed_share": round(changed / max(decisions, 1), 4),
+            **{f"regret_{k}": round(statistics.fmean(v), 5) if v else None for k, v in regrets.items()},
+            **{f"absent_{k}": a for k, a in absent.items()}}
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--states", type=int, default=200)
@@ -85,6 +119,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--personas", nargs="+", default=["rail-shy"], choices=PERSONAS)
     ap.add_argument("--actions", nargs="+", default=["paper", "control"], choices=["paper", "control"])
+    ap.add_argument("--fitted", metavar="RUN", help="screen fig7p's arms instead: the fits RUN/<persona>/fit.json "
+                                                     "and fit-geometric.json (bench/run-fig7-personas.sh)")
     args = ap.parse_args(argv)
     began = time.perf_counter()
     games = tables(args.states, args.seed)
@@ -93,8 +129,14 @@ def main(argv: list[str] | None = None) -> None:
            "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], check=False, cwd=ROOT,
                                     capture_output=True, text=True).stdout.strip(),
            "mode": args.mode, "states": len(games)}
-    per = {name: {"actions": {a: screen(games, args.mode, a, backend, name) for a in args.actions}}
-           for name in args.personas}
+    if args.fitted:
+        run = Path(args.fitted)
+        per = {name: {"fitted": screen_fitted(games, args.mode, backend, name, load_model(run / name / "fit.json"),
+                                              load_model(run / name / "fit-geometric.json"))}
+               for name in args.personas}
+    else:
+        per = {name: {"actions": {a: screen(games, args.mode, a, backend, name) for a in args.actions}}
+               for name in args.personas}
     out.update(per[args.personas[0]] if len(per) == 1 else {"personas": per})
     out["seconds"] = round(time.perf_counter() - began, 1)
     print(json.dumps(out, indent=1))
