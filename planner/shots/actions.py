@@ -26,9 +26,9 @@ from planner.robot.reach import (
     admissible_intervals,
     reach_measure,
 )
+from planner.shots.banks import bank_shots
 from planner.shots.candidates import (
     MAX_CUT_DEFAULT,
-    bank_shots,
     candidate_shots,
     candidate_shots_many,
     combination_shots,

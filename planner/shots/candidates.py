@@ -29,12 +29,13 @@ Combination shots (cue → ball A → ball B → pocket) come in the same struct
 ``combinations=True``: ``ball`` is B (the ball to pocket), ``via`` is A (the ball the cue
 ball hits first, −1 for a direct shot), ``cut_angle`` is the cut on A, ``cut_angle2`` the
 cut of A on B, ``d1`` = |cue − A|, ``d_via`` = |A − B|, ``d2`` = |B − aim|.
-One-rail banks (the object ball off one cushion into a pocket) come from ``bank_shots``:
+One-rail banks (the object ball off one cushion into a pocket) come from
+``planner.shots.banks.bank_shots``:
 ``bank`` is the cushion line the object ball's centre bounces on (``CUSHION_LINES``: 0
 x = R, 1 x = L − R, 2 y = R, 3 y = W − R; −1 for every other shot), the object ball aimed
 at the pocket's aim point mirrored in that line (ideal reflection; the simulated AAD finds
 where the real rebound pots), ``d2`` the whole path, ``window`` the directions from the
-object ball whose mirror images pass the jaws (``object_window``).
+object ball whose mirror images pass the jaws (``banks.object_window``).
 All lengths in metres, angles in radians.
 """
 
@@ -51,8 +52,6 @@ from physics import CUE, DEFAULT_PARAMS, OVERLAP_TOL, Params, Table, TableState,
 
 MAX_CUT_DEFAULT = math.radians(80.0)  # Decision: thinner cuts are not planned
 BLOCK_TOL = 1e-9  # m: balls exactly 2R from a path (frozen balls) do not block it
-BANK_MOUTH_CLEAR = 0.15  # m: a bank's bounce this far from every pocket's mouth at least
-BANK_POCKET_OFF = 0.1  # m: the pocket's aim point this far from the cushion line banked off
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,14 +160,14 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     return np.pi - np.mod(np.pi - a, 2 * np.pi)
 
 
-def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def unit_vectors(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = np.hypot(v[..., 0], v[..., 1])
     with np.errstate(invalid="ignore", divide="ignore"):
         u = v / n[..., None]
     return u, n
 
 
-def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Unsigned angle between rows of a and b (n, 2), in [0, π]."""
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
@@ -218,46 +217,6 @@ def jaw_window(
     out[ok, 0] = phi0[ok] + lo[ok]
     out[ok, 1] = phi0[ok] + hi[ok]
     return out
-
-
-def cushion_lines(table: Table, radius: float) -> np.ndarray:
-    """(4, 2) the lines a ball's centre bounces on: (axis, coordinate) — x = R, x = L − R,
-    y = R, y = W − R."""
-    return np.array([(0, radius), (0, table.length - radius), (1, radius), (1, table.width - radius)])
-
-
-def _mirror(xy: np.ndarray, lines: np.ndarray) -> np.ndarray:
-    """(n, 2) points ``xy`` (n, 2) mirrored in cushion lines (n, 2) (axis, coordinate)."""
-    out = xy.copy()
-    axis = lines[:, 0].astype(np.int64)
-    rows = np.arange(len(xy))
-    out[rows, axis] = 2 * lines[:, 1] - xy[rows, axis]
-    return out
-
-
-def _mirror_angle(phi: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """Directions mirrored in a line of constant x (axis 0: φ → π − φ) or y (axis 1: φ → −φ)."""
-    return np.where(axis == 0, np.pi - phi, -phi)
-
-
-def object_window(cands: ShotCandidates, table: Table, params: Params, overlap: float = 0.0) -> np.ndarray:
-    """(n, 2) ``jaw_window`` of every candidate from its pocketed ball (unwrapped around
-    ``object_angle``); for a bank the directions whose mirror images in its cushion line,
-    from the mirrored ball, pass the jaws."""
-    window = jaw_window(cands.object_xy, cands.pocket, cands.object_angle, table, params, overlap)
-    banks = np.flatnonzero(cands.bank >= 0)
-    if len(banks):
-        lines = cushion_lines(table, params.radius)[cands.bank[banks]]
-        window[banks] = _bank_window(cands.object_xy[banks], cands.pocket[banks], cands.object_angle[banks], lines,
-                                     table, params, overlap)
-    return window
-
-
-def _bank_window(obj, pocket, phi0, lines, table: Table, params: Params, overlap: float = 0.0) -> np.ndarray:
-    """The jaw window of banks: seen from the ball's mirror image, mirrored back."""
-    axis = lines[:, 0].astype(np.int64)
-    seen = jaw_window(_mirror(obj, lines), pocket, _mirror_angle(phi0, axis), table, params, overlap)
-    return phi0[:, None] + wrap_angle(np.sort(_mirror_angle(seen, axis[:, None]), axis=1) - phi0[:, None])
 
 
 def shot_layout(
@@ -315,7 +274,18 @@ def candidate_shots(
     Raises ValueError when the cue ball is off the table, a target is the cue ball or not
     on the table, or ``max_cut`` is not in (0, π/2].
     """
+    tg = target_ids(state, targets, max_cut)
     pos = state.positions
+    parts = [_direct(table, pos[None], np.zeros(len(tg), np.int64), tg, params, max_cut)]
+    if combinations and len(tg) >= 2:
+        parts.append(_combinations(table, pos, tg, params, max_cut))
+    return ShotCandidates.concat(parts)
+
+
+def target_ids(state: TableState, targets: Iterable[int], max_cut: float = MAX_CUT_DEFAULT) -> np.ndarray:
+    """The distinct ``targets`` in their order, checked as every shot generator takes them:
+    the cue ball on the table, each target an object ball id (1–15) on the table, and
+    ``max_cut`` in (0, π/2].  Raises ValueError naming the field."""
     if not state.has(CUE):
         raise ValueError("state: ball 0 (the cue ball) must be on the table")
     tg = []
@@ -329,11 +299,7 @@ def candidate_shots(
             tg.append(ball)
     if not (math.isfinite(max_cut) and 0.0 < max_cut <= math.pi / 2):
         raise ValueError(f"max_cut must lie in (0, π/2] radians, got {max_cut!r}")
-    tg_arr = np.array(tg, dtype=np.int64)
-    parts = [_direct(table, pos[None], np.zeros(len(tg_arr), np.int64), tg_arr, params, max_cut)]
-    if combinations and len(tg) >= 2:
-        parts.append(_combinations(table, pos, tg_arr, params, max_cut))
-    return ShotCandidates.concat(parts)
+    return np.array(tg, dtype=np.int64)
 
 
 def combination_shots(
@@ -346,80 +312,7 @@ def combination_shots(
 ) -> ShotCandidates:
     """The two-ball combinations of ``candidate_shots(..., combinations=True)`` alone (the
     same rows, in the same order, without the direct shots before them)."""
-    every = candidate_shots(table, state, targets, params, max_cut=max_cut, combinations=True)
-    return every.take(np.flatnonzero(every.via >= 0))
-
-
-def bank_shots(
-    table: Table,
-    state: TableState,
-    targets: Iterable[int],
-    params: Params = DEFAULT_PARAMS,
-    *,
-    max_cut: float = MAX_CUT_DEFAULT,
-) -> ShotCandidates:
-    """The one-rail banks at ``targets`` (object ball off one cushion into a pocket):
-    target-major, then pocket, then cushion line; only where the bounce falls on the
-    cushion proper, clear of every pocket's mouth (``BANK_MOUTH_CLEAR``), and the pocket
-    does not lie on that cushion."""
-    pos = state.positions
-    if not state.has(CUE):
-        raise ValueError("state: ball 0 (the cue ball) must be on the table")
-    tg = np.array(list(dict.fromkeys(int(b) for b in targets)), np.int64)
-    if len(tg) and (tg.min() < 1 or tg.max() > 15 or np.isnan(pos[tg, 0]).any()):
-        raise ValueError(f"targets: {list(targets)!r} must be object balls on the table")
-    return _banks(table, pos, tg, params, max_cut)
-
-
-def _banks(table: Table, pos: np.ndarray, targets: np.ndarray, params: Params, max_cut: float) -> ShotCandidates:
-    R = params.radius
-    geo = table.geometry(R)
-    ball, pocket, aim = _pocket_rows(table, targets, R)
-    n_lines = 4
-    ball, pocket, aim = np.repeat(ball, n_lines), np.repeat(pocket, n_lines), np.repeat(aim, n_lines, axis=0)
-    bank = np.tile(np.arange(n_lines, dtype=np.int64), len(targets) * geo.mouths.shape[0])
-    lines = cushion_lines(table, R)[bank]
-    axis = lines[:, 0].astype(np.int64)
-    rows = np.arange(len(ball))
-    obj = pos[ball]
-    image = _mirror(aim, lines)
-    span = image[rows, axis] - obj[rows, axis]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = (lines[:, 1] - obj[rows, axis]) / span
-    bounce = obj + s[:, None] * (image - obj)
-    mouth_gap = np.hypot(bounce[:, None, 0] - geo.mouths[None, :, 0], bounce[:, None, 1] - geo.mouths[None, :, 1])
-    on_cushion = ((s > 0) & (s < 1) & (np.abs(aim[rows, axis] - lines[:, 1]) > BANK_POCKET_OFF)
-                  & (mouth_gap.min(axis=1) > BANK_MOUTH_CLEAR))
-    keep = np.flatnonzero(on_cushion)
-    ball, pocket, aim, bank, lines, axis, obj, image, bounce = (
-        a[keep] for a in (ball, pocket, aim, bank, lines, axis, obj, image, bounce))
-    n = len(ball)
-    cue = np.tile(pos[CUE], (n, 1))
-    u, _ = _unit(image - obj)
-    ghost = obj - 2 * R * u
-    v, dist_cg = _unit(ghost - cue)
-    v = np.where((dist_cg > 1e-12)[:, None], v, u)
-    aim_angle = np.arctan2(v[:, 1], v[:, 0])
-    cut = _angle_between(v, u)
-    d1 = np.hypot(obj[:, 0] - cue[:, 0], obj[:, 1] - cue[:, 1])
-    d2 = np.hypot(*(bounce - obj).T) + np.hypot(*(aim - bounce).T)
-    ids = np.arange(16)
-    not_obj = (ids[None, :] == ball[:, None]) | (ids == CUE)[None, :]
-    cue_blocked = segment_blocked(cue, ghost, pos, not_obj, 2 * R)
-    object_blocked = segment_blocked(obj, bounce, pos, not_obj, 2 * R) | segment_blocked(bounce, aim, pos, not_obj, 2 * R)
-    phi0 = np.arctan2(u[:, 1], u[:, 0])
-    window = _bank_window(obj, pocket, phi0, lines, table, params)
-    reachable = _reachable(table, R, bounce, pocket, window)
-    ghost_legal = _legal_positions(table, R, ghost)
-    playable = (cut < max_cut) & reachable & ghost_legal
-    feasible = playable & ~cue_blocked & ~object_blocked
-    return ShotCandidates(
-        ball=ball, pocket=pocket, via=np.full(n, -1, np.int64), bank=bank, aim_angle=aim_angle, cut_angle=cut,
-        cut_angle2=np.zeros(n), object_angle=phi0, window=window, d1=d1, d2=d2, d_via=np.zeros(n),
-        cue_xy=cue, object_xy=obj, via_xy=np.full((n, 2), np.nan), ghost=ghost, aim_point=aim,
-        cue_blocked=cue_blocked, object_blocked=object_blocked, reachable=reachable, ghost_legal=ghost_legal,
-        playable=playable, feasible=feasible,
-    )
+    return _combinations(table, state.positions, target_ids(state, targets, max_cut), params, max_cut)
 
 
 def candidate_shots_many(
@@ -454,7 +347,7 @@ def candidate_shots_many(
     return np.repeat(owner, table.geometry(params.radius).mouths.shape[0]), cands
 
 
-def _pocket_rows(table: Table, balls: np.ndarray, R: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def pocket_rows(table: Table, balls: np.ndarray, R: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n_pockets = table.geometry(R).mouths.shape[0]
     ball = np.repeat(balls, n_pockets)
     pocket = np.tile(np.arange(n_pockets, dtype=np.int64), len(balls))
@@ -466,18 +359,18 @@ def _direct(table: Table, positions: np.ndarray, owner: np.ndarray, targets: np.
     """The direct shots at targets[k] of the state positions[owner[k]] (S, 16, 2), into
     each pocket."""
     R = params.radius
-    ball, pocket, aim = _pocket_rows(table, targets, R)
+    ball, pocket, aim = pocket_rows(table, targets, R)
     n = len(ball)
     pos = positions[np.repeat(owner, table.geometry(R).mouths.shape[0])]  # (n, 16, 2): each row's table
     rows = np.arange(n)
     cue = pos[:, CUE].copy()
     obj = pos[rows, ball]
-    u, d2 = _unit(aim - obj)
+    u, d2 = unit_vectors(aim - obj)
     ghost = obj - 2 * R * u
-    v, dist_cg = _unit(ghost - cue)
+    v, dist_cg = unit_vectors(ghost - cue)
     v = np.where((dist_cg > 1e-12)[:, None], v, u)  # cue ball already at the ghost: aim along û
     aim_angle = np.arctan2(v[:, 1], v[:, 0])
-    cut = _angle_between(v, u)
+    cut = angle_between(v, u)
     d1 = np.hypot(obj[:, 0] - cue[:, 0], obj[:, 1] - cue[:, 1])
     ids = np.arange(16)
     not_obj = ids[None, :] == ball[:, None]
@@ -486,7 +379,7 @@ def _direct(table: Table, positions: np.ndarray, owner: np.ndarray, targets: np.
     object_blocked = segment_blocked(obj, aim, pos, not_obj | cue_col, 2 * R)
     phi0 = np.arctan2(u[:, 1], u[:, 0])
     window = jaw_window(obj, pocket, phi0, table, params)
-    reachable = _reachable(table, R, obj, pocket, window)
+    reachable = pocket_reachable(table, R, obj, pocket, window)
     ghost_legal = _ghost_legal(table, R, obj, ghost, window)
     playable = (cut < max_cut) & reachable & ghost_legal
     feasible = playable & ~cue_blocked & ~object_blocked
@@ -500,7 +393,7 @@ def _direct(table: Table, positions: np.ndarray, owner: np.ndarray, targets: np.
     )
 
 
-def _legal_positions(table: Table, R: float, xy: np.ndarray) -> np.ndarray:
+def legal_positions(table: Table, R: float, xy: np.ndarray) -> np.ndarray:
     """(n,) a ball centre may stand at each of ``xy`` (n, 2) (``physics.engine.outside_depth``;
     points inside the rectangle shrunk by R and clear of the jaws are legal without asking)."""
     geo = table.geometry(R)
@@ -515,16 +408,16 @@ def _legal_positions(table: Table, R: float, xy: np.ndarray) -> np.ndarray:
 
 def _ghost_legal(table: Table, R: float, obj: np.ndarray, ghost: np.ndarray, window: np.ndarray) -> np.ndarray:
     """(n,) the ghost ball of the aim point, or of a window edge direction, is legal."""
-    ok = _legal_positions(table, R, ghost)
+    ok = legal_positions(table, R, ghost)
     rows = np.flatnonzero(~ok & ~np.isnan(window[:, 0]))
     if len(rows):
         phi = window[rows]  # (r, 2) the window's edge directions
         edges = obj[rows, None, :] - 2 * R * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
-        ok[rows] = _legal_positions(table, R, edges.reshape(-1, 2)).reshape(-1, 2).any(axis=1)
+        ok[rows] = legal_positions(table, R, edges.reshape(-1, 2)).reshape(-1, 2).any(axis=1)
     return ok
 
 
-def _reachable(table: Table, R: float, obj: np.ndarray, pocket: np.ndarray, window: np.ndarray) -> np.ndarray:
+def pocket_reachable(table: Table, R: float, obj: np.ndarray, pocket: np.ndarray, window: np.ndarray) -> np.ndarray:
     out = pocket_outward(table, R)[pocket]
     mouth = table.geometry(R).mouths[pocket, :2]
     table_side = np.einsum("ij,ij->i", obj - mouth, out) < 0.0
@@ -539,19 +432,19 @@ def _combinations(table: Table, pos: np.ndarray, targets: np.ndarray, params: Pa
     first, second = first[keep], second[keep]
     n_pockets = table.geometry(R).mouths.shape[0]
     via = np.repeat(first, n_pockets)
-    ball, pocket, aim = _pocket_rows(table, second, R)
+    ball, pocket, aim = pocket_rows(table, second, R)
     n = len(ball)
     cue = pos[CUE].copy()
     a_xy, b_xy = pos[via], pos[ball]
-    u, d2 = _unit(aim - b_xy)
+    u, d2 = unit_vectors(aim - b_xy)
     ghost_b = b_xy - 2 * R * u
-    w, _ = _unit(ghost_b - a_xy)
+    w, _ = unit_vectors(ghost_b - a_xy)
     ghost_a = a_xy - 2 * R * w
-    v, dist_cg = _unit(ghost_a - cue[None, :])
+    v, dist_cg = unit_vectors(ghost_a - cue[None, :])
     v = np.where((dist_cg > 1e-12)[:, None], v, w)
     aim_angle = np.arctan2(v[:, 1], v[:, 0])
-    cut1 = _angle_between(v, w)
-    cut2 = _angle_between(w, u)
+    cut1 = angle_between(v, w)
+    cut2 = angle_between(w, u)
     d1 = np.hypot(a_xy[:, 0] - cue[0], a_xy[:, 1] - cue[1])
     d_via = np.hypot(b_xy[:, 0] - a_xy[:, 0], b_xy[:, 1] - a_xy[:, 1])
     ids = np.arange(16)
@@ -563,8 +456,8 @@ def _combinations(table: Table, pos: np.ndarray, targets: np.ndarray, params: Pa
     object_blocked = segment_blocked(a_xy, ghost_b, pos, excl, 2 * R) | segment_blocked(b_xy, aim, pos, excl, 2 * R)
     phi0 = np.arctan2(u[:, 1], u[:, 0])
     window = jaw_window(b_xy, pocket, phi0, table, params)
-    reachable = _reachable(table, R, b_xy, pocket, window)
-    ghost_legal = _legal_positions(table, R, ghost_a) & _ghost_legal(table, R, b_xy, ghost_b, window)
+    reachable = pocket_reachable(table, R, b_xy, pocket, window)
+    ghost_legal = legal_positions(table, R, ghost_a) & _ghost_legal(table, R, b_xy, ghost_b, window)
     playable = (cut1 < max_cut) & (cut2 < max_cut) & reachable & ghost_legal
     feasible = playable & ~cue_blocked & ~object_blocked
     return ShotCandidates(

@@ -34,7 +34,8 @@ from physics import (
     slip_friction,
 )
 from planner.game.skill import PlayerSkill
-from planner.shots.candidates import ShotCandidates, cushion_lines, object_window, wrap_angle
+from planner.shots.banks import cushion_lines, object_window
+from planner.shots.candidates import ShotCandidates, wrap_angle
 from planner.shots.probability import pocket_probability, pocket_probability_within
 
 AAD_TOL = 1e-5  # rad: bracket width at which bisection stops

@@ -1,4 +1,4 @@
-"""One-rail banks (planner.shots.candidates.bank_shots): the object ball aimed at the
+"""One-rail banks (planner.shots.banks.bank_shots): the object ball aimed at the
 pocket mirrored in a cushion line, found by the simulated AAD where the real rebound pots,
 and offered at the root where no direct pot is good."""
 
@@ -10,7 +10,7 @@ import pytest
 from physics import CUE, DEFAULT_PARAMS, Stroke, Table, TableState, simulate
 from planner.game.skill import ROBOT_DEFAULT
 from planner.shots.actions import pot_actions
-from planner.shots.candidates import bank_shots, cushion_lines, object_window
+from planner.shots.banks import bank_shots, cushion_lines, object_window
 from planner.shots.geometric_aad import default_impulse
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.simulated_aad import simulated_aad

@@ -10,7 +10,13 @@ import pytest
 
 from physics import CUE, DEFAULT_PARAMS, EIGHT, Table, TableState, validate_state
 from planner.game.state import GameState, Group
-from planner.shots.candidates import MAX_CUT_DEFAULT, candidate_shots, shot_layout, wrap_angle
+from planner.shots.candidates import (
+    MAX_CUT_DEFAULT,
+    candidate_shots,
+    combination_shots,
+    shot_layout,
+    wrap_angle,
+)
 
 TABLE = Table.preset("8ft")
 L, W = TABLE.length, TABLE.width
@@ -205,6 +211,25 @@ def test_targets_come_from_the_rules_and_the_8_only_once_the_group_is_cleared():
     np.testing.assert_array_equal(c.ball, np.full(6, EIGHT))
     open_table = game(positions, (Group.OPEN, Group.OPEN))
     assert open_table.targets() == (3, 10)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_combination_shots_are_the_combinations_of_candidate_shots(seed):
+    """``combination_shots`` alone equals the combination rows of ``candidate_shots(...,
+    combinations=True)``, field by field and in order; one target has none; its targets
+    are checked as ``candidate_shots`` checks them."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform((0.1, 0.1), (L - 0.1, W - 0.1), (8, 2))
+    state = TableState.from_positions({b: tuple(xy[i]) for i, b in enumerate((0, 1, 2, 3, 9, 10, 11, 8))})
+    both = candidate_shots(TABLE, state, [1, 2, 3, 8], combinations=True)
+    alone = combination_shots(TABLE, state, [1, 2, 3, 8])
+    rows = np.flatnonzero(both.via >= 0)
+    assert len(alone) == len(rows) == 4 * 3 * 6
+    for f in ("ball", "via", "pocket", "aim_angle", "cut_angle", "cut_angle2", "d1", "d_via", "d2", "feasible"):
+        np.testing.assert_array_equal(getattr(alone, f), getattr(both, f)[rows])
+    assert len(combination_shots(TABLE, state, [2])) == 0
+    with pytest.raises(ValueError, match="targets: ball 4 is not on the table"):
+        combination_shots(TABLE, state, [1, 4])
 
 
 def test_combinations_are_switchable_and_a_straight_combination_has_no_cut():
