@@ -10,7 +10,9 @@ service pays once.  Prints JSON.  ``--digest`` prints instead the digest of six 
 plans (the first three broken racks × without-repositioning and without-constraints, seeds
 0–2): equal digests, identical plans (a speed change must keep it; a behaviour change says
 so).
-``--actions control paper`` times both action sets on the same racks (``PlanConfig.actions``).
+``--actions control paper`` times both action sets on the same racks (``PlanConfig.actions``);
+``--human-models default docs/results/fig7p-run/rail-shy/fit.json`` times the planner under
+each belief (a feature model's weaknesses are evaluated per shot at every leaf).
 Usage: python bench/planner.py [--states 4] [--threads 2] [--depth2 [--d2-states N]] [--actions …] | --digest
 """
 
@@ -33,6 +35,8 @@ import numpy as np
 from physics import Table, break_stroke, simulate
 from planner.game.rules import apply_shot
 from planner.game.state import new_game, place_cue_ball
+from planner.human.fit import load_model
+from planner.human.model import HumanModel
 from planner.search import PlanConfig, plan
 from workers import LocalBackend
 
@@ -105,12 +109,14 @@ def scattered(n: int):
     return out
 
 
-def measure(games, depth: int, threads: int, kinematics: str, actions: str = "control") -> dict:
+def measure(games, depth: int, threads: int, kinematics: str, actions: str = "control",
+            human: tuple[str, HumanModel] = ("default", HumanModel())) -> dict:
     rows = []
     for i, game in enumerate(games):
         backend = TimedBackend(LocalBackend(threads=threads))
         t0 = time.perf_counter()
-        result = plan(game, PlanConfig(depth=depth, seed=i, kinematic_mode=kinematics, actions=actions), backend)
+        cfg = PlanConfig(depth=depth, seed=i, kinematic_mode=kinematics, actions=actions, human=human[1])
+        result = plan(game, cfg, backend)
         seconds = time.perf_counter() - t0
         rows.append({
             "seconds": seconds, "simulations": result.stats.simulations,
@@ -121,7 +127,8 @@ def measure(games, depth: int, threads: int, kinematics: str, actions: str = "co
     rate = [r["simulations"] / r["seconds"] for r in rows]
     raw = [r["simulations"] / r["sim_seconds"] for r in rows if r["sim_seconds"] > 0]
     return {
-        "depth": depth, "threads": threads, "kinematics": kinematics, "actions": actions, "states": len(rows),
+        "depth": depth, "threads": threads, "kinematics": kinematics, "actions": actions, "human": human[0],
+        "states": len(rows),
         "plan_seconds_median": statistics.median(secs), "plan_seconds_max": max(secs),
         "plan_seconds": [round(x, 4) for x in secs],
         "simulations_median": statistics.median(sims),
@@ -157,7 +164,11 @@ def main() -> None:
     ap.add_argument("--digest", action="store_true", help="only the digest of six depth-2 plans")
     ap.add_argument("--actions", nargs="+", default=["control"], choices=["control", "paper"],
                     help="action sets timed, alternated state by state set (PlanConfig.actions)")
+    ap.add_argument("--human-models", nargs="+", default=["default"], metavar="MODEL",
+                    help="the planner's human models timed: 'default' or a model.json (robopool fit), e.g. a "
+                         "feature model whose weaknesses every leaf evaluates per shot")
     args = ap.parse_args()
+    humans = [(m, HumanModel() if m == "default" else load_model(m)) for m in args.human_models]
     if args.digest:
         emit(plan_digest(args.threads), args)
         return
@@ -177,10 +188,12 @@ def main() -> None:
            "results": []}
     for threads in sorted({1, args.threads}):
         for actions in args.actions:
-            out["results"].append(measure(games[: args.states], 1, threads, args.kinematics, actions))
+            for human in humans:
+                out["results"].append(measure(games[: args.states], 1, threads, args.kinematics, actions, human))
     if args.depth2:
         for actions in args.actions:
-            out["results"].append(measure(games[:n2], 2, args.threads, args.kinematics, actions))
+            for human in humans:
+                out["results"].append(measure(games[:n2], 2, args.threads, args.kinematics, actions, human))
     emit(out, args)
 
 
