@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.special import ndtr
 
 from physics import DEFAULT_PARAMS, Params, Table, TableState
 from planner.game.skill import IMPULSE_FLOOR, PlayerSkill
@@ -211,23 +212,43 @@ def matched_noise(
             return None
         widest = potting[0][int(np.argmax(potting[0][:, 1] - potting[0][:, 0]))]
         aim = 0.5 * float(widest[0] + widest[1])
-        at = replace(pots, mu_theta=np.array([aim]))
+        ps = PsBySigma(pots, aim)
         high = min(sigma_range[1], grid_sigma)
-        if _ps(at, high) <= p or grid_sigma >= sigma_range[1]:
+        if ps(high) <= p or grid_sigma >= sigma_range[1]:
             break
         grid_sigma = min(2.0 * grid_sigma, sigma_range[1])
     out = float(wrap_angle(aim))
     low = sigma_range[0]
-    if _ps(at, low) <= p:
+    if ps(low) <= p:
         return out, low
-    if _ps(at, high) >= p:
+    if ps(high) >= p:
         return out, high
     for _ in range(60):  # Ps(low) > p ≥ Ps(high): bisect
         mid = 0.5 * (low + high)
-        low, high = (mid, high) if _ps(at, mid) > p else (low, mid)
+        low, high = (mid, high) if ps(mid) > p else (low, mid)
     return out, 0.5 * (low + high)
 
 
-def _ps(pots: PotSet, sigma: float) -> float:
-    """Eq. (10) over the one candidate's pot set ``pots`` at its aim with angle noise ``sigma``."""
-    return float(replace(pots, sigma_theta=sigma).probability()[0])
+class PsBySigma:
+    """σ ↦ eq. (10) over the one candidate's pot set ``pots`` aimed at ``aim``: the number
+    ``PotSet.probability`` gives with that aim and σθ = σ, operation for operation (Φ of
+    every interval at once, then the same sums in the same order), without rebuilding
+    the PotSet at each of the bisection's ~60 steps."""
+
+    def __init__(self, pots: PotSet, aim: float) -> None:
+        per_node = pots.intervals[0]
+        self.lo = np.concatenate([iv[:, 0] for iv in per_node])
+        self.hi = np.concatenate([iv[:, 1] for iv in per_node])
+        self.ends = np.cumsum([len(iv) for iv in per_node])
+        self.weights = pots.weights
+        self.mu = np.float64(aim)
+
+    def __call__(self, sigma: float) -> float:
+        sigma = np.float64(sigma)
+        p = np.clip(ndtr((self.hi - self.mu) / sigma) - ndtr((self.lo - self.mu) / sigma), 0.0, 1.0)
+        out = np.zeros(1)
+        start = 0
+        for w, end in zip(self.weights, self.ends, strict=True):
+            out[0] += w * p[start:end].sum()
+            start = end
+        return float(np.minimum(out, 1.0)[0])

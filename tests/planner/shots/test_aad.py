@@ -4,6 +4,7 @@ not (throw, jaws, partial blocking), its laws, the impulse windows of eq. (10), 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import replace
 
@@ -31,7 +32,7 @@ from planner.shots.geometric_aad import (
     geometric_aad,
     throw_angle,
 )
-from planner.shots.pot_set import POT_SET_TOL, matched_noise, pot_set_probability
+from planner.shots.pot_set import POT_SET_TOL, PsBySigma, matched_noise, pot_set_probability
 from planner.shots.probability import MATCHED_SIGMA_RANGE, matching_sigma
 from planner.shots.simulated_aad import corridor_states, pot_mask, simulated_aad
 
@@ -305,6 +306,20 @@ def test_matched_noise_pots_with_the_asked_probability_over_the_pot_set(name, p)
     assert ps == pytest.approx(p, abs=0.01)
     _, certain = matched_noise(TABLE, state, cands, res, k, 1.0, HUMAN_DEFAULT)
     assert certain == MATCHED_SIGMA_RANGE[0]
+
+
+@pytest.mark.parametrize("name", ["straight side", "30° cut corner"])
+def test_matched_noise_evaluates_ps_exactly_as_the_pot_set_does(name):
+    """matched_noise's σ ↦ Ps (one row, at its aim) is ``PotSet.probability`` with that aim
+    and σθ, to the last bit — its speed-up changes no number a study depends on."""
+    balls, pocket = CLEAN[name]
+    state, cands, k, res = one(balls, 1, pocket, skill=HUMAN_DEFAULT)
+    pots = pot_set_probability(TABLE, state, cands, res, HUMAN_DEFAULT, rows=np.array([k]))
+    aim = float(res.theta_m[k]) + 1e-4
+    ps = PsBySigma(pots, aim)
+    for sigma in (1e-4, 3e-3, 0.011, 0.05, 0.3):
+        slow = dataclasses.replace(pots, mu_theta=np.array([aim]), sigma_theta=sigma).probability()[0]
+        assert ps(sigma) == float(slow)
 
 
 def test_matched_noise_integrates_an_impulse_noise_that_stops_the_ball_short():
