@@ -59,6 +59,7 @@ from physics import Stroke, Table, break_stroke, rack, simulate
 
 MIN_CONFIDENCE = 0.9
 ANGLE_TOL, IMPULSE_TOL = math.radians(0.5), 0.05  # the same stroke: this close in aim and in impulse (relative)
+EXECUTIONS = 64  # noisy executions of each chosen stroke on the true table
 
 
 def post_break_state(table: Table, rng: np.random.Generator, seed: int):
@@ -174,11 +175,20 @@ def percentiles(values) -> dict:
     return {k: round(float(np.percentile(v, p)), 3) for k, p in (("median", 50), ("p95", 95), ("p99", 99), ("max", 100))}
 
 
-def plan_case(table: Table, seed: int, size: tuple[int, int], control: bool = False) -> dict:
+def plan_case(table: Table, seed: int, size: tuple[int, int], errors_mm: np.ndarray | None = None,
+              executions: int = EXECUTIONS) -> dict:
     """One frame's plans (depth 1, the planner's defaults, seed ``seed``) from the true
-    state and from the detected state file; with ``control`` also from the true state
-    with each ball moved as far as detection moved it, in a random direction (how much
-    of the difference any error of that size would make)."""
+    state and from the detected state file (its certain balls); with ``errors_mm`` also
+    from the control: the true state with each ball moved by an error drawn from those
+    (the detector's own distribution, in a random direction; redrawn while balls overlap).
+
+    Each plan's choice is compared with the true state's: the same shot (kind, ball,
+    pocket) and the same stroke (also within ``ANGLE_TOL`` and ``IMPULSE_TOL``).  Each is
+    then judged on the true table: ``q_regret``, the true plan's Q of its best less its Q
+    of the same shot (kind, ball, pocket, spin; the nearest impulse), None where the true
+    plan has no such shot; and the stroke itself executed ``executions`` times on the true
+    table with the robot's noise (common random numbers across the plans): the share that
+    pots legally, fouls, wins and loses."""
     from planner.search import PlanConfig, plan
     from services.io import game_from_file
     from workers import LocalBackend
@@ -188,55 +198,129 @@ def plan_case(table: Table, seed: int, size: tuple[int, int], control: bool = Fa
     det = Detector(Calibration(corners, cam.size, cam.K, cam.dist), table, background).detect(frame)
     seen = state_dict(det, table, MIN_CONFIDENCE)["balls"]
     true = {str(int(b)): [float(v) for v in scene.balls.positions[b]] for b in scene.balls.on_table}
-    config, backend = PlanConfig(depth=1, seed=seed), LocalBackend()
+    config, backend = PlanConfig(depth=1, seed=seed, suggestions=1000), LocalBackend()
     out: dict = {"seed": seed, "balls": len(true), "seen": len(seen)}
-    plans = {}
-    cases = [("true", true), ("detected", seen)]
-    if control:  # the true state moved as far as detection moved each ball, in a random direction
-        rng = np.random.default_rng(10_000 + seed)
-        moved = {}
-        for b, xy in true.items():
-            e = float(np.hypot(*(np.array(seen[b]) - xy))) if b in seen else 0.0
-            a = rng.uniform(0, 2 * math.pi)
-            moved[b] = [xy[0] + e * math.cos(a), xy[1] + e * math.sin(a)]
-        cases.append(("moved", moved))
-    for name, balls in cases:
-        try:
-            game = game_from_file({"table": table.name, "balls": balls, "ball_in_hand": "0" not in balls})
-        except ValueError as err:
-            out[name] = {"error": str(err)}
-            continue
-        plans[name] = plan(game, config, backend)
-        b = plans[name].best
-        out[name] = {"kind": b.kind, "ball": b.ball, "pocket": b.pocket, "angle": b.stroke.angle,
-                     "impulse": b.stroke.impulse, "foul": plans[name].foul}
-    for other, suffix in (("detected", ""), ("moved", "_moved")):
-        if other == "moved" and not control:
-            continue
-        if "true" not in plans or other not in plans:
-            out["same_shot" + suffix] = out["same_stroke" + suffix] = False
-            continue
-        t, d = plans["true"], plans[other]
-        same_shot = (t.foul, t.best.kind, t.best.ball, t.best.pocket) == (d.foul, d.best.kind, d.best.ball, d.best.pocket)
-        da = abs(math.remainder(t.stroke.angle - d.stroke.angle, 2 * math.pi))
-        out["same_shot" + suffix] = same_shot
-        out["angle_diff_deg" + suffix] = round(math.degrees(da), 4)
-        out["same_stroke" + suffix] = bool(same_shot and da <= ANGLE_TOL
-                                           and abs(t.stroke.impulse - d.stroke.impulse) <= IMPULSE_TOL * t.stroke.impulse)
+    games = {"true": game_from_file(_state_file(table, true))}
+    try:
+        games["detected"] = game_from_file(_state_file(table, seen))
+    except ValueError as err:
+        out["detected_error"] = str(err)
+    if errors_mm is not None:
+        games["control"] = _control_game(table, true, errors_mm, np.random.default_rng(10_000 + seed))
+    plans = {name: plan(game, config, backend) for name, game in games.items()}
+    truth = plans["true"]
+    outcomes = {name: executed_outcomes(games["true"], p, config, seed, executions) for name, p in plans.items()}
+    for name, p in plans.items():
+        b = p.best
+        row = {"kind": b.kind, "ball": b.ball, "pocket": b.pocket, "angle": b.stroke.angle, "impulse": b.stroke.impulse,
+               "foul": p.foul, "q": b.q, **outcomes[name]}
+        if name != "true":
+            same_shot = _shot(truth) == _shot(p)
+            da = abs(math.remainder(truth.stroke.angle - p.stroke.angle, 2 * math.pi))
+            row |= {"same_shot": same_shot, "angle_diff_deg": round(math.degrees(da), 4),
+                    "same_stroke": bool(same_shot and da <= ANGLE_TOL and abs(truth.stroke.impulse - p.stroke.impulse)
+                                        <= IMPULSE_TOL * truth.stroke.impulse),
+                    "q_regret": q_regret(truth, p),
+                    "pot_regret": outcomes["true"]["pots"] - outcomes[name]["pots"]}
+        out[name] = row
     return out
+
+
+def _state_file(table: Table, balls: dict) -> dict:
+    return {"table": table.name, "balls": balls, "ball_in_hand": "0" not in balls}
+
+
+def _control_game(table: Table, true: dict, errors_mm: np.ndarray, rng: np.random.Generator):
+    """The true state with each ball moved by one of ``errors_mm`` in a random direction,
+    redrawn (up to 50 times) while a ball overlaps another or leaves the table."""
+    from services.io import game_from_file
+
+    for _ in range(50):
+        e = rng.choice(errors_mm, len(true)) / 1000
+        a = rng.uniform(0, 2 * math.pi, len(true))
+        moved = {b: [xy[0] + e[i] * math.cos(a[i]), xy[1] + e[i] * math.sin(a[i])] for i, (b, xy) in enumerate(true.items())}
+        try:
+            return game_from_file(_state_file(table, moved))
+        except ValueError:
+            continue
+    raise RuntimeError("the control: no draw of the errors left the balls apart in 50 tries")
+
+
+def _shot(p) -> tuple:
+    return (p.foul, p.best.kind, p.best.ball, p.best.pocket)
+
+
+def q_regret(truth, other) -> float | None:
+    """The true plan's Q of its best less its Q of ``other``'s chosen shot: the suggestion
+    of the same kind, ball, pocket and spin with the nearest impulse, then angle (None:
+    the true plan has no such shot; 0 where both plans found no stroke)."""
+    if truth.foul or other.foul:
+        return 0.0 if truth.foul and other.foul else None
+    b = other.best
+    same = [s for s in truth.suggestions if (s.kind, s.ball, s.pocket) == (b.kind, b.ball, b.pocket)
+            and abs(s.stroke.top - b.stroke.top) < 1e-9 and abs(s.stroke.side - b.stroke.side) < 1e-9]
+    if not same:
+        return None
+    m = min(same, key=lambda s: (abs(math.log(s.stroke.impulse / b.stroke.impulse)),
+                                 abs(math.remainder(s.stroke.angle - b.stroke.angle, 2 * math.pi))))
+    return float(truth.q - m.q)
+
+
+def executed_outcomes(game, p, config, seed: int, n: int) -> dict:
+    """``p``'s chosen stroke played ``n`` times on ``game`` (the true table) as the world
+    plays it (planner.game.runner.execute: placement, reach, the robot's noise, physics,
+    rules), execution i with the noise of stroke number i of game ``seed``: shares that pot
+    legally, foul, win and lose."""
+    from planner.game.agent import Action
+    from planner.game.runner import execute
+
+    class Robot:
+        name, skill, reach = "robot", config.robot, config.kinematic_mode
+
+    action = Action(None if p.foul else p.stroke, placement=p.placement, ball=p.ball, pocket=p.pocket,
+                    reposition=p.repositioned)
+    verdicts = [execute(game, action, Robot(), seed, i, config.profile, config.params)[1] for i in range(n)]
+    me = game.to_move
+    return {"pots": sum(v.legal_pot for v in verdicts) / n, "fouls": sum(bool(v.foul) for v in verdicts) / n,
+            "wins": sum(v.winner == me for v in verdicts) / n,
+            "losses": sum(v.winner is not None and v.winner != me for v in verdicts) / n}
 
 
 def plans_summary(rows: list[dict]) -> dict:
-    n = len(rows)
-    out: dict = {"states": n}
-    for suffix in ("", "_moved"):
-        if "same_shot" + suffix not in rows[0]:
+    out: dict = {"states": len(rows)}
+    for name in ("detected", "control"):
+        have = [r for r in rows if name in r]
+        if not have:
             continue
-        out |= {"same_shot" + suffix: sum(r["same_shot" + suffix] for r in rows),
-                "same_stroke" + suffix: sum(r["same_stroke" + suffix] for r in rows),
-                "same_stroke_share" + suffix: round(sum(r["same_stroke" + suffix] for r in rows) / n, 4)}
-    out["differing"] = [r for r in rows if not r["same_stroke"]]
+        qs = [r[name]["q_regret"] for r in have if r[name]["q_regret"] is not None]
+        pots = [r[name]["pot_regret"] for r in have]
+        out[name] = {
+            "states": len(have),
+            "same_shot": sum(r[name]["same_shot"] for r in have),
+            "same_stroke": sum(r[name]["same_stroke"] for r in have),
+            "same_stroke_share": round(sum(r[name]["same_stroke"] for r in have) / len(have), 4),
+            "q_regret": {"matched": len(qs), "mean": _mean(qs), "median": _median(qs),
+                         "p90": None if not qs else round(float(np.percentile(qs, 90)), 4),
+                         "above_0.05": sum(q > 0.05 for q in qs)},
+            "pot_regret": {"mean": _mean(pots), "se": None if len(pots) < 2 else
+                           round(float(np.std(pots, ddof=1) / math.sqrt(len(pots))), 4)},
+            "pots": _mean([r[name]["pots"] for r in have]), "fouls": _mean([r[name]["fouls"] for r in have]),
+        }
+    out["true"] = {"pots": _mean([r["true"]["pots"] for r in rows]), "fouls": _mean([r["true"]["fouls"] for r in rows])}
+    if "control" in out:  # perception against the control, state by state
+        both = [r for r in rows if "detected" in r and "control" in r]
+        d = [r["control"]["pot_regret"] - r["detected"]["pot_regret"] for r in both]
+        out["detected_minus_control_pot_regret"] = {"mean": _mean([-v for v in d]), "se": None if len(d) < 2 else
+                                                    round(float(np.std(d, ddof=1) / math.sqrt(len(d))), 4)}
     return out
+
+
+def _mean(v) -> float | None:
+    return None if len(v) == 0 else round(float(np.mean(v)), 4)
+
+
+def _median(v) -> float | None:
+    return None if len(v) == 0 else round(float(np.median(v)), 4)
 
 
 def timing(table: Table, seed: int, n: int, size: tuple[int, int]) -> dict:

@@ -115,10 +115,11 @@ def find_edges(score: np.ndarray, centres: np.ndarray, radii: np.ndarray, min_le
     theta = np.arange(N_RAYS) * (2 * np.pi / N_RAYS)
     direction = np.stack([np.cos(theta), np.sin(theta)], -1)  # (N, 2)
     n_s = int(np.ceil((OUTER - INNER) * radii.max() / STEP_PX)) + 1
-    rho = INNER * radii[..., None] + np.arange(n_s)[None, None, :] * STEP_PX  # (K, N, S)
-    pts = centres[:, None, None, :] + rho[..., None] * direction[None, :, None, :]  # (K, N, S, 2)
-    mx = pts[..., 0].reshape(k * N_RAYS, n_s).astype(np.float32)
-    my = pts[..., 1].reshape(k * N_RAYS, n_s).astype(np.float32)
+    rho = (INNER * radii[..., None] + np.arange(n_s)[None, None, :] * STEP_PX).astype(np.float32)  # (K, N, S)
+    c = centres.astype(np.float32)
+    d = direction.astype(np.float32)
+    mx = (c[:, None, None, 0] + rho * d[None, :, None, 0]).reshape(k * N_RAYS, n_s)
+    my = (c[:, None, None, 1] + rho * d[None, :, None, 1]).reshape(k * N_RAYS, n_s)
     prof = cv2.remap(score, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
     prof = prof.reshape(k, N_RAYS, n_s)
     rim = np.clip(np.rint((radii - 2.0 - INNER * radii) / STEP_PX).astype(int), 0, n_s - 2)  # (K, N)
@@ -169,13 +170,15 @@ def silhouette_radii(camera: Camera, xy: np.ndarray, n_rays: int = N_RAYS) -> tu
     return c_px, out
 
 
-def angular_gap(valid: np.ndarray) -> float:
-    """The largest run of rays without an edge, as an angle (rad); 2π when none has one."""
-    if not valid.any():
-        return 2 * np.pi
-    on = np.flatnonzero(valid)
-    gaps = np.diff(np.concatenate([on, [on[0] + len(valid)]]))
-    return float(gaps.max() * 2 * np.pi / len(valid))
+def angular_gaps(valid: np.ndarray) -> np.ndarray:
+    """(K,) the largest run of rays without an edge in each row of ``valid`` (K, N), as an
+    angle (rad; 2π when none has one): from each ray with an edge back to the one before
+    it, round the circle."""
+    k, n = valid.shape
+    twice = np.concatenate([valid, valid], axis=1)
+    last = np.maximum.accumulate(np.where(twice, np.arange(2 * n), -1), axis=1)  # the last edge at or before each ray
+    steps = np.where(twice[:, n:], np.arange(n, 2 * n) - last[:, n - 1:2 * n - 1], 0).max(axis=1)
+    return np.where(valid.any(axis=1), steps, n) * (2 * np.pi / n)
 
 
 @dataclass(frozen=True)
@@ -220,45 +223,95 @@ def _robust(fit, points: np.ndarray):
 
 def fit_on_camera(camera: Camera, points: np.ndarray, xy0: np.ndarray) -> BallFit | None:
     """The ball centre (X, Y, R) whose silhouette passes through edge ``points`` (M, 2) px."""
-    if len(points) < 6:
-        return None
+    points = np.asarray(points, dtype=np.float64).reshape(1, -1, 2)
+    return fit_balls_on_camera(camera, points, np.ones(points.shape[:2], bool), np.asarray(xy0)[None])[0]
+
+
+def fit_balls_on_camera(camera: Camera, points: np.ndarray, valid: np.ndarray, xy0: np.ndarray) -> list[BallFit | None]:
+    """``fit_on_camera`` for K balls at once: edge ``points`` (K, N, 2) px of which
+    ``valid`` (K, N) count, starting from table ``xy0`` (K, 2); None for a ball with fewer
+    than 6 edges.  Each ball is its own Gauss–Newton (its 3 × 3 normal equations), the
+    K of them stepped together."""
+    points = np.asarray(points, dtype=np.float64)
+    valid = np.asarray(valid, dtype=bool) & (valid.sum(axis=1, keepdims=True) >= 6)
+    k, n = valid.shape
+    w = np.zeros((k, n, 3))
+    if valid.any():
+        w[valid] = camera.rays(points[valid])
+    x = np.column_stack([np.asarray(xy0, dtype=np.float64).reshape(k, 2), np.zeros(k)])
+    x = _camera_gauss_newton(camera, w, valid, x)
+    res = _silhouette_residual(camera, w, x)[0]
+    # one round of outlier rejection: edges whose residual exceeds max(3 MAD, 0.6 px), then fit again
+    mad = _row_medians(np.abs(res - _row_medians(res, valid)[:, None]), valid)[:, None]
+    bad = valid & (np.abs(res) > np.maximum(3.0 * 1.4826 * mad, 0.6))
+    keep = valid & ~bad
+    again = (keep.sum(axis=1) >= 6) & bad.any(axis=1)
+    keep[~again] = valid[~again]
+    if again.any():
+        x[again] = _camera_gauss_newton(camera, w[again], keep[again], x[again])
+        res[again] = _silhouette_residual(camera, w[again], x[again])[0]
+    centres = np.column_stack([x[:, :2], np.full(k, R)])
+    px = camera.project(centres)
+    d = np.linalg.norm(centres - camera.centre, axis=1)
+    radius = camera.focal_px * np.tan(np.arcsin(R / d))
+    used = keep.sum(axis=1)
+    rms = np.sqrt(np.where(keep, res * res, 0.0).sum(axis=1) / np.maximum(used, 1))
+    return [BallFit(x[i, :2].copy(), px[i], float(radius[i]), float(rms[i]), int(used[i])) if valid[i].any() else None
+            for i in range(k)]
+
+
+def _row_medians(values: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """(K,) the median of each row of ``values`` (K, N) over its ``use``; 0 where none."""
+    n = use.sum(axis=1)
+    ordered = np.sort(np.where(use, values, np.inf), axis=1)
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    rows = np.arange(len(values))
+    return np.where(n > 0, 0.5 * (ordered[rows, lo] + ordered[rows, hi]), 0.0)
+
+
+def _silhouette_residual(camera: Camera, w: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, N) px residuals of edge rays ``w`` (K, N, 3) from the silhouettes of balls
+    ``x`` (K, 3: X, Y, the edge offset δ rad) and their Jacobian (K, N, 3):
+    the angle between ray and ball centre less the tangent cone's half-angle and δ."""
     o, f = camera.centre, camera.focal_px
+    oc = np.column_stack([x[:, :2], np.full(len(x), R)]) - o
+    d = np.linalg.norm(oc, axis=1)
+    u = oc / d[:, None]
+    cos_a = np.clip(np.einsum("kni,ki->kn", w, u), -1.0, 1.0)
+    res = (np.arccos(cos_a) - np.arcsin(R / d)[:, None] - x[:, 2:3]) * f
+    # d alpha/dX = -(w - cos_a u)·e_X / (d sin a); d asin(R/d)/dX = -R u_X / (d^2 sqrt(1 - R^2/d^2))
+    sin_a = np.sqrt(np.maximum(1.0 - cos_a * cos_a, 1e-12))
+    cone = R / (d * d * np.sqrt(1.0 - (R / d) ** 2))
+    J = np.empty(w.shape)
+    for j in range(2):
+        J[..., j] = f * (-(w[..., j] - cos_a * u[:, None, j]) / (d[:, None] * sin_a) + (cone * u[:, j])[:, None])
+    J[..., 2] = -f
+    return res, J
 
-    def fit(pts: np.ndarray, start):
-        w = camera.rays(pts)
 
-        def residual(p: np.ndarray, jacobian: bool = False):
-            oc = np.array([p[0], p[1], R]) - o
-            d = np.linalg.norm(oc)
-            u = oc / d
-            cos_a = np.clip(w @ u, -1.0, 1.0)
-            r = np.concatenate([(np.arccos(cos_a) - np.arcsin(R / d) - p[2]) * f, [p[2] * f / PRIOR_PX]])
-            if not jacobian:
-                return r
-            # d alpha/dX = -(w - cos_a u)·e_X / (d sin a); d asin(R/d)/dX = -R u_X / (d^2 sqrt(1 - R^2/d^2))
-            sin_a = np.sqrt(np.maximum(1.0 - cos_a * cos_a, 1e-12))
-            cone = R / (d * d * np.sqrt(1.0 - (R / d) ** 2))
-            J = np.zeros((len(r), 3))
-            for k in range(2):
-                J[:-1, k] = f * (-(w[:, k] - cos_a * u[k]) / (d * sin_a) + cone * u[k])
-            J[:-1, 2] = -f
-            J[-1, 2] = f / PRIOR_PX
-            return r, J
-
-        x = np.array([*xy0, 0.0]) if start is None else np.array(start, dtype=np.float64)
-        for _ in range(8):  # Gauss–Newton
-            r, J = residual(x, True)
-            dx, *_ = np.linalg.lstsq(J, -r, rcond=None)
-            x = x + dx
-            if np.all(np.abs(dx) < [1e-7, 1e-7, 1e-8]):
-                break
-        return x, residual(x)[:-1]
-
-    p, res, keep = _robust(fit, points)
-    centre = np.array([p[0], p[1], R])
-    px = camera.project(centre[None])[0]
-    d = np.linalg.norm(centre - o)
-    return BallFit(p[:2], px, float(f * np.tan(np.arcsin(R / d))), float(np.sqrt(np.mean(res**2))), int(keep.sum()))
+def _camera_gauss_newton(camera: Camera, w: np.ndarray, use: np.ndarray, x: np.ndarray,
+                         iterations: int = 8) -> np.ndarray:
+    """Gauss–Newton on each ball's edges ``use`` (K, N) with the prior δ ~ N(0, PRIOR_PX / f);
+    a ball stops once its step is below (1e-7 m, 1e-7 m, 1e-8 rad)."""
+    f = camera.focal_px
+    x = x.copy()
+    active = use.any(axis=1)
+    m = use.astype(np.float64)
+    prior = np.zeros((3, 3))
+    prior[2, 2] = (f / PRIOR_PX) ** 2
+    for _ in range(iterations):
+        if not active.any():
+            break
+        res, J = _silhouette_residual(camera, w[active], x[active])
+        mk = m[active]
+        A = np.einsum("kni,knj,kn->kij", J, J, mk) + prior
+        b = np.einsum("kni,kn,kn->ki", J, res, mk)
+        b[:, 2] += (f / PRIOR_PX) ** 2 * x[active, 2]
+        dx = np.linalg.solve(A, -b[..., None])[..., 0]
+        idx = np.flatnonzero(active)
+        x[idx] += dx
+        active[idx[np.all(np.abs(dx) < [1e-7, 1e-7, 1e-8], axis=1)]] = False
+    return x
 
 
 def fit_in_image(points: np.ndarray, uv0: np.ndarray, r_expected: float) -> tuple[np.ndarray, float, float, int] | None:

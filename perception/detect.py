@@ -16,18 +16,19 @@ from physics import Table
 from . import colours
 from .calibration import Calibration
 from .circles import (
-    angular_gap,
+    BallFit,
+    angular_gaps,
     candidates,
     fill_holes,
     find_edges,
+    fit_balls_on_camera,
     fit_in_image,
-    fit_on_camera,
     rim_candidates,
     score_gradient,
     silhouette_radii,
 )
 from .clusters import best_place, residual_blobs, tangent_places, touching
-from .identify import Palette, assign, disc_view, loglik, posteriors, sphere_view
+from .identify import Palette, assign, disc_view, logliks, posteriors, sphere_view
 from .lift import Lift, PnPLift, lift_from
 from .scene import R
 from .segment import difference, lab, table_region
@@ -36,8 +37,10 @@ FOREGROUND = 12.0  # ΔE above which a pixel is not the empty table
 MIN_EDGES = 12  # of circles.N_RAYS rays
 MAX_GAP = np.radians(200.0)  # the edges found must surround the ball this well
 MAX_RMS_PX = 1.0
-MIN_CONFIDENCE = 0.9
-ROUNDS = 3  # below this an identity is ambiguous
+MIN_CONFIDENCE = 0.9  # below this an identity is ambiguous
+ROUNDS = 3
+COARSE = 2  # where balls may be is looked for in the frame shrunk this many times
+COARSE_LEVEL = 0.5  # of FOREGROUND: a shrunk pixel this far from the empty table may hold part of a ball
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,28 +94,55 @@ class Detector:
                           [table.length / 2, table.width / 2]], dtype=np.float64)
         self.r_min = float(self.lift.radius_px(probe).min())
         self.radius_map = _radius_map(self.lift, self.box)
+        self.pad = int(np.ceil(self.lift.radius_px(probe).max())) + 2
+        self.small = ((u1 - u0) // COARSE, (v1 - v0) // COARSE)
+        sw, sh = self.small
+        self.background_small = lab(cv2.resize(background[v0:v0 + COARSE * sh, u0:u0 + COARSE * sw], self.small,
+                                               interpolation=cv2.INTER_AREA))
+        self.region_small = cv2.resize(self.region[:COARSE * sh, :COARSE * sw].astype(np.uint8), self.small,
+                                       interpolation=cv2.INTER_AREA) > 0
         self.rays = self.lift.camera.pixel_rays().astype(np.float32) if isinstance(self.lift, PnPLift) else None
 
-    def score(self, frame: np.ndarray) -> np.ndarray:
-        """(h, w) ΔE of the frame from the empty table inside the table region's box."""
+    def windows(self, frame: np.ndarray) -> list[tuple[slice, slice]]:
+        """The parts of the box (rows, columns) where a ball may be: the frame shrunk
+        ``COARSE`` times against the empty table shrunk alike, the pixels more than
+        ``COARSE_LEVEL`` × ``FOREGROUND`` from it grown by a ball's radius and a margin
+        (the rays of the edge search reach 0.45 radii beyond the rim), one window around each
+        group of them."""
+        u0, v0, _, _ = self.box
+        sw, sh = self.small
+        shrunk = cv2.resize(frame[v0:v0 + COARSE * sh, u0:u0 + COARSE * sw], (sw, sh), interpolation=cv2.INTER_AREA)
+        near = ((difference(lab(shrunk), self.background_small) > COARSE_LEVEL * FOREGROUND)
+                & self.region_small).astype(np.uint8)
+        k = 2 * int(np.ceil(self.pad / COARSE)) + 1
+        n, _, stats, _ = cv2.connectedComponentsWithStats(cv2.dilate(near, np.ones((k, k), np.uint8)), connectivity=8)
+        h, w = self.region.shape
+        return [(slice(y * COARSE, min((y + hh) * COARSE, h)), slice(x * COARSE, min((x + ww) * COARSE, w)))
+                for x, y, ww, hh, _ in stats[1:n]]
+
+    def score(self, frame: np.ndarray, windows: list[tuple[slice, slice]] | None = None) -> np.ndarray:
+        """(h, w) ΔE of the frame from the empty table inside the table region's box:
+        within ``windows`` (default ``windows(frame)``), 0 elsewhere."""
         u0, v0, u1, v1 = self.box
-        s = difference(lab(frame[v0:v1, u0:u1]), self.background_lab)
-        s[~self.region] = 0.0
+        inner = frame[v0:v1, u0:u1]
+        s = np.zeros(self.region.shape, np.float32)
+        for w in self.windows(frame) if windows is None else windows:
+            s[w] = difference(lab(inner[w]), self.background_lab[w]) * self.region[w]
         return s
 
     def detect(self, frame: np.ndarray) -> Detections:
         check_frame(frame, self.size, "frame")
         u0, v0, _, _ = self.box
         offset = np.array([u0, v0], dtype=np.float64)
-        score = self.score(frame)
+        windows = self.windows(frame)
+        score = self.score(frame, windows)
         mask = (score > FOREGROUND).astype(np.uint8) * 255
         mask = fill_holes(cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)))
         foreground = mask.copy()
-        gradient = score_gradient(score)
+        gradients = [score_gradient(score[w]) for w in windows]
         fits: list[tuple] = []
         for _ in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
-            cands = _merge(candidates(mask, self.r_min), rim_candidates(gradient, mask, self.radius_map, self.r_min),
-                           0.8 * self.r_min) + offset
+            cands = self._candidates(mask, windows, gradients) + offset
             cands = np.array([c for c in cands if all(np.hypot(*(c - f[1])) > f[2] for f in fits)]).reshape(-1, 2)
             new = _dedupe(fits, self._fit(score, offset, cands))
             if not new:
@@ -120,39 +150,54 @@ class Detector:
             fits += new
             for f in new:
                 _paint_out(mask, f, offset)
-        fits += self._complete(score, offset, foreground, mask, fits)
+        fits += self._complete(score, offset, foreground, mask, fits, windows)
         if not fits:
             return _empty(self.lift.method)
         xy = np.array([f[0] for f in fits])
         centre = np.array([f[1] for f in fits])
         radius = np.array([f[2] for f in fits])
-        ll = np.array([loglik(frame, self.background, self._light_at(c), self._view(p, c, r), self.palettes)
-                       for p, c, r in zip(xy, centre, radius, strict=True)])
+        ll = logliks(frame, self.background, np.array([self._light_at(c) for c in centre]),
+                     [self._view(p, c, r) for p, c, r in zip(xy, centre, radius, strict=True)], self.palettes)
         post = posteriors(ll)
         ids, conf = assign(post)
         return Detections(xy, centre, radius, np.array([f[3] for f in fits]), np.array([f[4] for f in fits]),
                           ids, conf, post, self.lift.method)
 
+    def _candidates(self, mask: np.ndarray, windows: list[tuple[slice, slice]], gradients: list) -> np.ndarray:
+        """(K, 2) box px: the distance transform's and the rim's candidates in each window
+        whose mask has foreground left."""
+        out = [np.zeros((0, 2))]
+        for w, gradient in zip(windows, gradients, strict=True):
+            m = mask[w]
+            if not m.any():
+                continue
+            corner = np.array([w[1].start, w[0].start], dtype=np.float64)
+            out.append(_merge(candidates(m, self.r_min), rim_candidates(gradient, m, self.radius_map[w], self.r_min),
+                              0.8 * self.r_min) + corner)
+        return np.vstack(out)
+
     def _complete(self, score: np.ndarray, offset: np.ndarray, foreground: np.ndarray, residual: np.ndarray,
-                  fits: list[tuple]) -> list[tuple]:
-        """The balls in what ``fits`` leave of the foreground (perception.clusters): each
-        blob to the edge fit from its centre, else a ball placed touching its neighbours
-        (no edges: ``rms`` NaN, ``edges`` 0)."""
+                  fits: list[tuple], windows: list[tuple[slice, slice]]) -> list[tuple]:
+        """The balls in what ``fits`` leave of the foreground (perception.clusters),
+        window by window: each blob to the edge fit from its centre, else a ball placed
+        touching its neighbours (no edges: ``rms`` NaN, ``edges`` 0)."""
         added: list[tuple] = []
-        for _ in range(16):
-            progress = False
-            for centroid, blob in residual_blobs(residual, self.r_min):
-                new = _dedupe(fits + added, self._fit(score, offset, (centroid + offset)[None]))
-                f = new[0] if new else self._place(foreground, blob, offset, fits + added, centroid + offset)
-                if f is None:
-                    residual[blob] = 0
-                    continue
-                added.append(f)
-                _paint_out(residual, f, offset)
-                progress = True
-                break  # the blobs change with each ball
-            if not progress:
-                break
+        for w in windows:
+            corner = offset + [w[1].start, w[0].start]
+            for _ in range(16):
+                progress = False
+                for centroid, blob in residual_blobs(residual[w], self.r_min) if residual[w].any() else ():
+                    new = _dedupe(fits + added, self._fit(score, offset, (centroid + corner)[None]))
+                    f = new[0] if new else self._place(foreground[w], blob, corner, fits + added, centroid + corner)
+                    if f is None:
+                        residual[w][blob] = 0
+                        continue
+                    added.append(f)
+                    _paint_out(residual, f, offset)
+                    progress = True
+                    break  # the blobs change with each ball
+                if not progress:
+                    break
         return added
 
     def _place(self, foreground: np.ndarray, blob: np.ndarray, offset: np.ndarray, fits: list[tuple],
@@ -196,24 +241,20 @@ class Detector:
             if isinstance(lift, PnPLift):  # the silhouette as the camera sees it, ray by ray
                 centre, rims = silhouette_radii(lift.camera, xy)
             edges = find_edges(score, centre - offset, rims, FOREGROUND)
-            for i in range(len(cands)):
-                ok = edges.valid[i]
-                if ok.sum() < MIN_EDGES or angular_gap(ok) > MAX_GAP:
+            enough = (edges.valid.sum(axis=1) >= MIN_EDGES) & (angular_gaps(edges.valid) <= MAX_GAP)
+            if isinstance(lift, PnPLift):
+                fits = fit_balls_on_camera(lift.camera, edges.points + offset, edges.valid & enough[:, None], xy)
+            else:
+                fits = [fit_in_image(edges.points[i][edges.valid[i]] + offset, centre[i], radius[i]) if enough[i] else None
+                        for i in range(len(cands))]
+            for i, fit in enumerate(fits):
+                if fit is None or not enough[i]:
                     out[i] = None
                     continue
-                pts = edges.points[i][ok] + offset
-                if isinstance(lift, PnPLift):
-                    fit = fit_on_camera(lift.camera, pts, xy[i])
-                    if fit is None:
-                        out[i] = None
-                        continue
+                if isinstance(fit, BallFit):
                     out[i] = (fit.xy, fit.centre_px, fit.radius_px, fit.rms_px, fit.edges)
                 else:
-                    res = fit_in_image(pts, centre[i], radius[i])
-                    if res is None:
-                        out[i] = None
-                        continue
-                    c, r, rms, n = res
+                    c, r, rms, n = fit
                     out[i] = (lift.to_table(c[None])[0], c, r, rms, n)
                 xy[i], centre[i], radius[i] = out[i][0], out[i][1], out[i][2]
         return [f for f in out if f is not None and f[3] <= MAX_RMS_PX and f[4] >= MIN_EDGES]

@@ -163,19 +163,22 @@ def sphere_view(rays: np.ndarray, origin: np.ndarray, focal_px: float, centre: n
     return vv.ravel()[keep], uu.ravel()[keep], normals, inside_px[keep]
 
 
+_LINEAR = colours.srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)  # 8-bit sRGB → linear light
+
+
 def ball_pixels(frame: np.ndarray, background: np.ndarray, light: np.ndarray, view):
     """The ball's pixels of ``view`` (``disc_view`` or ``sphere_view``): (P, 3) Lab in the
     cloth's light, (P,) glare flags.  Near the rim a pixel mixes the ball with the cloth
     behind it: the empty-table frame ``background`` gives the cloth, and the ball's share
     (the blurred silhouette's coverage) is unmixed in linear light.  ``light`` (3,): the
-    cloth's light (linear RGB) at the ball relative to the table's centre."""
+    cloth's light (linear RGB) at the ball relative to the table's centre, or (P, 3) one
+    per pixel."""
     vv, uu, _, inside_px = view
     raw = frame[vv, uu]
     cloth = background[vv, uu]
     glare = raw.min(axis=1) >= GLARE
     cover = _coverage(inside_px)[:, None]
-    lin = colours.srgb_to_linear(raw[:, ::-1].astype(np.float32) / 255.0)
-    lin = (lin - (1 - cover) * colours.srgb_to_linear(cloth[:, ::-1].astype(np.float32) / 255.0)) / cover
+    lin = (_LINEAR[raw[:, ::-1]] - (1 - cover) * _LINEAR[cloth[:, ::-1]]) / cover
     srgb = colours.linear_to_srgb(lin / np.maximum(light, 1e-3)).astype(np.float32)
     lab = cv2.cvtColor(srgb[None, :, ::-1], cv2.COLOR_BGR2Lab)[0] if len(srgb) else np.zeros((0, 3), np.float32)
     return lab, glare
@@ -219,16 +222,19 @@ def pattern_loglik(normals: np.ndarray, cls: np.ndarray) -> dict[str, float]:
     lw, lc, lb, lband = like[:, 0:1], like[:, 1:2], like[:, 2:3], like[:, 3:4]
     if len(n) == 0:
         return {"cue": 0.0, "solid": 0.0, "eight": 0.0, "stripe": 0.0}
-    dot = np.abs(n.astype(np.float32) @ AXES_F32)  # (P, A)
-    circle = (dot >= NUMBER_CIRCLE).astype(np.float32)
-    ink = (dot >= NUMBER_INK).astype(np.float32)
-    band = (dot < STRIPE_HALF).astype(np.float32)
+    dot = n.astype(np.float32) @ AXES_F32  # (P, A)
+    np.abs(dot, out=dot)
+    # 0/1 masks (P, A) of the number circles, their ink and the band, per axis
+    circle = cv2.threshold(dot, NUMBER_CIRCLE, 1.0, cv2.THRESH_BINARY)[1]
+    ink = cv2.threshold(dot, NUMBER_INK, 1.0, cv2.THRESH_BINARY)[1]
+    band = cv2.threshold(dot, STRIPE_HALF, 1.0, cv2.THRESH_BINARY_INV)[1]
     lw, lc, lb, lband = (v[:, 0].astype(np.float32) for v in (lw, lc, lb, lband))
     # each pattern's sum over pixels, per axis: its background class plus what its regions change
-    cap = circle.T @ (lw - lc) + ink.T @ (lb - lw)  # a number circle: white, its ink black
-    solid = lc.sum() + cap
-    eight = lb.sum() + circle.T @ (lw - lb) + ink.T @ (lb - lw)
-    stripe = lw.sum() + band.T @ (lband - lw)
+    in_circle = np.stack([lw - lc, lw - lb]) @ circle  # a number circle: white, on a solid or on the 8
+    in_ink = (lb - lw) @ ink  # its ink black
+    solid = lc.sum() + in_circle[0] + in_ink
+    eight = lb.sum() + in_circle[1] + in_ink
+    stripe = lw.sum() + (lband - lw) @ band
     return {"cue": float(lw.sum(dtype=np.float64)) / TEMPER, "solid": _mean_exp(solid / TEMPER),
             "eight": _mean_exp(eight / TEMPER), "stripe": _mean_exp(stripe / TEMPER)}
 
@@ -260,9 +266,10 @@ def colour_loglik(colour: np.ndarray | None, palette: Palette) -> np.ndarray:
     """(7,) log-likelihood of the colour groups 1–7 (zeros when no colour was seen)."""
     if colour is None:
         return np.zeros(7)
-    d = np.linalg.norm((colour[None, None] - palette.lab) * LAB_WEIGHT, axis=2)  # (7, M)
-    ll = -0.5 * (d / COLOUR_SIGMA) ** 2 + palette.logprior[None]
-    return np.logaddexp(np.logaddexp.reduce(ll, axis=1), np.log(COLOUR_TAIL))
+    diff = (colour[None, None] - palette.lab) * LAB_WEIGHT
+    ll = (-0.5 / COLOUR_SIGMA**2) * np.einsum("cmk,cmk->cm", diff, diff) + palette.logprior[None]  # (7, M)
+    top = ll.max(axis=1)
+    return np.logaddexp(top + np.log(np.exp(ll - top[:, None]).sum(axis=1)), np.log(COLOUR_TAIL))
 
 
 def loglik(frame: np.ndarray, background: np.ndarray, light: np.ndarray, view,
@@ -270,18 +277,28 @@ def loglik(frame: np.ndarray, background: np.ndarray, light: np.ndarray, view,
     """(16,) log-likelihood of each ball id for the ball whose pixels ``view`` gives
     (``disc_view`` or ``sphere_view``; −inf everywhere: too few pixels to say);
     ``palettes``: "deep" and "rim" (``Palette.standard``)."""
-    lab, glare = ball_pixels(frame, background, light, view)
-    normals = view[2]
+    return logliks(frame, background, np.asarray(light)[None], [view], palettes)[0]
+
+
+def logliks(frame: np.ndarray, background: np.ndarray, lights: np.ndarray, views: list,
+            palettes: dict[str, Palette]) -> np.ndarray:
+    """(K, 16) ``loglik`` of K balls, ``lights`` (K, 3) and ``views`` one per ball: the
+    pixels of all of them converted at once."""
+    counts = [len(v[0]) for v in views]
+    joined = tuple(np.concatenate([v[j] for v in views]) if views else np.zeros(0) for j in range(4))
+    lab, glare = ball_pixels(frame, background, np.repeat(np.asarray(lights).reshape(-1, 3), counts, axis=0), joined)
     cls = classes(lab, glare)
-    if (cls != UNKNOWN).sum() < 10:
-        return np.full(16, -np.inf)
-    pat = pattern_loglik(normals, cls)
-    colour, where = colour_of_pixels(lab, cls, view[3])
-    col = colour_loglik(colour, palettes[where])
-    out = np.empty(16)
-    out[0], out[8] = pat["cue"], pat["eight"]
-    out[1:8] = pat["solid"] + col
-    out[9:16] = pat["stripe"] + col
+    out = np.full((len(views), 16), -np.inf)
+    cuts = np.cumsum(counts)[:-1]
+    for i, (lab_i, cls_i, view) in enumerate(zip(np.split(lab, cuts), np.split(cls, cuts), views, strict=True)):
+        if (cls_i != UNKNOWN).sum() < 10:
+            continue
+        pat = pattern_loglik(view[2], cls_i)
+        colour, where = colour_of_pixels(lab_i, cls_i, view[3])
+        col = colour_loglik(colour, palettes[where])
+        out[i, 0], out[i, 8] = pat["cue"], pat["eight"]
+        out[i, 1:8] = pat["solid"] + col
+        out[i, 9:16] = pat["stripe"] + col
     return out
 
 
