@@ -174,7 +174,7 @@ def angular_gaps(valid: np.ndarray) -> np.ndarray:
     """(K,) the largest run of rays without an edge in each row of ``valid`` (K, N), as an
     angle (rad; 2π when none has one): from each ray with an edge back to the one before
     it, round the circle."""
-    k, n = valid.shape
+    n = valid.shape[1]
     twice = np.concatenate([valid, valid], axis=1)
     last = np.maximum.accumulate(np.where(twice, np.arange(2 * n), -1), axis=1)  # the last edge at or before each ray
     steps = np.where(twice[:, n:], np.arange(n, 2 * n) - last[:, n - 1:2 * n - 1], 0).max(axis=1)

@@ -6,7 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from perception.circles import N_RAYS, OUTER, angular_gaps, fit_balls_on_camera, fit_on_camera, silhouette_radii
+from perception.circles import (
+    N_RAYS,
+    OUTER,
+    angular_gaps,
+    fit_balls_on_camera,
+    fit_on_camera,
+    silhouette_radii,
+)
 from perception.detect import Detector
 from perception.identify import loglik, logliks, sphere_view
 from perception.scene import R
