@@ -160,13 +160,16 @@ def silhouette_radii(camera: Camera, xy: np.ndarray, n_rays: int = N_RAYS) -> tu
     px = camera.project(np.concatenate([centres, ring.reshape(-1, 3)])).astype(np.float64)
     c_px, ring_px = px[:k], px[k:].reshape(k, m, 2)
     rel = ring_px - c_px[:, None, :]
-    ang = np.arctan2(rel[..., 1], rel[..., 0])
+    ang = np.mod(np.arctan2(rel[..., 1], rel[..., 0]), 2 * np.pi)
     rad = np.hypot(rel[..., 0], rel[..., 1])
+    order = np.argsort(ang, axis=1)
+    ang, rad = np.take_along_axis(ang, order, 1), np.take_along_axis(rad, order, 1)
+    # each row closed round the circle, the rows laid end to end 4π apart: one interpolation for all
+    ang = np.concatenate([ang[:, -1:] - 2 * np.pi, ang, ang[:, :1] + 2 * np.pi], axis=1)
+    rad = np.concatenate([rad[:, -1:], rad, rad[:, :1]], axis=1)
+    shift = 4 * np.pi * np.arange(k)[:, None]
     theta = np.arange(n_rays) * (2 * np.pi / n_rays)
-    out = np.empty((k, n_rays))
-    for i in range(k):
-        order = np.argsort(ang[i])
-        out[i] = np.interp(theta, ang[i][order], rad[i][order], period=2 * np.pi)
+    out = np.interp((theta[None, :] + shift).ravel(), (ang + shift).ravel(), rad.ravel()).reshape(k, n_rays)
     return c_px, out
 
 

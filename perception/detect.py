@@ -39,6 +39,7 @@ MAX_GAP = np.radians(200.0)  # the edges found must surround the ball this well
 MAX_RMS_PX = 1.0
 MIN_CONFIDENCE = 0.9  # below this an identity is ambiguous
 ROUNDS = 3
+MIN_LEFT = 0.3  # of a ball's disc: a later round looks only in windows with this much foreground left (clusters.MIN_BLOB)
 COARSE = 2  # where balls may be is looked for in the frame shrunk this many times
 COARSE_LEVEL = 0.5  # of FOREGROUND: a shrunk pixel this far from the empty table may hold part of a ball
 
@@ -141,8 +142,8 @@ class Detector:
         foreground = mask.copy()
         gradients = [score_gradient(score[w]) for w in windows]
         fits: list[tuple] = []
-        for _ in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
-            cands = self._candidates(mask, windows, gradients) + offset
+        for r in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
+            cands = self._candidates(mask, windows, gradients, MIN_LEFT * np.pi * self.r_min**2 if r else 0) + offset
             cands = np.array([c for c in cands if all(np.hypot(*(c - f[1])) > f[2] for f in fits)]).reshape(-1, 2)
             new = _dedupe(fits, self._fit(score, offset, cands))
             if not new:
@@ -163,13 +164,14 @@ class Detector:
         return Detections(xy, centre, radius, np.array([f[3] for f in fits]), np.array([f[4] for f in fits]),
                           ids, conf, post, self.lift.method)
 
-    def _candidates(self, mask: np.ndarray, windows: list[tuple[slice, slice]], gradients: list) -> np.ndarray:
+    def _candidates(self, mask: np.ndarray, windows: list[tuple[slice, slice]], gradients: list,
+                    min_left: float) -> np.ndarray:
         """(K, 2) box px: the distance transform's and the rim's candidates in each window
-        whose mask has foreground left."""
+        whose mask has more than ``min_left`` pixels of foreground left."""
         out = [np.zeros((0, 2))]
         for w, gradient in zip(windows, gradients, strict=True):
             m = mask[w]
-            if not m.any():
+            if cv2.countNonZero(m) <= min_left:
                 continue
             corner = np.array([w[1].start, w[0].start], dtype=np.float64)
             out.append(_merge(candidates(m, self.r_min), rim_candidates(gradient, m, self.radius_map[w], self.r_min),
