@@ -114,3 +114,18 @@ def test_the_largest_gap_between_edges_goes_round_the_circle():
         expected = 2 * np.pi if len(on) == 0 else np.diff(np.append(on, on[0] + N_RAYS)).max() * 2 * np.pi / N_RAYS
         assert gap == pytest.approx(expected)
     assert angular_gaps(rows[:2]).tolist() == [2 * np.pi, 2 * np.pi]
+
+
+def test_the_silhouette_radii_trace_rays_tangent_to_each_ball(busy_shot):
+    """Each point ``silhouette_radii`` gives lies on a viewing ray that grazes its ball:
+    the ray's angle to the ball's centre is the tangent cone's half-angle asin(R / d)."""
+    camera = Detector(busy_shot.calibration, busy_shot.scene.table, busy_shot.background).lift.camera
+    xy = np.array([[0.05, 0.05], [1.12, 0.56], [2.19, 1.07], [0.4, 1.0], [1.9, 0.2]])
+    centres, radii = silhouette_radii(camera, xy)
+    theta = np.arange(N_RAYS) * (2 * np.pi / N_RAYS)
+    for c, r, p in zip(centres, radii, xy, strict=True):
+        rays = camera.rays(c + r[:, None] * np.column_stack([np.cos(theta), np.sin(theta)]))
+        to_ball = np.array([p[0], p[1], R]) - camera.centre
+        d = np.linalg.norm(to_ball)
+        angle = np.arccos(rays @ (to_ball / d))
+        assert np.abs(angle - np.arcsin(R / d)).max() * camera.focal_px < 0.02  # px
