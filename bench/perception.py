@@ -27,10 +27,12 @@ Usage: nice python bench/perception.py [--frames 100] [--seed 0] [--size 1280x72
        summarised as they are; nothing measured)
        python bench/perception.py --seed 3 --draw docs/images/perception-detections.jpg
        (frame ``seed``'s detections drawn, docs/perception.md's picture; nothing measured)
-       nice python bench/perception.py --plans 30 [--seed 2000] [--control]
-       (end to end: frames ``seed``… planned at depth 1 from the true state and from the
-       detected one, the state file's certain balls; the same shot is the same kind, ball
-       and pocket; the same stroke also within ``ANGLE_TOL`` and ``IMPULSE_TOL``)
+       nice python bench/perception.py --plans 30 [--seed 2000] [--control CHECKPOINT…] [--checkpoint FILE]
+       (end to end: frames ``seed``… planned at depth 1 from the true state, from the
+       detected one (the state file's certain balls) and, with ``--control``, from the true
+       state moved by errors drawn from those checkpoints' detections; each plan's choice
+       against the true plan's (the same shot: kind, ball and pocket; the same stroke: also
+       within ``ANGLE_TOL`` and ``IMPULSE_TOL``) and judged on the true table: ``plan_case``)
 """
 
 from __future__ import annotations
@@ -309,8 +311,8 @@ def plans_summary(rows: list[dict]) -> dict:
     out["true"] = {"pots": _mean([r["true"]["pots"] for r in rows]), "fouls": _mean([r["true"]["fouls"] for r in rows])}
     if "control" in out:  # perception against the control, state by state
         both = [r for r in rows if "detected" in r and "control" in r]
-        d = [r["control"]["pot_regret"] - r["detected"]["pot_regret"] for r in both]
-        out["detected_minus_control_pot_regret"] = {"mean": _mean([-v for v in d]), "se": None if len(d) < 2 else
+        d = [r["detected"]["pot_regret"] - r["control"]["pot_regret"] for r in both]
+        out["detected_minus_control_pot_regret"] = {"states": len(d), "mean": _mean(d), "se": None if len(d) < 2 else
                                                     round(float(np.std(d, ddof=1) / math.sqrt(len(d))), 4)}
     return out
 
@@ -351,6 +353,19 @@ def commit() -> str:
         return "unknown"
 
 
+def _resume(checkpoint: str | None) -> dict[int, dict]:
+    """The rows of a JSON-lines checkpoint by seed (none when it does not exist yet)."""
+    if not checkpoint or not Path(checkpoint).exists():
+        return {}
+    return {r["seed"]: r for r in map(json.loads, Path(checkpoint).read_text().splitlines())}
+
+
+def _append(checkpoint: str | None, row: dict) -> None:
+    if checkpoint:
+        with Path(checkpoint).open("a") as f:
+            f.write(json.dumps(row) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=100)
@@ -360,8 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", help="JSON-lines file of per-frame results; a rerun resumes from it")
     ap.add_argument("--draw", metavar="PNG", help="only draw frame --seed's detections into PNG")
     ap.add_argument("--plans", type=int, metavar="N", help="only the end-to-end plans of N frames from --seed")
-    ap.add_argument("--control", action="store_true",
-                    help="with --plans: also plan the true state with each ball moved as far as detection moved it")
+    ap.add_argument("--control", nargs="+", metavar="FILE",
+                    help="with --plans: also plan the true state with each ball moved by a position error drawn "
+                         "from these checkpoints' (the detector's own errors)")
     ap.add_argument("--summary", nargs="+", metavar="FILE", help="only summarise these checkpoints' frames")
     ap.add_argument("--timing", type=int, metavar="N", help="only time the detection of N frames from --seed")
     args = ap.parse_args(argv)
@@ -382,8 +398,20 @@ def main(argv: list[str] | None = None) -> int:
     if args.plans is not None:
         if args.plans < 1:
             raise SystemExit("--plans must be ≥ 1")
-        rows = [plan_case(table, s, (w, h), args.control) for s in range(args.seed, args.seed + args.plans)]
+        errors = None
+        if args.control:
+            errors = np.array([e for f in args.control for r in map(json.loads, Path(f).read_text().splitlines())
+                               for e in r["pnp"]["errors_mm"]])
+        done = _resume(args.checkpoint)
+        rows = []
+        for s in range(args.seed, args.seed + args.plans):
+            if s not in done:
+                done[s] = plan_case(table, s, (w, h), errors)
+                _append(args.checkpoint, done[s])
+            rows.append(done[s])
         print(json.dumps({"plans": args.plans, "seed": args.seed, "size": [w, h], "table": args.table, "depth": 1,
+                          "control_errors": None if errors is None else {"from": args.control, "n": len(errors)},
+                          "executions": EXECUTIONS,
                           "angle_tol_deg": math.degrees(ANGLE_TOL), "impulse_tol": IMPULSE_TOL, "commit": head,
                           "python": platform.python_version(), **plans_summary(rows)}, indent=2))
         return 0
@@ -402,20 +430,12 @@ def main(argv: list[str] | None = None) -> int:
                           "pnp": summary(chosen, "pnp"), "homography_lift_error_mm": homography_summary(chosen)},
                          indent=2))
         return 0
-    rows: dict[int, dict] = {}
-    ckpt = Path(args.checkpoint) if args.checkpoint else None
-    if ckpt and ckpt.exists():
-        for line in ckpt.read_text().splitlines():
-            r = json.loads(line)
-            rows[r["seed"]] = r
+    rows = _resume(args.checkpoint)
     seeds = range(args.seed, args.seed + args.frames)
     for s in seeds:
-        if s in rows:
-            continue
-        rows[s] = run_frame(table, s, (w, h))
-        if ckpt:
-            with ckpt.open("a") as f:
-                f.write(json.dumps(rows[s]) + "\n")
+        if s not in rows:
+            rows[s] = run_frame(table, s, (w, h))
+            _append(args.checkpoint, rows[s])
     chosen = [rows[s] for s in seeds]
     print(json.dumps({
         "frames": args.frames, "seed": args.seed, "size": [w, h], "table": args.table,
