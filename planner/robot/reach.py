@@ -359,15 +359,48 @@ def _legal_mask(cand: np.ndarray, table: Table, state: TableState, params: Param
     geo = table.geometry(R)
     x, y = cand[:, 0], cand[:, 1]
     ok = (x >= R) & (x <= table.length - R) & (y >= R) & (y <= table.width - R)
-    for cx, cy, rad in geo.pockets:
-        ok &= np.hypot(x - cx, y - cy) >= rad
-    for cx, cy, rad in geo.jaws:
-        ok &= np.hypot(x - cx, y - cy) >= R + rad
-    for b in state.on_table:
-        if b != CUE:
-            bx, by = state.positions[b]
-            ok &= np.hypot(x - bx, y - by) >= 2 * R
-    return ok
+    others = [b for b in state.on_table if b != CUE]
+    circles = np.concatenate([geo.pockets[:, :2], geo.jaws[:, :2], state.positions[others]])
+    clear = np.concatenate([geo.pockets[:, 2], R + geo.jaws[:, 2], np.full(len(others), 2 * R)])
+    gaps = np.hypot(x[:, None] - circles[None, :, 0], y[:, None] - circles[None, :, 1])
+    return ok & (gaps >= clear[None, :]).all(axis=1)
+
+
+RING_BLOCK_POINTS = 256  # `reposition` evaluates rings in blocks of about this many points
+
+
+def _rings(xy: np.ndarray, step: float, n_rings: int, table: Table, state: TableState, angle: float | None,
+           obstacles: np.ndarray, profile: RobotProfile, params: Params):
+    """(k, candidates (n, 2), keep (n,)) of `reposition`'s rings k = 0, 1, … in order:
+    ring k's ceil(2π k) points and the necessary conditions on them (legal spot; the
+    stroke ``angle`` admissible there, or with ``angle`` None a cushion within l_max).
+    The conditions are evaluated for consecutive rings together, up to about
+    ``RING_BLOCK_POINTS`` points (the small inner rings many at once): every number is the
+    one a ring alone gives (they are per point), in fewer calls."""
+    L, W = table.length, table.width
+    k = 0
+    while k < n_rings:
+        ks, rings, size = [], [], 0
+        while k < n_rings and (not rings or size + max(1, math.ceil(TWO_PI * k)) <= RING_BLOCK_POINTS):
+            n = max(1, math.ceil(TWO_PI * k))
+            polar = TWO_PI * np.arange(n) / n
+            rings.append(xy + k * step * np.column_stack([np.cos(polar), np.sin(polar)]))
+            ks.append(k)
+            size += n
+            k += 1
+        cand = np.concatenate(rings)
+        keep = _legal_mask(cand, table, state, params)
+        if angle is not None:
+            theta = np.full(len(cand), float(angle))
+            keep &= _admissible_kernel(cand, theta, L, W, obstacles, profile)
+        else:
+            # Necessary: t(θ) ≥ distance to the nearest cushion, so that must be ≤ l_max.
+            near = np.minimum.reduce([cand[:, 0], L - cand[:, 0], cand[:, 1], W - cand[:, 1]])
+            keep &= near <= profile.l_max
+        start = 0
+        for ring_k, ring in zip(ks, rings, strict=True):
+            yield ring_k, ring, keep[start:start + len(ring)]
+            start += len(ring)
 
 
 def reposition(
@@ -397,18 +430,7 @@ def reposition(
     obstacles = _obstacles(table, state, profile, params)
     L, W = table.length, table.width
     n_rings = math.ceil(math.hypot(L, W) / step) + 1
-    for k in range(n_rings):
-        n = max(1, math.ceil(TWO_PI * k))
-        polar = TWO_PI * np.arange(n) / n
-        cand = xy + k * step * np.column_stack([np.cos(polar), np.sin(polar)])
-        keep = _legal_mask(cand, table, state, params)
-        if angle is not None:
-            theta = np.full(len(cand), float(angle))
-            keep &= _admissible_kernel(cand, theta, L, W, obstacles, profile)
-        else:
-            # Necessary: t(θ) ≥ distance to the nearest cushion, so that must be ≤ l_max.
-            near = np.minimum.reduce([cand[:, 0], L - cand[:, 0], cand[:, 1], W - cand[:, 1]])
-            keep &= near <= profile.l_max
+    for k, cand, keep in _rings(xy, step, n_rings, table, state, angle, obstacles, profile, params):
         scored = []
         for i in np.flatnonzero(keep):
             iv = _intervals_at(cand[i], L, W, obstacles, profile)
