@@ -1,15 +1,16 @@
 """Fig. 7 per persona (issue 27): the report of ``bench/run-fig7-personas.sh``'s runs.
 
 Reads each ``<run>/<persona>/`` (the fits ``fit.json`` and ``fit-geometric.json``, the
-study's ``fig7p/checkpoint.jsonl``, finished or not), rebuilds the study's options as the
-script passes them (depth 1, the control action set, ``--games``), checks every row's
+study's ``fig7p/checkpoint.jsonl``, finished or not; ``d<depth>/fig7p/`` for a deeper run),
+rebuilds the study's options as the script passes them (``--depth``, the control action set,
+``--games``), checks every row's
 fingerprint against them, and writes ``--out`` in the fig7h shape: every persona's arms
 and comparisons (with ``persona``, ``diff``, ``p`` and the paired McNemar ``paired_p``),
 ``complete`` per persona, the code stamps the rows were made with, and the fitted-model
 screen (``bench/weakness_screen.py --fitted``) when ``--screen`` names its JSON.  The
 checkpoint is read from a copy: a running study keeps appending to it.
 
-    python bench/fig7_personas.py [--run docs/results/fig7p-run] [--games 2400]
+    python bench/fig7_personas.py [--run docs/results/fig7p-run] [--games 2400] [--depth 1]
                                   [--screen docs/results/fig7p-screen.json]
                                   [--out docs/results/fig7-personas.json]
 """
@@ -35,15 +36,17 @@ from planner.search import ActionSet
 from services.commands.experiment import provenance
 
 
-def persona_summary(folder: Path, persona: str, games: int) -> dict:
-    """The fig7p summary of the rows in ``folder``/fig7p/checkpoint.jsonl so far."""
-    options = StudyOptions(games=games, opponent=persona, cost=PlanCost(actions=ActionSet.CONTROL),
+def persona_summary(folder: Path, persona: str, games: int, depth: int = 1) -> dict:
+    """The fig7p summary of the rows in ``folder``/fig7p/checkpoint.jsonl (depth d > 1:
+    ``folder``/d<d>/fig7p/) so far."""
+    rows_in = folder if depth == 1 else folder / f"d{depth}"
+    options = StudyOptions(games=games, depth=depth, opponent=persona, cost=PlanCost(actions=ActionSet.CONTROL),
                            planner_human=load_model(folder / "fit.json"),
                            geometric_human=load_model(folder / "fit-geometric.json"))
     study = STUDIES["fig7p"]
     with tempfile.TemporaryDirectory() as tmp:
         copy = Path(tmp) / "checkpoint.jsonl"
-        shutil.copyfile(folder / "fig7p" / "checkpoint.jsonl", copy)
+        shutil.copyfile(rows_in / "fig7p" / "checkpoint.jsonl", copy)
         rows = {k: r for k, r in read_checkpoint(copy).items() if "error" not in r}
     tasks = {t.key: t for t in study.tasks(options)}
     wrong = [k for k, r in rows.items() if k not in tasks or tasks[k].fingerprint != r["fingerprint"]]
@@ -61,17 +64,19 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="docs/results/fig7p-run")
     ap.add_argument("--games", type=int, default=2400, help="games per arm the runs were started with")
+    ap.add_argument("--depth", type=int, default=1, help="the runs' depth (d > 1: the <persona>/d<d>/ folders)")
     ap.add_argument("--screen", help="the fitted-model screen's JSON (bench/weakness_screen.py --fitted)")
     ap.add_argument("--out", default="docs/results/fig7-personas.json")
     args = ap.parse_args(argv)
     run = Path(args.run)
-    personas = sorted(p.name for p in run.iterdir() if (p / "fig7p" / "checkpoint.jsonl").exists())
+    sub = "" if args.depth == 1 else f"d{args.depth}/"
+    personas = sorted(p.name for p in run.iterdir() if (p / f"{sub}fig7p" / "checkpoint.jsonl").exists())
     if not personas:
-        raise SystemExit(f"{run}: no persona folder with a fig7p/checkpoint.jsonl")
+        raise SystemExit(f"{run}: no persona folder with a {sub}fig7p/checkpoint.jsonl")
     screen = json.loads(Path(args.screen).read_text())["personas"] if args.screen else {}
-    per = {p: persona_summary(run / p, p, args.games) for p in personas}
+    per = {p: persona_summary(run / p, p, args.games, args.depth) for p in personas}
     out = {
-        "study": "fig7p", "what": "Fig. 7 per persona: the robot (depth 1, control, with its reach and "
+        "study": "fig7p", "depth": args.depth, "what": "Fig. 7 per persona: the robot (control, with its reach and "
                                   "repositioning) against each persona believing the feature model fitted to the "
                                   "persona's strokes, the geometric model fitted to the same strokes, or the truth",
         "arms": [a | {"persona": p} for p, s in per.items() for a in s["arms"]],
