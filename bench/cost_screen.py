@@ -8,8 +8,11 @@ executions and no halving (the same rows: action generation does not depend on t
 samples).  Per variant: the median simulations and process time per plan, the share of
 decisions that differ from the default's, and the mean regret of its stroke under the
 reference (the reference's best Q minus its Q of that stroke, ball per decision;
-"absent" where the reference has no such row).  The default's own regret is the noise
-floor the variants are compared with.
+"absent" where the reference has no such row) and its paired difference from the
+default's (with its standard error).  The default's own regret is the floor the variants
+are compared with: the reference's own noise puts it above zero.  A row's samples are
+max(samples, node_budget // rows): fewer rows alone buy more samples, not fewer
+simulations.
 
     python bench/cost_screen.py [--states 100] [--seed 1] [--truth-samples 44]
 """
@@ -40,6 +43,9 @@ VARIANTS = {
     "root_safeties=18": {"root_safeties": 18},
     "samples=8": {"samples": 8},
     "halving_keep=18,halving_samples=2": {"halving_keep": 18, "halving_samples": 2},
+    "samples=7,node_budget=189": {"samples": 7, "node_budget": 189},
+    "halving_keep=18,node_budget=198": {"halving_keep": 18, "node_budget": 198},
+    "root_safeties=24": {"root_safeties": 24},
 }
 
 
@@ -65,11 +71,16 @@ def screen(games, mode: str, truth_samples: int, backend, variants: dict[str, di
             if result.best.stroke in q:
                 r["regret"].append(truth.best.q - q[result.best.stroke])
             else:
+                r["regret"].append(None)
                 r["absent"] += 1
         for name in variants:
             rows[name]["changed"] += chosen[name] != chosen["default"]
     out = {}
     for name, r in rows.items():
+        both = [(a, b) for a, b in zip(r["regret"], rows["default"]["regret"], strict=True)
+                if a is not None and b is not None]
+        diffs = [a - b for a, b in both]
+        r["regret"] = [x for x in r["regret"] if x is not None]
         out[name] = {
             "simulations_median": statistics.median(r["sims"]) if r["sims"] else None,
             "cpu_ms_median": round(1000 * statistics.median(r["seconds"]), 1) if r["seconds"] else None,
@@ -78,6 +89,9 @@ def screen(games, mode: str, truth_samples: int, backend, variants: dict[str, di
             "regret_se": round(statistics.stdev(r["regret"]) / len(r["regret"]) ** 0.5, 5) if len(r["regret"]) > 1
             else None,
             "absent": r["absent"],
+            "regret_minus_default": round(statistics.fmean(diffs), 5) if diffs else None,
+            "regret_minus_default_se": round(statistics.stdev(diffs) / len(diffs) ** 0.5, 5) if len(diffs) > 1
+            else None,
         }
     return {"decisions": decisions, "variants": out}
 
