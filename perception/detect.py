@@ -16,6 +16,7 @@ from physics import Table
 from . import colours
 from .calibration import Calibration
 from .circles import (
+    N_RAYS,
     BallFit,
     angular_gaps,
     candidates,
@@ -39,6 +40,9 @@ MAX_GAP = np.radians(200.0)  # the edges found must surround the ball this well
 MAX_RMS_PX = 1.0
 MIN_CONFIDENCE = 0.9  # below this an identity is ambiguous
 ROUNDS = 3
+DARK_L = 15.0  # Lab lightness below which the empty table is a pocket's dark
+BLIND_BEYOND_PX = 1.5  # a ray is blind where it meets the dark at the expected rim or this far beyond
+MIN_MOVE_EDGES = 6  # a first fit this short of edges only moves its candidate towards its ball
 MIN_LEFT = 0.3  # of a ball's disc: a later round looks only in windows with this much foreground left (clusters.MIN_BLOB)
 COARSE = 2  # where balls may be is looked for in the frame shrunk this many times
 COARSE_LEVEL = 0.5  # of FOREGROUND: a shrunk pixel this far from the empty table may hold part of a ball
@@ -85,6 +89,7 @@ class Detector:
         self.region = region[v0:v1, u0:u1] > 0
         self.background = background
         self.background_lab = lab(background[v0:v1, u0:u1])
+        self.dark = (self.background_lab[..., 0] < DARK_L).astype(np.float32)
         light = colours.srgb_to_linear(background.astype(np.float64) / 255.0)[..., ::-1]
         self.light = cv2.GaussianBlur(light.astype(np.float32), (0, 0), 4.0)
         centre_px = self.lift.to_image(np.array([[table.length / 2, table.width / 2]]), 0.0)[0]
@@ -142,16 +147,18 @@ class Detector:
         foreground = mask.copy()
         gradients = [score_gradient(score[w]) for w in windows]
         fits: list[tuple] = []
+        tried = [np.zeros((0, 2))]
         for r in range(ROUNDS):  # each round looks again where the balls found so far leave foreground
             cands = self._candidates(mask, windows, gradients, MIN_LEFT * np.pi * self.r_min**2 if r else 0) + offset
             cands = np.array([c for c in cands if all(np.hypot(*(c - f[1])) > f[2] for f in fits)]).reshape(-1, 2)
+            tried.append(cands)
             new = _dedupe(fits, self._fit(score, offset, cands))
             if not new:
                 break
             fits += new
             for f in new:
                 _paint_out(mask, f, offset)
-        fits += self._complete(score, offset, foreground, mask, fits, windows)
+        fits += self._complete(score, offset, foreground, mask, fits, windows, np.vstack(tried))
         if not fits:
             return _empty(self.lift.method)
         xy = np.array([f[0] for f in fits])
@@ -179,7 +186,7 @@ class Detector:
         return np.vstack(out)
 
     def _complete(self, score: np.ndarray, offset: np.ndarray, foreground: np.ndarray, residual: np.ndarray,
-                  fits: list[tuple], windows: list[tuple[slice, slice]]) -> list[tuple]:
+                  fits: list[tuple], windows: list[tuple[slice, slice]], tried: np.ndarray) -> list[tuple]:
         """The balls in what ``fits`` leave of the foreground (perception.clusters),
         window by window: each blob to the edge fit from its centre, else a ball placed
         touching its neighbours (no edges: ``rms`` NaN, ``edges`` 0)."""
@@ -190,6 +197,9 @@ class Detector:
                 progress = False
                 for centroid, blob in residual_blobs(residual[w], self.r_min) if residual[w].any() else ():
                     new = _dedupe(fits + added, self._fit(score, offset, (centroid + corner)[None]))
+                    if not new:  # a ball showing only part of its rim (the 8 over a pocket): the rounds' candidates by it
+                        new = _dedupe(fits + added, self._fit(score, offset, _beside(tried, blob, corner, self.r_min),
+                                                              move=True))
                     f = new[0] if new else self._place(foreground[w], blob, corner, fits + added, centroid + corner)
                     if f is None:
                         residual[w][blob] = 0
@@ -229,8 +239,10 @@ class Detector:
         u, v = np.clip(np.rint(centre_px).astype(int), 0, np.array(self.size) - 1)
         return self.light[v, u] / np.maximum(self.reference, 1e-6)
 
-    def _fit(self, score: np.ndarray, offset: np.ndarray, cands: np.ndarray) -> list[tuple]:
-        """(xy, centre px, radius px, rms px, edges) of each candidate that fits a ball."""
+    def _fit(self, score: np.ndarray, offset: np.ndarray, cands: np.ndarray, move: bool = False) -> list[tuple]:
+        """(xy, centre px, radius px, rms px, edges) of each candidate that fits a ball;
+        with ``move``, a candidate whose first edges are too few or too one-sided to judge
+        is fitted to them anyway, and judged from where that fit moves it."""
         if len(cands) == 0:
             return []
         lift = self.lift
@@ -238,16 +250,19 @@ class Detector:
         radius = lift.radius_px(xy)
         centre = cands.copy()
         out: list[tuple | None] = [None] * len(cands)
-        for _ in range(2):  # edges from the candidate, then again from the first fit
+        for first in (True, False):  # edges from the candidate, then again from the first fit
             rims = radius
             if isinstance(lift, PnPLift):  # the silhouette as the camera sees it, ray by ray
                 centre, rims = silhouette_radii(lift.camera, xy)
             edges = find_edges(score, centre - offset, rims, FOREGROUND)
-            enough = (edges.valid.sum(axis=1) >= MIN_EDGES) & (angular_gaps(edges.valid) <= MAX_GAP)
+            valid = edges.valid
+            enough = (valid.sum(axis=1) >= MIN_EDGES) & (angular_gaps(valid | self._blind(centre - offset, rims)) <= MAX_GAP)
+            if first and move:  # a candidate off its ball's centre sees only some of its rim
+                enough = valid.sum(axis=1) >= MIN_MOVE_EDGES
             if isinstance(lift, PnPLift):
-                fits = fit_balls_on_camera(lift.camera, edges.points + offset, edges.valid & enough[:, None], xy)
+                fits = fit_balls_on_camera(lift.camera, edges.points + offset, valid & enough[:, None], xy)
             else:
-                fits = [fit_in_image(edges.points[i][edges.valid[i]] + offset, centre[i], radius[i]) if enough[i] else None
+                fits = [fit_in_image(edges.points[i][valid[i]] + offset, centre[i], radius[i]) if enough[i] else None
                         for i in range(len(cands))]
             for i, fit in enumerate(fits):
                 if fit is None or not enough[i]:
@@ -260,6 +275,33 @@ class Detector:
                     out[i] = (lift.to_table(c[None])[0], c, r, rms, n)
                 xy[i], centre[i], radius[i] = out[i][0], out[i][1], out[i][2]
         return [f for f in out if f is not None and f[3] <= MAX_RMS_PX and f[4] >= MIN_EDGES]
+
+
+    def _blind(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """(K, N_RAYS) which rays of balls at box px ``centres`` (K, 2) with expected
+        silhouette ``radii`` (K, N_RAYS; or (K,): a circle) px meet the rim where the empty table is dark (a
+        pocket): a black ball shows no edge there, and an edge found there may be the
+        pocket's own, inside the ball."""
+        radii = np.broadcast_to(np.asarray(radii, dtype=np.float64).reshape(len(centres), -1), (len(centres), N_RAYS))
+        theta = np.arange(N_RAYS) * (2 * np.pi / N_RAYS)
+        out = np.zeros(radii.shape, bool)
+        for extra in (0.0, BLIND_BEYOND_PX):
+            r = radii + extra
+            mx = (centres[:, 0:1] + r * np.cos(theta)).astype(np.float32)
+            my = (centres[:, 1:2] + r * np.sin(theta)).astype(np.float32)
+            out |= cv2.remap(self.dark, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0) >= 0.5
+        return out
+
+
+def _beside(points: np.ndarray, blob: np.ndarray, corner: np.ndarray, reach: float) -> np.ndarray:
+    """Those of ``points`` (K, 2; box px + offset) within ``reach`` px of a pixel of
+    ``blob`` (a bool mask whose pixel (0, 0) is at ``corner``)."""
+    vs, us = np.nonzero(blob)
+    if len(points) == 0 or len(vs) == 0:
+        return points[:0]
+    rel = points - corner
+    d2 = (rel[:, 0, None] - us[None]) ** 2 + (rel[:, 1, None] - vs[None]) ** 2
+    return points[d2.min(axis=1) <= reach * reach]
 
 
 def _radius_map(lift: Lift, box: tuple[int, int, int, int]) -> np.ndarray:

@@ -46,9 +46,10 @@ def test_frozen_balls_are_two_balls(table):
     assert set(out["balls"]) | {"0", "3", "12"} == {"0", "3", "12"}
 
 
-@pytest.mark.xfail(strict=True, reason="known shortfall: of six balls deep in the jaws the 8, black over the black "
-                   "pocket, is missed (too little of its rim shows against the cloth); see docs/perception.md")
 def test_balls_in_the_jaws_are_kept(table):
+    """Six balls as deep in the jaws as the rules allow, the 8 among them black over the
+    black pocket: only a crescent of its rim shows against the cloth, the rays towards the
+    pocket are blind, and it is fitted from the rounds' candidate beside its crescent."""
     from perception.scene import random_layout
     balls = random_layout(np.random.default_rng(5), table, 7, in_jaws=6)
     shot = shoot(make_scene(balls, 5), 5)
