@@ -253,12 +253,15 @@ def _shot(p) -> tuple:
 
 
 def q_regret(truth, other) -> float | None:
-    """The true plan's Q of its best less its Q of ``other``'s chosen shot: the suggestion
-    of the same kind, ball, pocket and spin with the nearest impulse, then angle (None:
-    the true plan has no such shot; 0 where both plans found no stroke)."""
+    """The true plan's Q of its best less its Q of ``other``'s chosen pot: the suggestion
+    of the same ball, pocket and spin with the nearest impulse, then angle (None: ``other``
+    chose a safety, or found no stroke while the true plan did, or the true plan has no
+    such pot; 0 where both plans found no stroke)."""
     if truth.foul or other.foul:
         return 0.0 if truth.foul and other.foul else None
     b = other.best
+    if b.kind != "pot":  # a safety has no ball or pocket to match it by
+        return None
     same = [s for s in truth.suggestions if (s.kind, s.ball, s.pocket) == (b.kind, b.ball, b.pocket)
             and abs(s.stroke.top - b.stroke.top) < 1e-9 and abs(s.stroke.side - b.stroke.side) < 1e-9]
     if not same:
@@ -294,8 +297,9 @@ def plans_summary(rows: list[dict]) -> dict:
         have = [r for r in rows if name in r]
         if not have:
             continue
-        qs = [r[name]["q_regret"] for r in have if r[name]["q_regret"] is not None]
+        qs = [r[name]["q_regret"] for r in have if r[name]["q_regret"] is not None and r[name]["kind"] != "safety"]
         pots = [r[name]["pot_regret"] for r in have]
+        fouls = [r[name]["fouls"] - r["true"]["fouls"] for r in have]
         out[name] = {
             "states": len(have),
             "same_shot": sum(r[name]["same_shot"] for r in have),
@@ -304,17 +308,26 @@ def plans_summary(rows: list[dict]) -> dict:
             "q_regret": {"matched": len(qs), "mean": _mean(qs), "median": _median(qs),
                          "p90": None if not qs else round(float(np.percentile(qs, 90)), 4),
                          "above_0.05": sum(q > 0.05 for q in qs)},
-            "pot_regret": {"mean": _mean(pots), "se": None if len(pots) < 2 else
-                           round(float(np.std(pots, ddof=1) / math.sqrt(len(pots))), 4)},
+            "pot_regret": _mean_se(pots), "more_fouls": _mean_se(fouls),
+            "chose": {k: sum(r[name]["kind"] == k for r in have) for k in ("pot", "safety", "foul")},
             "pots": _mean([r[name]["pots"] for r in have]), "fouls": _mean([r[name]["fouls"] for r in have]),
         }
     out["true"] = {"pots": _mean([r["true"]["pots"] for r in rows]), "fouls": _mean([r["true"]["fouls"] for r in rows])}
+    out["true"]["chose"] = {k: sum(r["true"]["kind"] == k for r in rows) for k in ("pot", "safety", "foul")}
     if "control" in out:  # perception against the control, state by state
         both = [r for r in rows if "detected" in r and "control" in r]
-        d = [r["detected"]["pot_regret"] - r["control"]["pot_regret"] for r in both]
-        out["detected_minus_control_pot_regret"] = {"states": len(d), "mean": _mean(d), "se": None if len(d) < 2 else
-                                                    round(float(np.std(d, ddof=1) / math.sqrt(len(d))), 4)}
+        out["detected_minus_control"] = {
+            "states": len(both),
+            "same_stroke": _mean_se([int(r["detected"]["same_stroke"]) - int(r["control"]["same_stroke"]) for r in both]),
+            "pot_regret": _mean_se([r["detected"]["pot_regret"] - r["control"]["pot_regret"] for r in both]),
+            "fouls": _mean_se([r["detected"]["fouls"] - r["control"]["fouls"] for r in both]),
+        }
     return out
+
+
+def _mean_se(v: list[float]) -> dict:
+    """The mean and its standard error (None below two values)."""
+    return {"mean": _mean(v), "se": None if len(v) < 2 else round(float(np.std(v, ddof=1) / math.sqrt(len(v))), 4)}
 
 
 def _mean(v) -> float | None:
