@@ -158,10 +158,16 @@ def play_game(
     rules: RulesConfig | None = None,
     profile: RobotProfile = DEFAULT_PROFILE,
     params: Params = DEFAULT_PARAMS,
+    start: GameState | None = None,
 ) -> GameRecord:
-    """Play one game from the rack of ``seed``; agents[i] plays as player i."""
-    table = table if table is not None else Table.preset("8ft")
-    game = new_game(table, seed, breaker, rules, params)
+    """Play one game from the rack of ``seed``; agents[i] plays as player i.  ``start``:
+    play on from that state instead (mid-game; ``table``, ``breaker`` and ``rules`` are
+    then the state's own), the noise and decisions still keyed by ``seed``."""
+    if start is not None:
+        game, table = start, start.table
+    else:
+        table = table if table is not None else Table.preset("8ft")
+        game = new_game(table, seed, breaker, rules, params)
     records = []
     number = 0
     while not game.over:

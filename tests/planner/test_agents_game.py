@@ -11,12 +11,12 @@ import sys
 import numpy as np
 import pytest
 
-from physics import Stroke, Table, simulate
+from physics import Stroke, Table, TableState, simulate
 from planner.agents import Greedy, HumanLike, ModelHuman, RandomLegal, RobotPlanner
 from planner.game.agent import Watched
 from planner.game.rules import Foul
 from planner.game.runner import execute, play_game
-from planner.game.state import RulesConfig, new_game
+from planner.game.state import GameState, Group, RulesConfig, new_game
 from planner.human.model import HumanModel
 from planner.search import PlanConfig
 from workers import LocalBackend
@@ -42,6 +42,24 @@ def test_a_game_ends_and_replays_bit_for_bit(backend):
     for prev, nxt in zip(a.strokes, a.strokes[1:], strict=False):
         assert nxt.player == (prev.player if prev.verdict.keeps_turn else 1 - prev.player)
     assert a.strokes[0].number == 0 and a.strokes[0].player == 0
+
+
+def test_a_game_played_on_from_a_given_state():
+    """``play_game(start=…)``: from the rack's own start state it is the game itself, bit
+    for bit; from a mid-game table (groups assigned, player 1 to move) it begins on exactly
+    that table with that player and ends by the rules."""
+    rules = RulesConfig(stroke_cap=40)
+    whole = play_game((Greedy(), RandomLegal()), seed=5, table=TABLE, rules=rules)
+    from_start = play_game((Greedy(), RandomLegal()), seed=5, start=new_game(TABLE, 5, 0, rules))
+    assert from_start.to_dict() == whole.to_dict()
+    balls = TableState.from_positions({0: (0.5, 0.6), 1: (1.2, 0.3), 2: (1.8, 0.9), 8: (1.1, 0.7), 9: (0.9, 1.0),
+                                       10: (1.6, 0.2)})
+    mid = GameState(balls=balls, groups=(Group.SOLIDS, Group.STRIPES), to_move=1, ball_in_hand=False, strokes=9,
+                    is_break=False, winner=None, draw=False, table=TABLE, config=rules)
+    rest = play_game((Greedy(), RandomLegal()), seed=77, start=mid)
+    assert rest.strokes[0].player == 1 and rest.strokes[0].state_before == {
+        b: tuple(map(float, balls.positions[b])) for b in (0, 1, 2, 8, 9, 10)}
+    assert rest.final.over and (rest.draw or rest.winner in (0, 1))
 
 
 def test_a_watched_agent_plays_as_itself_and_shows_each_decision():
