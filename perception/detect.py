@@ -280,8 +280,8 @@ class Detector:
     def _blind(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """(K, N_RAYS) which rays of balls at box px ``centres`` (K, 2) with expected
         silhouette ``radii`` (K, N_RAYS; or (K,): a circle) px meet the rim where the empty table is dark (a
-        pocket): a black ball shows no edge there, and an edge found there may be the
-        pocket's own, inside the ball."""
+        pocket): a black ball shows no edge there, so the surround test counts them as
+        covered (an edge found there still counts as an edge)."""
         radii = np.broadcast_to(np.asarray(radii, dtype=np.float64).reshape(len(centres), -1), (len(centres), N_RAYS))
         theta = np.arange(N_RAYS) * (2 * np.pi / N_RAYS)
         out = np.zeros(radii.shape, bool)
