@@ -15,7 +15,11 @@ what the win difference predicts per game (the difference times
 the changed decisions per game, ``--decisions-per-game`` robot decisions × the changed
 share) — to set beside the fig7p study's feature-vs-geometric difference.
 
-    python bench/decision_rollouts.py [--persona rail-shy] [--states 200] [--rollouts 16]
+``--from-games`` takes the tables from games instead: the robot's own decision states
+(every third, no break or ball in hand) in games of the geometric-belief robot against the
+persona, on racks from 8 000 000 + seed.
+
+    python bench/decision_rollouts.py [--persona rail-shy] [--states 200] [--rollouts 16] [--from-games]
 """
 
 from __future__ import annotations
@@ -36,11 +40,14 @@ sys.path.insert(0, str(ROOT))
 
 from bench.weakness_screen import tables
 from planner.agents import RobotPlanner, persona
-from planner.game.agent import Action
+from planner.game.agent import Action, Watched
 from planner.game.runner import play_game
 from planner.human.fit import load_model
 from planner.search import PlanConfig
 from workers import LocalBackend
+
+GAME_RACKS = 8_000_000  # --from-games: racks no study or screen deals
+GAME_STRIDE = 3  # --from-games: every third decision state, so that one game gives few
 
 
 @dataclass
@@ -67,13 +74,28 @@ class FirstThen:
         return self.rest.act(game, seed)
 
 
-def rollouts(persona_name: str, run: Path, states: int, n: int, seed: int, backend) -> dict:
+def game_tables(states: int, seed: int, robot: RobotPlanner, opponent) -> list:
+    """The robot's own decision states (no break, no ball in hand) in games of ``robot``
+    against ``opponent`` on racks from ``GAME_RACKS`` + seed (no study deals them), every
+    ``GAME_STRIDE``-th one, until ``states``."""
+    seen: list = []
+    watched = Watched(robot, before=seen.append)
+    k = 0
+    while len(seen) < states * GAME_STRIDE:
+        play_game((watched, opponent), GAME_RACKS + seed + k, breaker=k % 2)
+        k += 1
+    mine = [g for g in seen if not g.is_break and not g.ball_in_hand]
+    return mine[::GAME_STRIDE][:states]
+
+
+def rollouts(persona_name: str, run: Path, states: int, n: int, seed: int, backend, from_games: bool = False) -> dict:
     base = PlanConfig(depth=1, kinematic_mode="with-repositioning", actions="control")
     feature = RobotPlanner(replace(base, human=load_model(run / persona_name / "fit.json")), backend)
     geometric = RobotPlanner(replace(base, human=load_model(run / persona_name / "fit-geometric.json")), backend)
     opponent = persona(persona_name, backend)
     compared, per_state = 0, []
-    for i, game in enumerate(tables(states, seed)):
+    games = game_tables(states, seed, geometric, opponent) if from_games else tables(states, seed)
+    for i, game in enumerate(games):
         a, b = feature.act(game, i), geometric.act(game, i)
         if a.stroke is None or b.stroke is None:
             continue
@@ -123,6 +145,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--rollouts", type=int, default=16)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--from-games", action="store_true",
+                    help="the tables: the robot's own decision states in games of the geometric-belief robot "
+                         "against the persona (instead of the screen's broken racks and random strokes)")
     ap.add_argument("--decisions-per-game", type=float, default=11.0,
                     help="the robot's decisions per game (the fig7p arms: ~11.5 strokes)")
     args = ap.parse_args(argv)
@@ -131,7 +156,9 @@ def main(argv: list[str] | None = None) -> None:
            "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], check=False, cwd=ROOT,
                                     capture_output=True, text=True).stdout.strip(),
            "persona": args.persona,
-           **rollouts(args.persona, Path(args.run), args.states, args.rollouts, args.seed, LocalBackend(threads=1))}
+           "tables": "games" if args.from_games else "screen",
+           **rollouts(args.persona, Path(args.run), args.states, args.rollouts, args.seed, LocalBackend(threads=1),
+                      args.from_games)}
     if "diff" in out:
         per_game = args.decisions_per_game * out["changed_share"]
         out["predicted_per_game"] = {"changed_decisions": round(per_game, 2), "win_diff": round(per_game * out["diff"], 4),
