@@ -371,7 +371,7 @@ RING_BLOCK_POINTS = 256  # `reposition` evaluates rings in blocks of about this 
 
 def _rings(xy: np.ndarray, step: float, n_rings: int, table: Table, state: TableState, angle: float | None,
            obstacles: np.ndarray, profile: RobotProfile, params: Params):
-    """(k, candidates (n, 2), keep (n,)) of `reposition`'s rings k = 0, 1, … in order:
+    """(candidates (n, 2), keep (n,)) of `reposition`'s rings k = 0, 1, … in order:
     ring k's ceil(2π k) points and the necessary conditions on them (legal spot; the
     stroke ``angle`` admissible there, or with ``angle`` None a cushion within l_max).
     The conditions are evaluated for consecutive rings together, up to about
@@ -380,12 +380,11 @@ def _rings(xy: np.ndarray, step: float, n_rings: int, table: Table, state: Table
     L, W = table.length, table.width
     k = 0
     while k < n_rings:
-        ks, rings, size = [], [], 0
+        rings, size = [], 0
         while k < n_rings and (not rings or size + max(1, math.ceil(TWO_PI * k)) <= RING_BLOCK_POINTS):
             n = max(1, math.ceil(TWO_PI * k))
             polar = TWO_PI * np.arange(n) / n
             rings.append(xy + k * step * np.column_stack([np.cos(polar), np.sin(polar)]))
-            ks.append(k)
             size += n
             k += 1
         cand = np.concatenate(rings)
@@ -398,8 +397,8 @@ def _rings(xy: np.ndarray, step: float, n_rings: int, table: Table, state: Table
             near = np.minimum.reduce([cand[:, 0], L - cand[:, 0], cand[:, 1], W - cand[:, 1]])
             keep &= near <= profile.l_max
         start = 0
-        for ring_k, ring in zip(ks, rings, strict=True):
-            yield ring_k, ring, keep[start:start + len(ring)]
+        for ring in rings:
+            yield ring, keep[start:start + len(ring)]
             start += len(ring)
 
 
@@ -430,7 +429,7 @@ def reposition(
     obstacles = _obstacles(table, state, profile, params)
     L, W = table.length, table.width
     n_rings = math.ceil(math.hypot(L, W) / step) + 1
-    for k, cand, keep in _rings(xy, step, n_rings, table, state, angle, obstacles, profile, params):
+    for cand, keep in _rings(xy, step, n_rings, table, state, angle, obstacles, profile, params):
         scored = []
         for i in np.flatnonzero(keep):
             iv = _intervals_at(cand[i], L, W, obstacles, profile)
