@@ -46,6 +46,8 @@ VARIANTS = {
     "samples=7,node_budget=189": {"samples": 7, "node_budget": 189},
     "halving_keep=18,node_budget=198": {"halving_keep": 18, "node_budget": 198},
     "root_safeties=24": {"root_safeties": 24},
+    "halving_keep=18,halving_samples=2,node_budget=198": {"halving_keep": 18, "halving_samples": 2,
+                                                          "node_budget": 198},
 }
 
 
