@@ -47,6 +47,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from physics import CUE, DEFAULT_PARAMS, OVERLAP_TOL, Params, Table, TableState, outside_depth
 
@@ -176,19 +177,34 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def segment_blocked(start: np.ndarray, end: np.ndarray, balls: np.ndarray, exclude: np.ndarray, clearance: float) -> np.ndarray:
     """(n,) True where some ball centre (balls (16, 2), or (n, 16, 2) one table per row;
-    NaN off the table) not excluded ((n, 16) bool) lies closer than ``clearance`` to the
-    segment start → end (n, 2)."""
-    seg = end - start
-    L2 = np.einsum("ij,ij->i", seg, seg)
+    NaN off the table) not excluded ((n, 16) bool, or one row for all) lies closer than
+    ``clearance`` to the segment start → end (n, 2)."""
     balls = balls if balls.ndim == 3 else balls[None, :, :]
-    rel = balls - start[:, None, :]  # (n, 16, 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.einsum("nbk,nk->nb", rel, seg) / np.where(L2 > 0, L2, 1.0)[:, None]
-    t = np.clip(t, 0.0, 1.0)
-    closest = start[:, None, :] + t[:, :, None] * seg[:, None, :]
-    dist = np.hypot(balls[..., 0] - closest[:, :, 0], balls[..., 1] - closest[:, :, 1])
-    near = dist < clearance - BLOCK_TOL  # NaN compares False: balls off the table never block
-    return (near & ~exclude).any(axis=1)
+    exclude = exclude if exclude.ndim == 2 else exclude[None, :]
+    return _segment_blocked(start, end, balls, exclude, float(clearance) - BLOCK_TOL)
+
+
+@njit(nogil=True, cache=True)
+def _segment_blocked(start, end, balls, exclude, reach):  # pragma: no cover - compiled
+    """The loop of ``segment_blocked``: a ball blocks where its distance to the segment is
+    below ``reach`` (NaN compares False: balls off the table never block)."""
+    n = start.shape[0]
+    out = np.zeros(n, np.bool_)
+    for i in range(n):
+        sx, sy = end[i, 0] - start[i, 0], end[i, 1] - start[i, 1]
+        L2 = sx * sx + sy * sy
+        den = L2 if L2 > 0 else 1.0
+        table = balls[i if balls.shape[0] > 1 else 0]
+        skip = exclude[i if exclude.shape[0] > 1 else 0]
+        for b in range(table.shape[0]):
+            if skip[b]:
+                continue
+            t = ((table[b, 0] - start[i, 0]) * sx + (table[b, 1] - start[i, 1]) * sy) / den
+            t = min(max(t, 0.0), 1.0)
+            if math.hypot(table[b, 0] - (start[i, 0] + t * sx), table[b, 1] - (start[i, 1] + t * sy)) < reach:
+                out[i] = True
+                break
+    return out
 
 
 def jaw_window(

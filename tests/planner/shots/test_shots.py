@@ -14,6 +14,7 @@ from planner.shots.candidates import (
     MAX_CUT_DEFAULT,
     candidate_shots,
     combination_shots,
+    segment_blocked,
     shot_layout,
     wrap_angle,
 )
@@ -276,3 +277,47 @@ def test_bad_input_names_the_problem():
     with pytest.raises(ValueError, match="cut"):
         shot_layout(TABLE, 0, d2=0.3, cut=2.0, d1=0.5)
     assert MAX_CUT_DEFAULT < math.pi / 2
+
+
+def _distance_to_segment(p, a, b) -> float:
+    """Closed form, one point at a time: the reference ``segment_blocked`` must agree with."""
+    (px, py), (ax, ay), (bx, by) = p, a, b
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    t = 0.0 if L2 == 0 else min(1.0, max(0.0, ((px - ax) * dx + (py - ay) * dy) / L2))
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+def test_segment_blocked_is_the_distance_to_the_segment_below_the_clearance():
+    """Random segments and tables (one per row or one for all, balls off the table, some
+    excluded): blocked exactly where a counted ball lies nearer than the clearance (less
+    1e-9 m) to the segment, a point segment included."""
+    rng = np.random.default_rng(5)
+    for trial in range(200):
+        n = int(rng.integers(1, 12))
+        balls = rng.uniform(0, 2.3, (n, 16, 2) if trial % 2 else (16, 2))
+        balls[rng.random(balls.shape[:-1]) < 0.2] = np.nan
+        start, end = rng.uniform(0, 2.3, (n, 2)), rng.uniform(0, 2.3, (n, 2))
+        end[0] = start[0] if trial % 5 == 0 else end[0]
+        exclude = rng.random((n, 16) if trial % 3 else (1, 16)) < 0.3
+        clearance = 2 * R * float(rng.uniform(1, 6))
+        got = segment_blocked(start, end, balls, exclude, clearance)
+        for i in range(n):
+            table = balls[i] if balls.ndim == 3 else balls
+            skip = exclude[i] if len(exclude) > 1 else exclude[0]
+            want = any(not skip[b] and not np.isnan(table[b, 0])
+                       and _distance_to_segment(table[b], start[i], end[i]) < clearance - 1e-9 for b in range(16))
+            assert got[i] == want, (trial, i)
+
+
+def test_a_ball_frozen_beside_a_path_does_not_block_it():
+    balls = np.full((16, 2), np.nan)
+    balls[CUE] = (0.5, 0.5)
+    balls[1] = (1.0, 0.5 + 2 * R)
+    balls[2] = (1.2, 0.5 - 2 * R + 1e-6)  # a micrometre inside the path: blocks
+    path = (np.array([[0.3, 0.5]]), np.array([[1.5, 0.5]]))
+    exclude = np.zeros((1, 16), bool)
+    exclude[0, [CUE, 2]] = True
+    assert not segment_blocked(*path, balls, exclude, 2 * R)[0]
+    exclude[0, 2] = False
+    assert segment_blocked(*path, balls, exclude, 2 * R)[0]
