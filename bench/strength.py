@@ -3,13 +3,16 @@ and against the human-like opponent, per kinematic mode, in whole games.
 
     python bench/strength.py [--games 1200] [--modes with-repositioning ...] [--depth 1]
                              [--arms control-vs-human-like paper-vs-human-like control-vs-paper]
-                             [--out docs/results/strength.json] [--jobs 1] [--stop-after N]
+                             [--robot KEY=VALUE ...] [--out docs/results/strength.json] [--jobs 1]
+                             [--stop-after N] [--report]
 
 Arms (player 0 is always the robot under test, with the mode's reach; game i is rack
 ``seed + i // 2`` with breaker ``i % 2``, the same racks in every arm):
   control-vs-human-like  ``actions="control"`` (searched break, legal safeties, spin) vs ``HumanLike``
   paper-vs-human-like    ``actions="paper"`` (the planner as it was) vs ``HumanLike``
   control-vs-paper       the two planners head to head (both with the mode's reach)
+``--robot halving_keep=18 node_budget=198`` sets those ``PlanConfig`` fields (JSON values) of
+the robot under test (player 0) — a variant measured on the same racks as the arms without it.
 Every finished game is a line of the checkpoint beside ``--out`` (``<out stem>-run/``), so
 a run stopped anywhere resumes; ``--out`` gets the summary: per arm the robot's win rate
 (Wilson 95 % interval), fouls per stroke by kind, safeties played and their foul rate, its
@@ -57,11 +60,12 @@ class StrengthGame:
     seed: int
     breaker: int
     table: str = "8ft"
+    robot: tuple[tuple[str, object], ...] = ()  # PlanConfig fields of player 0 (``--robot``)
 
     def agents(self, backend) -> tuple:
         base = PlanConfig(depth=self.depth, kinematic_mode=self.mode)
         mine, other = self.arm.split("-vs-")
-        robot = RobotPlanner(replace(base, actions=mine), backend, name=f"robot-{mine}")
+        robot = RobotPlanner(replace(base, actions=mine, **dict(self.robot)), backend, name=f"robot-{mine}")
         if other == "human-like":
             return robot, HumanLike(HumanModel(), backend)
         return robot, RobotPlanner(replace(base, actions=other), backend, name=f"robot-{other}")
@@ -91,12 +95,12 @@ class StrengthGame:
                 "seconds": round(time.perf_counter() - began, 2)}
 
 
-def tasks(arms, modes, games: int, depth: int, seed: int) -> list[Task]:
+def tasks(arms, modes, games: int, depth: int, seed: int, robot: tuple = ()) -> list[Task]:
     out = []
     for i in range(games):
         for mode in modes:
             for arm in arms:
-                game = StrengthGame(arm, mode, depth, seed + i // 2, i % 2)
+                game = StrengthGame(arm, mode, depth, seed + i // 2, i % 2, robot=robot)
                 out.append(Task(f"{arm}/{mode}/{i}", f"{arm}/{mode}", i, game))
     return out
 
@@ -145,6 +149,40 @@ def summarise(rows: dict[str, dict], arms, modes) -> dict:
     return out
 
 
+def against(rows: dict[str, dict], other: dict[str, dict]) -> dict:
+    """Per arm, this run's games paired with another run's of the same key (same rack and
+    breaker): wins of each, McNemar; and the safeties' foul rates side by side."""
+    out = {}
+    for group in sorted({r["group"] for r in rows.values()}):
+        keys = sorted((k for k, r in rows.items() if r["group"] == group and k in other and "error" not in other[k]),
+                      key=lambda k: rows[k]["index"])
+        if not keys:
+            continue
+        mine = [int(rows[k]["winner"] == 0) for k in keys]
+        theirs = [int(other[k]["winner"] == 0) for k in keys]
+
+        def safety_fouls(rs):
+            return round(sum(sum(r["safety_fouls"].values()) for r in rs) / max(sum(r["safeties"] for r in rs), 1), 4)
+
+        out[group] = {"games": len(keys), "wins": sum(mine), "wins_against": sum(theirs),
+                      "diff": round((sum(mine) - sum(theirs)) / len(keys), 4), **paired_test(mine, theirs),
+                      "safety_foul_rate": safety_fouls([rows[k] for k in keys]),
+                      "safety_foul_rate_against": safety_fouls([other[k] for k in keys])}
+    return out
+
+
+def _override(item: str) -> tuple[str, object]:
+    """``KEY=VALUE`` → (key, value): the value as JSON (lists become tuples), else the text."""
+    key, sep, text = item.partition("=")
+    if not sep or not key:
+        raise SystemExit(f"--robot: {item!r} is not KEY=VALUE")
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        value = text
+    return key, tuple(value) if isinstance(value, list) else value
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--games", type=int, default=1200)
@@ -154,15 +192,21 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=26_000)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--stop-after", type=int, default=None)
+    ap.add_argument("--robot", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="PlanConfig fields of the robot under test, JSON values (halving_keep=18)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs/results/strength.json")
     ap.add_argument("--checkpoint", type=Path, default=None, help="default: <out stem>-run/checkpoint.jsonl")
+    ap.add_argument("--against", type=Path, default=None, metavar="CHECKPOINT",
+                    help="another run's checkpoint (same racks): each arm's games paired with its (McNemar)")
     ap.add_argument("--report", action="store_true",
                     help="summarise the checkpoint's finished games (of any code stamp) without playing")
     args = ap.parse_args(argv)
     out = args.out if args.out.is_absolute() else Path.cwd() / args.out
     checkpoint = args.checkpoint or out.parent / f"{out.stem}-run" / "checkpoint.jsonl"
     checkpoint = checkpoint if checkpoint.is_absolute() else Path.cwd() / checkpoint
-    wanted = tasks(args.arms, args.modes, args.games, args.depth, args.seed)
+    robot = tuple(_override(item) for item in args.robot)
+    replace(PlanConfig(), **dict(robot))  # a bad field or value fails here, before any game
+    wanted = tasks(args.arms, args.modes, args.games, args.depth, args.seed, robot)
     if args.report:
         keys = {t.key for t in wanted}
         rows = {k: r for k, r in read_checkpoint(checkpoint).items() if k in keys and "error" not in r}
@@ -175,9 +219,12 @@ def main(argv: list[str] | None = None) -> None:
                             text=True).stdout.strip()
     summary = {"command": "python bench/strength.py " + " ".join(argv if argv is not None else sys.argv[1:]),
                "commit": commit, "code_stamps": sorted({r.get("code") for r in rows.values()}),
-               "complete": complete, "depth": args.depth,
-               "checkpoint": str(checkpoint.relative_to(ROOT)), "errors": errors,
+               "complete": complete, "depth": args.depth, "robot": dict(robot),
+               "checkpoint": str(checkpoint.relative_to(ROOT) if checkpoint.is_relative_to(ROOT) else checkpoint),
+               "errors": errors,
                **summarise(rows, args.arms, args.modes)}
+    if args.against is not None:
+        summary["against"] = {"checkpoint": str(args.against), **against(rows, read_checkpoint(args.against))}
     out.write_text(json.dumps(summary, indent=1) + "\n")
     print(json.dumps(summary, indent=1))
 

@@ -23,6 +23,7 @@ from planner.game.state import GameState, place_for_break
 from planner.search.backup import backup_tree, depth0
 from planner.search.breaks import searched_break
 from planner.search.config import ActionSet, PlanConfig
+from planner.search.confirm import confirm
 from planner.search.expand import expand, prepare, prepare_level
 from planner.search.finish import finish_level
 from planner.search.result import PlanResult, Suggestion, TreeStats
@@ -55,6 +56,7 @@ def search(ctx: SearchContext, depth: int) -> Node:
         if not level:
             break
     backup_tree(ctx, root)
+    confirm(ctx, root)
     return root
 
 

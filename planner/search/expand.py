@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from physics import CUE, BatchResult
-from planner.game.rules import judge_batch, next_state
+from planner.game.rules import Foul, judge_batch, next_state
 from planner.game.skill import noisy_strokes
 from planner.game.state import GameState, place_cue_ball
 from planner.human.choice import choice_terms
@@ -39,7 +39,7 @@ from planner.shots.actions import (
 )
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import matching_sigma
-from planner.shots.safeties import fallback_safeties, legal_safeties_many
+from planner.shots.safeties import fallback_safeties, legal_safeties_many, plays_legally, verified
 
 #: With repositioning: at most this many spots tried, spots closer than this (m) one spot.
 REPOSITION_TRIES = 4
@@ -101,16 +101,20 @@ def _place(ctx: SearchContext, node: Node) -> None:
 
 
 def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> None:
-    """Keep the node's actions; a constrained robot with none repositions (with
-    repositioning) or, with ball in hand and ``control``, places the cue ball for contact
+    """Keep the node's actions; a constrained robot with none — or, with ``control``, none
+    it can play legally (``plays_legally``) — repositions (with repositioning) or, with ball in hand and ``control``, places the cue ball for contact
     (``_contact_placements``); with ``control`` a node still without any plays the fan's
     first strokes (``fallback_safeties``), else it fouls."""
     game, cfg = node.game, ctx.cfg
     judge = ctx.judge(node.robot_turn)
     actions = _reachable(ctx, node.stances, actions, judge)
-    if (not len(actions) and judge.constrained and not game.ball_in_hand
-            and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING):
-        actions = _reposition(ctx, node, judge, root)
+    if judge.constrained and not game.ball_in_hand and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING:
+        if cfg.actions == ActionSet.CONTROL and root and not (actions.kind == KIND_POT).any():
+            actions = _verified(ctx, node.stances, actions, judge)
+            if not (len(actions) and plays_legally(actions)):
+                actions = _reposition_for_legal(ctx, node, judge, actions)
+        elif not len(actions):
+            actions = _reposition(ctx, node, judge, root)
     if not len(actions) and judge.constrained and game.ball_in_hand and cfg.actions == ActionSet.CONTROL:
         actions = _contact_placements(ctx, node, judge, root)
     if not len(actions) and cfg.actions == ActionSet.CONTROL:  # after repositioning had its chance
@@ -121,12 +125,41 @@ def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> Non
         node.forced = foul_value(ctx, game)
 
 
-def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Actions:
+def _verified(ctx: SearchContext, stances: list[GameState], actions: Actions, judge: Judge) -> Actions:
+    """The root's safeties, their legality measured longer (``planner.shots.safeties.verified``)."""
+    cfg = ctx.cfg
+    return verified(ctx.table, stances, actions, judge, ctx.backend, cfg.params, cfg.safety_screen, cfg.seed)
+
+
+def _reposition_for_legal(ctx: SearchContext, node: Node, judge: Judge, actions: Actions) -> Actions:
+    """The root robot reaches no stroke it can play legally (no pot; no safety legal in
+    ``MIN_LEGAL`` of its verified plays — ``plays_legally``): the cue ball moved as
+    ``_reposition`` moves it, to the nearest spot whose strokes include a legal one (the
+    paper's rule: "moved such that the robot is able to execute a legal stroke"); none:
+    the node keeps its own strokes, or where it had none, ``_reposition``'s choice."""
+
+    def legal_here(acts: Actions) -> bool:
+        return bool(len(acts)) and plays_legally(acts)
+
+    moved = _reposition(ctx, node, judge, True, want=legal_here,
+                        refine=lambda stances, acts: acts if (acts.kind == KIND_POT).any()
+                        else _verified(ctx, stances, acts, judge))
+    if legal_here(moved) or not len(actions):
+        ctx.simulations += actions.simulations
+        return moved
+    ctx.simulations += moved.simulations
+    node.stances, node.repositioned = [node.game], None
+    return actions
+
+
+def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool, want=len, refine=None) -> Actions:
     """The cue ball moved so that the robot can play a stroke (the paper's `with
     repositioning`: "slightly moved such that the robot is able to execute a legal
     stroke"): the spots nearest to it from which some stroke is admissible, or the line to
     a target ball is (``reposition``), tried nearest first, at most ``REPOSITION_TRIES``;
-    the first with a reachable candidate is taken (none: the nearest, for the fallback).
+    the first with a reachable candidate (``want``: one whose reachable strokes, passed
+    through ``refine`` (stances, actions) → actions, satisfy it) is taken (none: the first
+    with any reachable stroke, else the nearest, for the fallback).
     The paper's action set keeps the paper's rule: the nearest spot with some admissible
     stroke."""
     game, cfg = node.game, ctx.cfg
@@ -146,17 +179,18 @@ def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Act
         if all(np.hypot(*(xy - s)) > REPOSITION_SAME for s in spots):
             spots.append(xy)
     spots.sort(key=lambda xy: float(np.hypot(*(xy - cue))))
-    first = None
+    tried = []
     for xy in spots[:REPOSITION_TRIES]:
         stances = [game.replace(balls=game.balls.with_ball(CUE, (float(xy[0]), float(xy[1]))))]
         actions = _reachable(ctx, stances, _node_actions(ctx, stances, judge, root), judge)
-        if first is None or len(actions):
-            first = (xy, stances, actions)
-        if len(actions):
+        if refine is not None:
+            actions = refine(stances, actions)
+        tried.append((xy, stances, actions))
+        if want(actions):
             break
-    if first is None:  # nowhere on the table: the robot fouls
+    if not tried:  # nowhere on the table: the robot fouls
         return Actions.empty()
-    xy, node.stances, actions = first
+    xy, node.stances, actions = next((t for t in tried if want(t[2])), next((t for t in tried if len(t[2])), tried[0]))
     node.repositioned = (float(xy[0]), float(xy[1]))
     return actions
 
@@ -296,6 +330,7 @@ def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
     mover = np.zeros(n_rows, np.int64)
     groups = np.zeros((n_rows, 2), np.int8)
     bih = np.zeros(n_rows, bool)
+    fouled = np.zeros(n_rows, bool)
     children: list[Node] = []
     r = ctx.robot
     w = ctx.cfg.w
@@ -315,12 +350,14 @@ def expand(ctx: SearchContext, nodes: list[Node], last: bool) -> list[Node]:
             mover[rows] = np.where(j.keeps_turn, me, 1 - me)
             groups[rows] = j.groups
             bih[rows] = j.ball_in_hand_next
+            fouled[rows] = j.foul != Foul.NONE
             if not last:
                 for k in range(len(rows)):
                     a, sample = int(acts_s[k // K]), k % K
                     child = next_state(stance, sub, j, k, ctx.cfg.params)
                     kids[a * K + sample] = Node(child, (*node.path, a, sample), child.to_move == r)
         node.reward = reward[node.rows]
+        node.fouled = fouled[node.rows]
         if not last:
             node.children = kids
             children.extend(kids)

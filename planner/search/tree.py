@@ -57,6 +57,7 @@ class Node:
     q: np.ndarray | None = None
     reward: np.ndarray | None = None  # (n_actions, K) R of each sample
     child_values: np.ndarray | None = None  # (n_actions, K) V of each sample's state
+    fouled: np.ndarray | None = None  # (n_actions, K) whether each sample was a foul
     children: list[Node] | None = None  # row order: action-major, sample-minor
 
 

@@ -57,7 +57,9 @@ class Actions:
     strokes (n, 4) planned [angle, impulse, side, top]; ball, pocket (n,) the intended pot
     (−1 for safeties); prob (n,) the player's pot probability as judged; kind (n,) int8;
     stance (n,) which cue-ball placement the row is played from (0 without ball in hand);
-    half_width (n,) half the AAD a pot is aimed in, rad (NaN for safeties; None: all NaN).
+    half_width (n,) half the AAD a pot is aimed in, rad (NaN for safeties; None: all NaN);
+    legal (n,) the share of a safety's noisy plays that were legal where a screen measured it
+    (``planner.shots.safeties``; NaN where none did; None: all NaN).
     """
 
     strokes: np.ndarray
@@ -68,9 +70,13 @@ class Actions:
     stance: np.ndarray
     simulations: int = 0  # strokes simulated to find them (the simulated AAD)
     half_width: np.ndarray | None = None
+    legal: np.ndarray | None = None
 
     def half_widths(self) -> np.ndarray:
         return np.full(len(self), np.nan) if self.half_width is None else self.half_width
+
+    def legal_shares(self) -> np.ndarray:
+        return np.full(len(self), np.nan) if self.legal is None else self.legal
 
     def __len__(self) -> int:
         return int(self.strokes.shape[0])
@@ -87,16 +93,18 @@ class Actions:
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in
                      ("strokes", "ball", "pocket", "prob", "kind", "stance")),
                    simulations=sum(p.simulations for p in parts),
-                   half_width=np.concatenate([p.half_widths() for p in parts]))
+                   half_width=np.concatenate([p.half_widths() for p in parts]),
+                   legal=None if all(p.legal is None for p in parts) else np.concatenate([p.legal_shares() for p in parts]))
 
     def take(self, rows: np.ndarray) -> Actions:
         """The given rows, in that order."""
         return Actions(self.strokes[rows], self.ball[rows], self.pocket[rows], self.prob[rows], self.kind[rows],
-                       self.stance[rows], self.simulations, self.half_widths()[rows])
+                       self.stance[rows], self.simulations, self.half_widths()[rows],
+                       None if self.legal is None else self.legal[rows])
 
     def with_stance(self, stance: int) -> Actions:
         return Actions(self.strokes, self.ball, self.pocket, self.prob, self.kind,
-                       np.full(len(self), stance, np.int64), self.simulations, self.half_width)
+                       np.full(len(self), stance, np.int64), self.simulations, self.half_width, self.legal)
 
 
 def with_spins(acts: Actions, spins: tuple[float, ...], every: int = 1) -> Actions:
