@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np
 
 from bench.report import emit
+from bench.strength import _override
 from physics import Table, TableState
 from planner.agents import Action, HumanLike, RobotPlanner
 from planner.game.rules import Foul, judge_batch
@@ -129,9 +130,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--plays", type=int, default=80)
     ap.add_argument("--tables", type=Path, default=None, help="measure these saved tables instead of collecting")
     ap.add_argument("--save", type=Path, default=None, help="write the collected tables here (JSON)")
+    ap.add_argument("--robot", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="PlanConfig fields of the robot measured (JSON values), as bench/strength.py's")
     args = ap.parse_args(argv)
     backend = LocalBackend(threads=1)
-    cfg = PlanConfig(depth=1, kinematic_mode=args.mode)
+    cfg = replace(PlanConfig(depth=1, kinematic_mode=args.mode), **dict(_override(item) for item in args.robot))
     if args.tables is not None:
         data = json.loads(args.tables.read_text())
         if data.get("mode") != args.mode:
