@@ -101,17 +101,18 @@ def _place(ctx: SearchContext, node: Node) -> None:
 
 
 def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> None:
-    """Keep the node's actions; a constrained robot with none — or, with ``control``, none
-    it can play legally (``plays_legally``) — repositions (with repositioning) or, with ball in hand and ``control``, places the cue ball for contact
+    """Keep the node's actions; a constrained robot with none — or, at a ``control`` root,
+    none it can play legally (``plays_legally``) — repositions (with repositioning) or,
+    with ball in hand and ``control``, places the cue ball for contact
     (``_contact_placements``); with ``control`` a node still without any plays the fan's
     first strokes (``fallback_safeties``), else it fouls."""
     game, cfg = node.game, ctx.cfg
     judge = ctx.judge(node.robot_turn)
     actions = _reachable(ctx, node.stances, actions, judge)
     if judge.constrained and not game.ball_in_hand and cfg.kinematic_mode == KinematicMode.WITH_REPOSITIONING:
-        if cfg.actions == ActionSet.CONTROL and root and not (actions.kind == KIND_POT).any():
+        if cfg.actions == ActionSet.CONTROL and root:
             actions = _verified(ctx, node.stances, actions, judge)
-            if not (len(actions) and plays_legally(actions)):
+            if not plays_legally(actions):
                 actions = _reposition_for_legal(ctx, node, judge, actions)
         elif not len(actions):
             actions = _reposition(ctx, node, judge, root)
@@ -126,7 +127,11 @@ def _finish(ctx: SearchContext, node: Node, actions: Actions, root: bool) -> Non
 
 
 def _verified(ctx: SearchContext, stances: list[GameState], actions: Actions, judge: Judge) -> Actions:
-    """The root's safeties, their legality measured longer (``planner.shots.safeties.verified``)."""
+    """A root without a pot: its safeties' legality measured longer
+    (``planner.shots.safeties.verified``), since it decides whether the robot may move the
+    cue ball; with a pot, the actions as they are (a pot is a legal stroke)."""
+    if (actions.kind == KIND_POT).any():
+        return actions
     cfg = ctx.cfg
     return verified(ctx.table, stances, actions, judge, ctx.backend, cfg.params, cfg.safety_screen, cfg.seed)
 
@@ -137,14 +142,9 @@ def _reposition_for_legal(ctx: SearchContext, node: Node, judge: Judge, actions:
     ``_reposition`` moves it, to the nearest spot whose strokes include a legal one (the
     paper's rule: "moved such that the robot is able to execute a legal stroke"); none:
     the node keeps its own strokes, or where it had none, ``_reposition``'s choice."""
-
-    def legal_here(acts: Actions) -> bool:
-        return bool(len(acts)) and plays_legally(acts)
-
-    moved = _reposition(ctx, node, judge, True, want=legal_here,
-                        refine=lambda stances, acts: acts if (acts.kind == KIND_POT).any()
-                        else _verified(ctx, stances, acts, judge))
-    if legal_here(moved) or not len(actions):
+    moved = _reposition(ctx, node, judge, True, want=plays_legally,
+                        refine=lambda stances, acts: _verified(ctx, stances, acts, judge))
+    if plays_legally(moved) or not len(actions):
         ctx.simulations += actions.simulations
         return moved
     ctx.simulations += moved.simulations

@@ -310,7 +310,7 @@ def _actions(strokes: np.ndarray, simulations: int, legal: np.ndarray | None = N
 def plays_legally(actions: Actions) -> bool:
     """Whether ``actions`` hold a stroke the player can play legally: a pot (whose miss is
     legal when it meets its ball), or a safety legal as planned that no screen found
-    fouling in more than 1 − ``MIN_LEGAL`` of its noisy plays."""
+    fouling in more than 1 − ``MIN_LEGAL`` of its noisy plays (no actions: False)."""
     if (actions.kind != KIND_SAFETY).any():
         return True
     share = actions.legal_shares()
