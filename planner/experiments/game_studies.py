@@ -171,7 +171,7 @@ def _break_summary(rows: list[dict]) -> dict | None:
 def _config_dict(cfg: PlanConfig) -> dict:
     return {"depth": cfg.depth, "opponent_mode": cfg.opponent_mode, "kinematic_mode": cfg.kinematic_mode.value,
             "samples": cfg.samples, "candidates": cfg.candidates, "intensities": list(cfg.intensities),
-            "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.node_budget, "w": cfg.w,
+            "safeties": cfg.safeties, "placements": cfg.placements, "node_budget": cfg.budget, "w": cfg.w,
             "human": cfg.human.to_dict(), "human_sigma_theta_deg": math.degrees(cfg.human.skill.sigma_theta),
             "human_noise": cfg.human_noise.value}
 

@@ -29,7 +29,7 @@ class PlanCost:
     intensities: tuple[float, ...] = PlanConfig.intensities
     safeties: int = PlanConfig.safeties
     placements: int = PlanConfig.placements
-    node_budget: int = PlanConfig.node_budget  # samples raised at nodes with few actions
+    node_budget: int | None = PlanConfig.node_budget  # samples raised at nodes with few actions (None: the set's)
     actions: ActionSet = ActionSet.PAPER
 
     def config(self, **kwargs) -> PlanConfig:
@@ -40,7 +40,7 @@ class PlanCost:
 
     def to_dict(self) -> dict:
         return {"samples": self.samples, "candidates": self.candidates, "intensities": list(self.intensities),
-                "safeties": self.safeties, "placements": self.placements, "node_budget": self.node_budget,
+                "safeties": self.safeties, "placements": self.placements, "node_budget": self.config().budget,
                 **({} if self.actions == ActionSet.PAPER else {"actions": ActionSet(self.actions).value})}
 
 

@@ -42,6 +42,12 @@ class HumanNoise(str, Enum):
     SKILL = "skill"  # the human skill's constant σθ (the rational arm's belief; the old way)
 
 
+#: Simulations a node with few actions is raised to, per action set (``PlanConfig.node_budget``):
+#: control's halving keeps 18 rows, and 198 // 18 = 11 samples each (bench/RESULTS.md, the
+#: cost screen and its games).
+NODE_BUDGET = {ActionSet.PAPER: 300, ActionSet.CONTROL: 198}
+
+
 @dataclass(frozen=True)
 class PlanConfig:
     """Everything a plan depends on (SPEC §8, §9 defaults).
@@ -49,9 +55,11 @@ class PlanConfig:
     depth: simulated levels (0 = judge the root's shots by Ps alone).
     candidates: pots kept per node; intensities: factors of each pot's default impulse;
     samples: K noisy executions per (candidate, intensity), raised at a node with few
-    candidates to about ``node_budget`` // candidates (0: never raised); safeties: own balls offered
+    candidates to about ``node_budget`` // candidates (0: never raised; None: the action
+    set's, ``NODE_BUDGET`` — 300 for the paper's, as its figures ran, 198 for control, whose
+    halving leaves fewer rows); safeties: own balls offered
     as legal-contact strokes (two impulses each); placements: ball-in-hand spots tried.
-    With the defaults a node costs (8 × 3 + 2 × 2) × 11 ≈ 300 simulations.
+    With the paper's defaults a node costs (8 × 3 + 2 × 2) × 11 ≈ 300 simulations.
     root_simulated_aad: the root's pots aimed and judged by the simulated AAD.
     human_noise: how the human's samples are drawn in the tree (``HumanNoise``).
     actions: the action set (``ActionSet``).  With ``control``: each of the root's pots also
@@ -74,7 +82,7 @@ class PlanConfig:
     candidates: int = 8
     intensities: tuple[float, ...] = (0.8, 1.0, 1.3)
     samples: int = 11
-    node_budget: int = 300
+    node_budget: int | None = None
     safeties: int = 2
     placements: int = 3
     suggestions: int = 8
@@ -84,8 +92,8 @@ class PlanConfig:
     indirect_below: float | None = 0.5
     root_safeties: int = 36
     safety_screen: int = 2
-    halving_samples: int = 3
-    halving_keep: int = 27
+    halving_samples: int = 2
+    halving_keep: int = 18
     robot: PlayerSkill = ROBOT_DEFAULT
     human: HumanModel = field(default_factory=HumanModel)
     profile: RobotProfile = DEFAULT_PROFILE
@@ -119,7 +127,9 @@ class PlanConfig:
             raise ValueError(f"PlanConfig.time_budget must be a positive number of seconds, got {self.time_budget!r}")
         if not (math.isfinite(self.w) and self.w >= 0):
             raise ValueError(f"PlanConfig.w must be a finite number ≥ 0, got {self.w!r}")
-        for name, low in (("candidates", 1), ("samples", 1), ("node_budget", 0), ("safeties", 0), ("placements", 1),
+        if self.node_budget is not None and not (isinstance(self.node_budget, int) and self.node_budget >= 0):
+            raise ValueError(f"PlanConfig.node_budget must be an integer ≥ 0 or None, got {self.node_budget!r}")
+        for name, low in (("candidates", 1), ("samples", 1), ("safeties", 0), ("placements", 1),
                           ("suggestions", 1), ("max_batch", 1), ("safety_screen", 0), ("root_safeties", 0), ("halving_samples", 1),
                           ("halving_keep", 1)):
             value = getattr(self, name)
@@ -158,6 +168,11 @@ class PlanConfig:
                 value = asdict(value)
             out[f.name] = plain(value)
         return out
+
+    @property
+    def budget(self) -> int:
+        """The node budget in force (``node_budget``, or the action set's)."""
+        return NODE_BUDGET[self.actions] if self.node_budget is None else self.node_budget
 
     @property
     def constrained(self) -> bool:

@@ -123,7 +123,7 @@ class SearchContext:
         ``node_budget`` simulations when it has few actions (``fixed_samples`` while set)."""
         if self.fixed_samples is not None:
             return self.fixed_samples
-        return max(self.cfg.samples, self.cfg.node_budget // max(n_actions, 1))
+        return max(self.cfg.samples, self.cfg.budget // max(n_actions, 1))
 
     def noise(self, path: tuple[int, ...], rows: int) -> np.ndarray:
         """Standard normals (rows, 4) of the node at ``path``: a Philox stream keyed by

@@ -46,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--actions", choices=[a.value for a in ActionSet], default=PlanCost.actions.value,
                    help="the robot's action set (the studies reproduce the paper's)")
     p.add_argument("--node-budget", type=int, default=PlanCost.node_budget,
-                   help="simulations a node with few actions is raised to (0: never)")
+                   help="simulations a node with few actions is raised to (0: never; default: the action set's, 300 paper / 198 control)")
     add_human_model_argument(p)  # the planner's model only: the simulated opponent stays the default
     p.add_argument("--opponent-model", metavar="MODEL",
                    help="fig7h: the human-like opponent's ground truth, a model.json (default: the paper's player one)")
