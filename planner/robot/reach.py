@@ -402,6 +402,56 @@ def _rings(xy: np.ndarray, step: float, n_rings: int, table: Table, state: Table
             start += len(ring)
 
 
+def admissible_from(
+    table: Table,
+    state: TableState,
+    points: np.ndarray,
+    angles: np.ndarray,
+    profile: RobotProfile = DEFAULT_PROFILE,
+    params: Params = DEFAULT_PARAMS,
+) -> np.ndarray:
+    """(P,) whether the robot can play stroke angle ``angles[i]`` (rad) with the cue ball at
+    ``points[i]`` (m) and the other balls of ``state`` where they are (``admissible`` for
+    many cue-ball positions at once)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    theta = np.asarray(angles, dtype=np.float64).reshape(-1)
+    if len(points) != len(theta) or not (np.isfinite(points).all() and np.isfinite(theta).all()):
+        raise ValueError("points (P, 2) and angles (P,) must be finite and of one length")
+    return _admissible_kernel(points, theta, table.length, table.width, _obstacles(table, state, profile, params),
+                              profile)
+
+
+def reposition_where(
+    table: Table,
+    state: TableState,
+    accept,
+    profile: RobotProfile = DEFAULT_PROFILE,
+    params: Params = DEFAULT_PARAMS,
+    step: float = REPOSITION_STEP,
+    max_move: float | None = None,
+) -> tuple[float, float] | None:
+    """The nearest legal cue-ball position, searched on ``reposition``'s rings (within
+    ``max_move`` m; None: the whole table), where ``accept(points (P, 2)) → (P,) bool``
+    holds; ties on a ring: the lowest polar angle.  None where no position qualifies."""
+    if not (math.isfinite(step) and step > 0):
+        raise ValueError(f"step must be a positive finite length (m), got {step!r}")
+    xy = _cue_xy(state)
+    obstacles = _obstacles(table, state, profile, params)
+    reach_to = math.hypot(table.length, table.width) if max_move is None else max_move
+    for cand, keep in _rings(xy, step, math.ceil(reach_to / step) + 1, table, state, None, obstacles, profile, params):
+        rows = np.flatnonzero(keep)
+        if not len(rows):
+            continue
+        for i in rows[np.asarray(accept(cand[rows]), bool)]:
+            pos = (float(cand[i, 0]), float(cand[i, 1]))
+            try:
+                validate_state(table, state.with_ball(CUE, pos), params)
+            except ValueError:
+                continue
+            return pos
+    return None
+
+
 def reposition(
     table: Table,
     state: TableState,

@@ -23,7 +23,7 @@ from planner.game.rules import Foul, judge_batch, next_state
 from planner.game.skill import noisy_strokes
 from planner.game.state import GameState, place_cue_ball
 from planner.human.choice import choice_terms
-from planner.robot.reach import KinematicMode, admissible, reposition
+from planner.robot.reach import KinematicMode, admissible, admissible_from, reposition, reposition_where
 from planner.search.config import ActionSet, HumanNoise, OpponentMode, PlanConfig
 from planner.search.leaves import foul_value, leaf_values
 from planner.search.tree import Node, SearchContext
@@ -37,6 +37,7 @@ from planner.shots.actions import (
     safety_actions_many,
     with_spins,
 )
+from planner.shots.candidates import segment_blocked
 from planner.shots.judge import Judge, JudgeKind
 from planner.shots.probability import matching_sigma
 from planner.shots.safeties import fallback_safeties, legal_safeties_many, plays_legally, verified
@@ -44,6 +45,7 @@ from planner.shots.safeties import fallback_safeties, legal_safeties_many, plays
 #: With repositioning: at most this many spots tried, spots closer than this (m) one spot.
 REPOSITION_TRIES = 4
 REPOSITION_SAME = 0.01
+CLEAR_LINE_MOVE = 0.5  # m: how far ``_clear_line_spot`` looks for a spot that sees a target ball
 #: Ball in hand with nothing legal from the pots' spots: the cue ball this far (m) behind a
 #: target ball, in this many directions around it.
 CONTACT_BACKOFF = (0.15, 0.3)
@@ -143,7 +145,7 @@ def _reposition_for_legal(ctx: SearchContext, node: Node, judge: Judge, actions:
     paper's rule: "moved such that the robot is able to execute a legal stroke"); none:
     the node keeps its own strokes, or where it had none, ``_reposition``'s choice."""
     moved = _reposition(ctx, node, judge, True, want=plays_legally,
-                        refine=lambda stances, acts: _verified(ctx, stances, acts, judge))
+                        refine=lambda stances, acts: _verified(ctx, stances, acts, judge), clear_line=True)
     if plays_legally(moved) or not len(actions):
         ctx.simulations += actions.simulations
         return moved
@@ -152,14 +154,17 @@ def _reposition_for_legal(ctx: SearchContext, node: Node, judge: Judge, actions:
     return actions
 
 
-def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool, want=len, refine=None) -> Actions:
+def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool, want=len, refine=None,
+                clear_line: bool = False) -> Actions:
     """The cue ball moved so that the robot can play a stroke (the paper's `with
     repositioning`: "slightly moved such that the robot is able to execute a legal
     stroke"): the spots nearest to it from which some stroke is admissible, or the line to
     a target ball is (``reposition``), tried nearest first, at most ``REPOSITION_TRIES``;
     the first with a reachable candidate (``want``: one whose reachable strokes, passed
     through ``refine`` (stances, actions) → actions, satisfy it) is taken (none: the first
-    with any reachable stroke, else the nearest, for the fallback).
+    with any reachable stroke, else the nearest, for the fallback).  With ``clear_line``, where
+    no spot satisfies ``want``, last the nearest spot from which a target ball's line is
+    clear and within reach (``_clear_line_spot``).
     The paper's action set keeps the paper's rule: the nearest spot with some admissible
     stroke."""
     game, cfg = node.game, ctx.cfg
@@ -180,19 +185,53 @@ def _reposition(ctx: SearchContext, node: Node, judge: Judge, root: bool, want=l
             spots.append(xy)
     spots.sort(key=lambda xy: float(np.hypot(*(xy - cue))))
     tried = []
-    for xy in spots[:REPOSITION_TRIES]:
+
+    def attempt(xy: np.ndarray) -> bool:
         stances = [game.replace(balls=game.balls.with_ball(CUE, (float(xy[0]), float(xy[1]))))]
         actions = _reachable(ctx, stances, _node_actions(ctx, stances, judge, root), judge)
         if refine is not None:
             actions = refine(stances, actions)
         tried.append((xy, stances, actions))
-        if want(actions):
-            break
+        return bool(want(actions))
+
+    if not any(attempt(xy) for xy in spots[:REPOSITION_TRIES]) and clear_line:
+        xy = _clear_line_spot(ctx, game)
+        if xy is not None:
+            attempt(np.asarray(xy, float))
     if not tried:  # nowhere on the table: the robot fouls
         return Actions.empty()
     xy, node.stances, actions = next((t for t in tried if want(t[2])), next((t for t in tried if len(t[2])), tried[0]))
     node.repositioned = (float(xy[0]), float(xy[1]))
     return actions
+
+
+def _clear_line_spot(ctx: SearchContext, game: GameState) -> tuple[float, float] | None:
+    """The nearest cue-ball spot (within ``CLEAR_LINE_MOVE``) from which the robot can play
+    a full-ball hit on one of its target balls along a path no other ball blocks: where
+    the targets are hidden from every spot the angles of ``reposition`` give (a hooked
+    cue ball), the move that lets it play a legal stroke."""
+    cfg = ctx.cfg
+    pos = game.balls.positions
+    R = cfg.params.radius
+    mask = game.target_mask()
+    targets = [b for b in range(1, 16) if (mask >> b) & 1 and not np.isnan(pos[b, 0])]
+    if not targets:
+        return None
+
+    def sees(points: np.ndarray) -> np.ndarray:
+        ok = np.zeros(len(points), bool)
+        for b in targets:
+            rel = pos[b] - points
+            d = np.hypot(rel[:, 0], rel[:, 1])
+            exclude = np.zeros((1, 16), bool)
+            exclude[0, [CUE, b]] = True
+            contact = pos[b] - 2 * R * rel / d[:, None]
+            ok |= (admissible_from(ctx.table, game.balls, points, np.arctan2(rel[:, 1], rel[:, 0]), cfg.profile,
+                                   cfg.params)
+                   & ~segment_blocked(points, contact, pos, exclude, 2 * R))
+        return ok
+
+    return reposition_where(ctx.table, game.balls, sees, cfg.profile, cfg.params, max_move=CLEAR_LINE_MOVE)
 
 
 def _contact_placements(ctx: SearchContext, node: Node, judge: Judge, root: bool) -> Actions:

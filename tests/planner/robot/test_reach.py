@@ -14,10 +14,12 @@ from planner.robot.reach import (
     KinematicMode,
     RobotProfile,
     admissible,
+    admissible_from,
     admissible_intervals,
     intersect,
     reach_measure,
     reposition,
+    reposition_where,
     union,
 )
 from services.cli import main as cli_main
@@ -298,3 +300,27 @@ def test_plot_reach_command_writes_a_png(tmp_path, capsys):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert cli_main(["plot", "reach", "--out", str(out), "--l-min", "0.5", "--l-max", "0.4"]) == 2
     assert "l_min" in capsys.readouterr().err
+
+
+def test_admissible_from_is_admissible_with_the_cue_ball_moved():
+    """Point by point, ``admissible_from`` answers what ``admissible`` answers for the state
+    with the cue ball at that point (the other balls stay)."""
+    rng = np.random.default_rng(4)
+    state = lone(*NEAR_BOTTOM, b3=(0.9, 0.3), b9=(0.4, 0.5))
+    points = rng.uniform([3 * R, 3 * R], [L - 3 * R, W - 3 * R], (60, 2))
+    angles = rng.uniform(-math.pi, math.pi, 60)
+    got = admissible_from(TABLE, state, points, angles, PROFILE)
+    want = [admissible(TABLE, state.with_ball(0, tuple(p)), np.array([a]), PROFILE)[0] for p, a in zip(points, angles)]
+    assert got.tolist() == want and 0 < got.sum() < 60
+    with pytest.raises(ValueError, match="one length"):
+        admissible_from(TABLE, state, points, angles[:5], PROFILE)
+
+
+def test_reposition_where_finds_the_nearest_accepted_spot():
+    """Accept only points beyond x = 0.7: from a cue ball at x = 0.55 the spot found lies
+    just past it (within one ring step of the nearest such point), none within 0.1 m."""
+    state = lone(*NEAR_BOTTOM)
+    xy = reposition_where(TABLE, state, lambda p: p[:, 0] > 0.7, PROFILE)
+    assert xy is not None and 0.7 < xy[0] <= 0.7 + 2 * REPOSITION_STEP
+    assert math.hypot(xy[0] - NEAR_BOTTOM[0], xy[1] - NEAR_BOTTOM[1]) <= 0.15 + 2 * REPOSITION_STEP
+    assert reposition_where(TABLE, state, lambda p: p[:, 0] > 0.7, PROFILE, max_move=0.1) is None

@@ -218,3 +218,25 @@ def test_the_robot_moves_the_cue_ball_where_it_has_no_legal_stroke(backend, seed
                                 cfg.kinematic_mode, cfg.profile, cfg.params)
     assert reachable
     assert _legal_share(moved, best.stroke.as_array()) >= 0.9
+
+
+def test_a_hooked_cue_ball_is_moved_where_it_sees_a_ball(backend):
+    """With repositioning, both solids far down the table behind the 8 and the robot's
+    reach pointing at them only through balls: from no spot the angles of ``reposition``
+    give does it have a legal safety (the blind fan fouled every time there).  The plan
+    moves the cue ball to a spot from which a solid's line is clear, and its stroke is
+    legal in at least 80 % of 40 noisy plays."""
+    from planner.agents import Action
+    from planner.game.runner import reach
+
+    balls = TableState.from_positions({
+        0: (1.8413, 0.5640), 2: (0.1687, 0.0370), 4: (0.1353, 0.0928), 8: (0.4355, 0.0457), 9: (2.0074, 0.2577),
+        10: (1.3932, 0.7570), 11: (1.7787, 0.4965), 14: (1.9174, 0.1520), 15: (1.5599, 0.3962)})
+    game = _game(balls)
+    cfg = PlanConfig(depth=1, kinematic_mode="with-repositioning", seed=3)
+    result = plan(game, cfg, backend)
+    assert result.repositioned is not None
+    best = result.best
+    moved, reachable, _ = reach(game, Action(best.stroke, None, best.ball, best.pocket, result, result.repositioned),
+                                cfg.kinematic_mode, cfg.profile, cfg.params)
+    assert reachable and _legal_share(moved, best.stroke.as_array()) >= 0.8
