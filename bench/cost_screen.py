@@ -15,6 +15,10 @@ max(samples, node_budget // rows): fewer rows alone buy more samples, not fewer
 simulations.
 
     python bench/cost_screen.py [--states 100] [--seed 1] [--truth-samples 44]
+
+The screen's figures of 2026-12-25 (bench/RESULTS.md) were taken against the defaults of
+that day (halving 3 plays, keep 27, node budget 300); its cheapest harmless variant, tried
+in 2400 games, became the default at ``1b561fd``, and the variants are now relative to it.
 """
 
 from __future__ import annotations
@@ -36,18 +40,15 @@ from bench.weakness_screen import tables
 from planner.search import PlanConfig, plan
 from workers import LocalBackend
 
-VARIANTS = {
+VARIANTS = {  # relative to the defaults of 1b561fd (halving 2 plays, keep 18, node budget 198)
     "default": {},
-    "halving_samples=2": {"halving_samples": 2},
-    "halving_keep=18": {"halving_keep": 18},
-    "root_safeties=18": {"root_safeties": 18},
-    "samples=8": {"samples": 8},
-    "halving_keep=18,halving_samples=2": {"halving_keep": 18, "halving_samples": 2},
-    "samples=7,node_budget=189": {"samples": 7, "node_budget": 189},
-    "halving_keep=18,node_budget=198": {"halving_keep": 18, "node_budget": 198},
+    "halving_samples=3,halving_keep=27,node_budget=300": {"halving_samples": 3, "halving_keep": 27,
+                                                          "node_budget": 300},  # the defaults before 1b561fd
+    "halving_samples=1": {"halving_samples": 1},
+    "halving_keep=12,node_budget=132": {"halving_keep": 12, "node_budget": 132},
     "root_safeties=24": {"root_safeties": 24},
-    "halving_keep=18,halving_samples=2,node_budget=198": {"halving_keep": 18, "halving_samples": 2,
-                                                          "node_budget": 198},
+    "root_safeties=18": {"root_safeties": 18},
+    "samples=8,node_budget=144": {"samples": 8, "node_budget": 144},
 }
 
 

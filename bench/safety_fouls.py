@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np
 
 from bench.report import emit
-from bench.strength import _override
+from bench.strength import config_override
 from physics import Table, TableState
 from planner.agents import Action, HumanLike, RobotPlanner
 from planner.game.rules import Foul, judge_batch
@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
                     help="PlanConfig fields of the robot measured (JSON values), as bench/strength.py's")
     args = ap.parse_args(argv)
     backend = LocalBackend(threads=1)
-    cfg = replace(PlanConfig(depth=1, kinematic_mode=args.mode), **dict(_override(item) for item in args.robot))
+    cfg = replace(PlanConfig(depth=1, kinematic_mode=args.mode), **dict(config_override(item) for item in args.robot))
     if args.tables is not None:
         data = json.loads(args.tables.read_text())
         if data.get("mode") != args.mode:

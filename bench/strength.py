@@ -171,7 +171,7 @@ def against(rows: dict[str, dict], other: dict[str, dict]) -> dict:
     return out
 
 
-def _override(item: str) -> tuple[str, object]:
+def config_override(item: str) -> tuple[str, object]:
     """``KEY=VALUE`` → (key, value): the value as JSON (lists become tuples), else the text."""
     key, sep, text = item.partition("=")
     if not sep or not key:
@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> None:
     out = args.out if args.out.is_absolute() else Path.cwd() / args.out
     checkpoint = args.checkpoint or out.parent / f"{out.stem}-run" / "checkpoint.jsonl"
     checkpoint = checkpoint if checkpoint.is_absolute() else Path.cwd() / checkpoint
-    robot = tuple(_override(item) for item in args.robot)
+    robot = tuple(config_override(item) for item in args.robot)
     replace(PlanConfig(), **dict(robot))  # a bad field or value fails here, before any game
     wanted = tasks(args.arms, args.modes, args.games, args.depth, args.seed, robot)
     if args.report:

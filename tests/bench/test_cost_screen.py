@@ -16,7 +16,7 @@ from workers import LocalBackend
 
 def test_the_screen_measures_the_variants_against_a_reference():
     games = tables(3, 8)
-    names = ("default", "halving_samples=2", "root_safeties=18")
+    names = ("default", "halving_samples=1", "root_safeties=18")
     out = screen(games, "without-constraints", 22, LocalBackend(), {n: VARIANTS[n] for n in names})
     assert out["decisions"] == 3
     v = out["variants"]
@@ -24,5 +24,5 @@ def test_the_screen_measures_the_variants_against_a_reference():
     for name in names:
         assert v[name]["regret_mean"] is None or v[name]["regret_mean"] >= 0.0
         assert 0.0 <= v[name]["changed_share"] <= 1.0
-    assert v["halving_samples=2"]["simulations_median"] < v["default"]["simulations_median"]
+    assert v["halving_samples=1"]["simulations_median"] < v["default"]["simulations_median"]
     assert v["root_safeties=18"]["simulations_median"] < v["default"]["simulations_median"]
