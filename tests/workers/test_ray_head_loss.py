@@ -3,7 +3,7 @@ head on 127.0.0.2, the driver a separate process through ``RAY_ADDRESS``): with 
 ``fail`` policy the batch raises ``RayBackendError`` naming the lost cluster — found by the
 backend's own liveness check, not after Ray's half a minute of retries ("failed on 6
 workers in a row") — and with ``fallback-local`` the batch under way finishes in-process,
-identical to ``LocalBackend``'s."""
+identical to ``LocalBackend``'s.  Ray sometimes ends the driver itself first (``ATTEMPTS``)."""
 
 from __future__ import annotations
 
@@ -49,9 +49,16 @@ DRIVER = textwrap.dedent("""
 """)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("policy", ["fail", "fallback-local"])
-def test_a_head_killed_mid_batch(policy: str) -> None:
+#: Ray itself may end the driver when its raylet dies (exit status 1, nothing printed) before
+#: the backend's own check sees the loss — a race inside Ray, seen in about a third of the
+#: runs on the loaded 2-core machine (2026-12-25).  Such a run shows neither behaviour, so
+#: the scenario is played again, up to this many times; it must show the behaviour once.
+ATTEMPTS = 5
+
+
+def _scenario(policy: str) -> tuple[int, list[dict], str]:
+    """One head started, a driver's first batch on it, the whole cluster SIGKILLed mid-batch:
+    (the driver's exit status, its lines, the head's address)."""
     temp = f"/tmp/rp-hl{os.getpid()}"
     port = free_port(HOST)
     env = os.environ | RAY_ENV | {"RAY_ADDRESS": f"{HOST}:{port}"}
@@ -65,7 +72,7 @@ def test_a_head_killed_mid_batch(policy: str) -> None:
             assert lines[0] == {"batch": 0, "same": True, "local": 0}, lines
             kill_processes(temp)  # the whole cluster, mid-batch
             lines += [json.loads(line) for line in driver.stdout]
-            assert driver.wait(120) == 0
+            status = driver.wait(120)
         finally:
             if driver.poll() is None:
                 driver.kill()
@@ -73,8 +80,21 @@ def test_a_head_killed_mid_batch(policy: str) -> None:
         left = kill_processes(temp)
         shutil.rmtree(temp, ignore_errors=True)
     assert not left
+    return status, lines, f"{HOST}:{port}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", ["fail", "fallback-local"])
+def test_a_head_killed_mid_batch(policy: str) -> None:
+    for _ in range(ATTEMPTS):
+        status, lines, head = _scenario(policy)
+        if not (status == 1 and len(lines) == 1):  # not ended by Ray before the backend saw the loss
+            break
+    else:
+        pytest.fail(f"Ray ended the driver itself in all {ATTEMPTS} runs; the backend never saw the loss")
+    assert status == 0, lines
     last = lines[-1]
     if policy == "fail":
-        assert "unreachable (lost during the call)" in last["error"] and f"{HOST}:{port}" in last["error"], lines
+        assert "unreachable (lost during the call)" in last["error"] and head in last["error"], lines
     else:
         assert all(line["same"] for line in lines) and last["local"] > 0, lines  # finished in-process, identical
