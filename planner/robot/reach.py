@@ -442,13 +442,21 @@ def reposition_where(
         rows = np.flatnonzero(keep)
         if not len(rows):
             continue
-        for i in rows[np.asarray(accept(cand[rows]), bool)]:
-            pos = (float(cand[i, 0]), float(cand[i, 1]))
-            try:
-                validate_state(table, state.with_ball(CUE, pos), params)
-            except ValueError:
-                continue
+        pos = _first_legal(table, state, cand, rows[np.asarray(accept(cand[rows]), bool)], params)
+        if pos is not None:
             return pos
+    return None
+
+
+def _first_legal(table: Table, state: TableState, cand: np.ndarray, order, params: Params) -> tuple[float, float] | None:
+    """The first of ``cand[order]`` where the cue ball may stand (``validate_state``)."""
+    for i in order:
+        pos = (float(cand[i, 0]), float(cand[i, 1]))
+        try:
+            validate_state(table, state.with_ball(CUE, pos), params)
+        except ValueError:
+            continue
+        return pos
     return None
 
 
@@ -492,12 +500,8 @@ def reposition(
             if angle is None and score <= 0:
                 continue
             scored.append((-score, i))
-        for _, i in sorted(scored):
-            pos = (float(cand[i, 0]), float(cand[i, 1]))
-            try:
-                validate_state(table, state.with_ball(CUE, pos), params)
-            except ValueError:
-                continue
+        pos = _first_legal(table, state, cand, [i for _, i in sorted(scored)], params)
+        if pos is not None:
             return pos
     what = "any stroke" if angle is None else f"stroke angle {angle!r} rad"
     raise ValueError(f"reposition: no legal cue-ball position on the table admits {what}")
