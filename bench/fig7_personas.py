@@ -18,6 +18,7 @@ checkpoint is read from a copy: a running study keeps appending to it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 import sys
@@ -34,12 +35,27 @@ from planner.experiments.studies import STUDIES
 from planner.human.fit import load_model
 from planner.search import ActionSet
 from services.commands.experiment import provenance
+from bench.strength import config_override
 
 
-def persona_summary(folder: Path, persona: str, games: int, depth: int = 1) -> dict:
+#: The robot's ``PlanConfig`` defaults of ``91a18b8``, where the runs were made (the rows'
+#: fingerprints carry every field; the defaults changed at ``1b561fd``).
+RUN_DEFAULTS = {"node_budget": 300, "halving_samples": 3, "halving_keep": 27}
+
+
+def _as_run(task, robot: dict):
+    """``task`` with its arm's robot config given the fields ``robot`` (as the run had them)."""
+    arm = task.payload.arm
+    payload = dataclasses.replace(task.payload, arm=dataclasses.replace(arm, robot=dataclasses.replace(arm.robot, **robot)))
+    return dataclasses.replace(task, payload=payload)
+
+
+def persona_summary(folder: Path, persona: str, games: int, depth: int = 1, robot: dict | None = None) -> dict:
     """The fig7p summary of the rows in ``folder``/fig7p/checkpoint.jsonl (depth d > 1:
-    ``folder``/d<d>/fig7p/) so far."""
+    ``folder``/d<d>/fig7p/) so far; ``robot``: the robot config's fields as the run had them
+    (default ``RUN_DEFAULTS``)."""
     rows_in = folder if depth == 1 else folder / f"d{depth}"
+    robot = RUN_DEFAULTS if robot is None else robot
     options = StudyOptions(games=games, depth=depth, opponent=persona, cost=PlanCost(actions=ActionSet.CONTROL),
                            planner_human=load_model(folder / "fit.json"),
                            geometric_human=load_model(folder / "fit-geometric.json"))
@@ -48,7 +64,7 @@ def persona_summary(folder: Path, persona: str, games: int, depth: int = 1) -> d
         copy = Path(tmp) / "checkpoint.jsonl"
         shutil.copyfile(rows_in / "fig7p" / "checkpoint.jsonl", copy)
         rows = {k: r for k, r in read_checkpoint(copy).items() if "error" not in r}
-    tasks = {t.key: t for t in study.tasks(options)}
+    tasks = {t.key: _as_run(t, robot) for t in study.tasks(options)}
     wrong = [k for k, r in rows.items() if k not in tasks or tasks[k].fingerprint != r["fingerprint"]]
     if wrong:
         raise ValueError(f"{folder}: {len(wrong)} rows (e.g. {wrong[0]!r}) were not made with these options: "
@@ -67,6 +83,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--depth", type=int, default=1, help="the runs' depth (d > 1: the <persona>/d<d>/ folders)")
     ap.add_argument("--screen", help="the fitted-model screen's JSON (bench/weakness_screen.py --fitted)")
     ap.add_argument("--out", default="docs/results/fig7-personas.json")
+    ap.add_argument("--run-config", nargs="*", default=None, metavar="KEY=VALUE",
+                    help="the robot's PlanConfig fields as the runs had them (default: RUN_DEFAULTS, 91a18b8's)")
     args = ap.parse_args(argv)
     run = Path(args.run)
     sub = "" if args.depth == 1 else f"d{args.depth}/"
@@ -74,7 +92,8 @@ def main(argv: list[str] | None = None) -> None:
     if not personas:
         raise SystemExit(f"{run}: no persona folder with a {sub}fig7p/checkpoint.jsonl")
     screen = json.loads(Path(args.screen).read_text())["personas"] if args.screen else {}
-    per = {p: persona_summary(run / p, p, args.games, args.depth) for p in personas}
+    robot = None if args.run_config is None else dict(config_override(item) for item in args.run_config)
+    per = {p: persona_summary(run / p, p, args.games, args.depth, robot) for p in personas}
     out = {
         "study": "fig7p", "depth": args.depth, "what": "Fig. 7 per persona: the robot (control, with its reach and "
                                   "repositioning) against each persona believing the feature model fitted to the "

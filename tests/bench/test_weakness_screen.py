@@ -57,7 +57,10 @@ def test_the_fig7p_report_reads_a_run_and_refuses_other_options(tmp_path):
                            planner_human=feature, geometric_human=geometric)
     run_study("fig7p", options, folder, LocalBackend, progress=False, stop_after=3, plot=False)
     out_file = tmp_path / "report.json"
-    fig7_personas.main(["--run", str(tmp_path), "--games", "4", "--out", str(out_file)])
+    with pytest.raises(ValueError, match="not made with these options"):  # by default: the config of 91a18b8
+        fig7_personas.main(["--run", str(tmp_path), "--games", "4", "--out", str(out_file)])
+    today = ["--run", str(tmp_path), "--games", "4", "--out", str(out_file), "--run-config"]  # today's defaults
+    fig7_personas.main(today)
     out = json.loads(out_file.read_text())
     assert out["complete"] == {"short-reach": False}
     assert out["personas"]["short-reach"]["tasks"] == {"total": 12, "finished": 3}
@@ -66,4 +69,4 @@ def test_the_fig7p_report_reads_a_run_and_refuses_other_options(tmp_path):
     assert {c["persona"] for c in out["comparisons"]} == {"short-reach"}
     (folder / "fit-geometric.json").write_text(json.dumps({"model": HumanModel(gamma=0.3).to_dict()}))
     with pytest.raises(ValueError, match="not made with these options"):
-        fig7_personas.main(["--run", str(tmp_path), "--games", "4", "--out", str(out_file)])
+        fig7_personas.main(today)
