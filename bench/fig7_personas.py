@@ -70,6 +70,8 @@ def persona_summary(folder: Path, persona: str, games: int, depth: int = 1, robo
         raise ValueError(f"{folder}: {len(wrong)} rows (e.g. {wrong[0]!r}) were not made with these options: "
                          "--games or the fits differ from the run's")
     summary = study.summarise(rows, options)
+    for arm in summary["arms"]:  # the arms' configs as the run had them, not today's defaults
+        arm["config"].update({k: v for k, v in robot.items() if k in arm["config"]})
     summary["complete"] = len(rows) == len(tasks)
     summary["tasks"] = {"total": len(tasks), "finished": len(rows)}
     summary["code"] = sorted({r["code"] for r in rows.values()})
