@@ -49,7 +49,8 @@ DRIVER = textwrap.dedent("""
 """)
 
 
-#: Ray itself may end the driver when its raylet dies (exit status 1, nothing printed) before
+#: Ray itself may end the driver when its raylet dies (exit status 1; at most its own
+#: "Raylet is terminated" line relayed to the driver's output) before
 #: the backend's own check sees the loss — a race inside Ray, seen in about a third of the
 #: runs on the loaded 2-core machine (2026-12-25).  Such a run shows neither behaviour, so
 #: the scenario is played again, up to this many times; it must show the behaviour once.
@@ -71,7 +72,8 @@ def _scenario(policy: str) -> tuple[int, list[dict], str]:
             lines.append(json.loads(driver.stdout.readline()))  # a first batch done on the cluster
             assert lines[0] == {"batch": 0, "same": True, "local": 0}, lines
             kill_processes(temp)  # the whole cluster, mid-batch
-            lines += [json.loads(line) for line in driver.stdout]
+            # the driver's JSON lines; Ray may relay its own ("(raylet) Raylet is terminated …")
+            lines += [json.loads(line) for line in driver.stdout if line.startswith("{")]
             status = driver.wait(120)
         finally:
             if driver.poll() is None:
