@@ -41,6 +41,9 @@ from bench.strength import config_override
 #: The robot's ``PlanConfig`` defaults of ``91a18b8``, where the runs were made (the rows'
 #: fingerprints carry every field; the defaults changed at ``1b561fd``).
 RUN_DEFAULTS = {"node_budget": 300, "halving_samples": 3, "halving_keep": 27}
+#: Games per arm of the runs that were not started with ``--games`` (never-safe's screen
+#: predicted no effect, so it runs 1200 per arm, as issue 27 allows).
+RUN_GAMES = {"never-safe": 1200}
 
 
 def _as_run(task, robot: dict):
@@ -81,7 +84,8 @@ def persona_summary(folder: Path, persona: str, games: int, depth: int = 1, robo
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", default="docs/results/fig7p-run")
-    ap.add_argument("--games", type=int, default=2400, help="games per arm the runs were started with")
+    ap.add_argument("--games", type=int, default=2400,
+                    help="games per arm the runs were started with (but RUN_GAMES' personas: theirs)")
     ap.add_argument("--depth", type=int, default=1, help="the runs' depth (d > 1: the <persona>/d<d>/ folders)")
     ap.add_argument("--screen", help="the fitted-model screen's JSON (bench/weakness_screen.py --fitted)")
     ap.add_argument("--out", default="docs/results/fig7-personas.json")
@@ -95,7 +99,8 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"{run}: no persona folder with a {sub}fig7p/checkpoint.jsonl")
     screen = json.loads(Path(args.screen).read_text())["personas"] if args.screen else {}
     robot = None if args.run_config is None else dict(config_override(item) for item in args.run_config)
-    per = {p: persona_summary(run / p, p, args.games, args.depth, robot) for p in personas}
+    games = {p: RUN_GAMES.get(p, args.games) if robot is None else args.games for p in personas}
+    per = {p: persona_summary(run / p, p, games[p], args.depth, robot) for p in personas}
     out = {
         "study": "fig7p", "depth": args.depth, "what": "Fig. 7 per persona: the robot (control, with its reach and "
                                   "repositioning) against each persona believing the feature model fitted to the "
