@@ -41,7 +41,6 @@ def confirm(ctx: SearchContext, root: Node) -> None:
         return
     v = root.reward + ctx.gamma(True) * root.child_values
     fouled = root.fouled
-    pooled = float(v[fouled].mean()) if fouled.any() else foul_value(ctx, root.game)
     q = root.q.copy()
     done: set[int] = set()
     for _ in range(CONFIRM_TRIES):
@@ -54,7 +53,10 @@ def confirm(ctx: SearchContext, root: Node) -> None:
             continue  # every sample fouled: its Q is the fouls' already
         fouls = int(fouled[best].sum()) + _fouls(ctx, root, best)
         p = fouls / (fouled.shape[1] + CONFIRM_PLAYS)
-        bad = float(v[best][fouled[best]].mean()) if fouled[best].any() else pooled
+        if fouled[best].any():
+            bad = float(v[best][fouled[best]].mean())
+        else:  # the root's fouling samples, or where none fouled the turn lost (valued only when needed)
+            bad = float(v[fouled].mean()) if fouled.any() else foul_value(ctx, root.game)
         q[best] = (1 - p) * float(legal.mean()) + p * bad
     root.q = q
     root.value = float(q.max())
